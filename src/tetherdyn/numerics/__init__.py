@@ -1,0 +1,1 @@
+"""Mesh, moving boundary and time steppers; calls the physics, knows nothing of files."""

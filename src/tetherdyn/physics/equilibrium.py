@@ -1,0 +1,118 @@
+"""Static equilibrium of the deployed tether, Eqs. (4)-(7) and (11).
+
+Dimensionless.  ``x`` is the unstretched distance from the reel-out point O
+(``x = s - 1 + l``), ``l`` the deployed length.  The static elongation ``u_e`` solves
+
+    u_e'' = -3 Omega^2 (d cos(alpha) + x + u_e)                       (4)
+    u_e(0) = 0                                                       (5a)
+    u_e'(l) = 3 Omega^2 m_S (d cos(alpha) + l + u_e(l))              (5b)
+
+with the closed form (6)-(7).  The discrete equilibrium of the lumped-mass mesh
+(:func:`discrete_equilibrium`) differs from (6) sampled at the nodes by O(dx^2); runs
+start from it and ``H_hat_e(l)`` is evaluated with it (ERRATA, pitfalls).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import quad, solve_bvp
+from scipy.linalg import solve_banded
+
+from ..parameters import DimensionlessSystem
+from .tether import first_segment_length, node_mass
+
+
+def _f(length: float, sys: DimensionlessSystem) -> float:
+    """f(l) of Eq. (7)."""
+    k = math.sqrt(3.0) * sys.omega
+    ms = sys.subsatellite_mass
+    dca = sys.d_cos_alpha
+    kl = k * length
+    num = -k * dca * (k * ms * math.cos(kl) + math.sin(kl)) - 1.0
+    den = k * (k * ms * math.sin(kl) - math.cos(kl))
+    return num / den
+
+
+def static_elongation(length: float, x, sys: DimensionlessSystem):
+    """u_e(l, x), Eq. (6) (dimensionless)."""
+    k = math.sqrt(3.0) * sys.omega
+    x = np.asarray(x, dtype=float)
+    dca = sys.d_cos_alpha
+    return _f(length, sys) * np.sin(k * x) + dca * np.cos(k * x) - x - dca
+
+
+def equilibrium_strain(length: float, x, sys: DimensionlessSystem):
+    """eps_e = du_e/dx, equal to the dimensionless equilibrium tension."""
+    k = math.sqrt(3.0) * sys.omega
+    x = np.asarray(x, dtype=float)
+    return k * _f(length, sys) * np.cos(k * x) - k * sys.d_cos_alpha * np.sin(k * x) - 1.0
+
+
+def static_elongation_bvp(length: float, sys: DimensionlessSystem, tol: float = 1e-10):
+    """Independent numerical solution of the boundary-value problem (4)-(5) (scipy).
+
+    Returns a callable ``x -> (u_e, u_e')``.
+    """
+    om2 = sys.omega**2
+    dca = sys.d_cos_alpha
+    ms = sys.subsatellite_mass
+
+    def rhs(x, y):
+        return np.vstack([y[1], -3.0 * om2 * (dca + x + y[0])])
+
+    def bc(ya, yb):
+        return np.array([ya[0], yb[1] - 3.0 * om2 * ms * (dca + length + yb[0])])
+
+    x = np.linspace(0.0, length, 201)
+    y0 = np.zeros((2, x.size))
+    sol = solve_bvp(rhs, bc, x, y0, tol=tol, max_nodes=100000)
+    if not sol.success:  # pragma: no cover - a linear problem; failure is a bug
+        raise RuntimeError(f"solve_bvp failed: {sol.message}")
+    return lambda xq: sol.sol(np.asarray(xq, dtype=float))
+
+
+def equilibrium_hamiltonian_continuous(length: float, sys: DimensionlessSystem) -> float:
+    """H_hat_e(l) of Eq. (11) for the continuum (quadrature of the closed form)."""
+    om2 = sys.omega**2
+    dca = sys.d_cos_alpha
+
+    def integrand(x):
+        ue = float(static_elongation(length, x, sys))
+        eps = float(equilibrium_strain(length, x, sys))
+        return -3.0 * om2 * (dca + x + ue) ** 2 + eps**2
+
+    integral, _ = quad(integrand, 0.0, length, epsabs=1e-15, epsrel=1e-12, limit=200)
+    uel = float(static_elongation(length, length, sys))
+    return 0.5 * integral - 1.5 * sys.subsatellite_mass * om2 * (dca + length + uel) ** 2
+
+
+def discrete_equilibrium(length: float, m: int, dx: float, sys: DimensionlessSystem) -> np.ndarray:
+    """Node positions q_j = x_j + u_e,j (j = 0..m) along the local vertical in equilibrium.
+
+    Solves the lumped-mass static equations (a tridiagonal linear system: with v = 0
+    the strain is linear in q), node 0 being the subsatellite.
+    """
+    h = first_segment_length(length, m, dx)
+    om2 = sys.omega**2
+    n = m + 1
+    ab = np.zeros((3, n))  # banded: ab[0] upper, ab[1] diagonal, ab[2] lower
+    rhs = np.zeros(n)
+    for j in range(n):
+        d_right = h if j == m else dx
+        mj = node_mass(j, m, h, dx, sys.subsatellite_mass)
+        diag = -1.0 / d_right + 3.0 * om2 * mj
+        if j > 0:
+            diag -= 1.0 / dx
+            ab[2, j - 1] = 1.0 / dx  # coefficient of q_{j-1} in row j
+        if j < m:
+            ab[0, j + 1] = 1.0 / dx  # coefficient of q_{j+1} in row j
+        ab[1, j] = diag
+        rhs[j] = -3.0 * om2 * mj * sys.d_cos_alpha - (1.0 if j == 0 else 0.0)
+    return solve_banded((1, 1), ab, rhs)
+
+
+def node_reference_positions(length: float, m: int, dx: float) -> np.ndarray:
+    """Unstretched distances x_j = l - j dx of nodes 0..m from the reel-out point."""
+    return length - dx * np.arange(m + 1)
