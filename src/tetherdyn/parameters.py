@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+
+from .units import parse_length
+
+Length = Annotated[float, BeforeValidator(parse_length)]
 
 Quantity = Literal[
     "length", "time", "mass", "velocity", "acceleration", "rate", "force", "torque", "energy"
@@ -27,38 +31,83 @@ class SystemParameters(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    tether_length: float = Field(
-        130e3, gt=0, allow_inf_nan=False, description="Total unstretched tether length L", json_schema_extra={"unit": "m"}
+    tether_length: Length = Field(
+        130e3,
+        gt=0,
+        allow_inf_nan=False,
+        description="Total unstretched tether length L",
+        json_schema_extra={"unit": "m"},
     )
     youngs_modulus: float = Field(
-        7.0e10, gt=0, allow_inf_nan=False, description="Young's modulus E_T", json_schema_extra={"unit": "Pa"}
+        7.0e10,
+        gt=0,
+        allow_inf_nan=False,
+        description="Young's modulus E_T",
+        json_schema_extra={"unit": "Pa"},
     )
     cross_section: float = Field(
-        3.14e-6, gt=0, allow_inf_nan=False, description="Tether cross section A_T", json_schema_extra={"unit": "m^2"}
+        3.14e-6,
+        gt=0,
+        allow_inf_nan=False,
+        description="Tether cross section A_T",
+        json_schema_extra={"unit": "m^2"},
     )
     linear_density: float = Field(
-        4.71e-3, gt=0, allow_inf_nan=False, description="Mass per unit length rho_T", json_schema_extra={"unit": "kg/m"}
+        4.71e-3,
+        gt=0,
+        allow_inf_nan=False,
+        description="Mass per unit length rho_T",
+        json_schema_extra={"unit": "kg/m"},
     )
     drum_mass: float = Field(
-        1500.0, gt=0, allow_inf_nan=False, description="Reel drum mass m_D (solid disc)", json_schema_extra={"unit": "kg"}
+        1500.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Reel drum mass m_D (solid disc)",
+        json_schema_extra={"unit": "kg"},
     )
     subsatellite_mass: float = Field(
-        500.0, gt=0, allow_inf_nan=False, description="Subsatellite mass m_S", json_schema_extra={"unit": "kg"}
+        500.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Subsatellite mass m_S",
+        json_schema_extra={"unit": "kg"},
     )
-    drum_radius: float = Field(
-        1.0, gt=0, allow_inf_nan=False, description="Drum radius r_D", json_schema_extra={"unit": "m"}
+    drum_radius: Length = Field(
+        1.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Drum radius r_D",
+        json_schema_extra={"unit": "m"},
     )
-    drum_offset: float = Field(
-        12.0, ge=0, allow_inf_nan=False, description="Distance |d| of the drum axis P from the centre of mass", json_schema_extra={"unit": "m"}
+    drum_offset: Length = Field(
+        12.0,
+        ge=0,
+        allow_inf_nan=False,
+        description="Distance |d| of the drum axis P from the centre of mass",
+        json_schema_extra={"unit": "m"},
     )
     drum_angle: float = Field(
-        math.pi / 3, ge=-math.pi, le=math.pi, allow_inf_nan=False, description="Angle alpha of d from the local vertical", json_schema_extra={"unit": "rad"}
+        math.pi / 3,
+        ge=-math.pi,
+        le=math.pi,
+        allow_inf_nan=False,
+        description="Angle alpha of d from the local vertical",
+        json_schema_extra={"unit": "rad"},
     )
     orbit_rate: float = Field(
-        1.18e-3, gt=0, allow_inf_nan=False, description="Orbital angular velocity Omega", json_schema_extra={"unit": "rad/s"}
+        1.18e-3,
+        gt=0,
+        allow_inf_nan=False,
+        description="Orbital angular velocity Omega",
+        json_schema_extra={"unit": "rad/s"},
     )
-    orbit_radius: float = Field(
-        6620e3, gt=0, allow_inf_nan=False, description="Orbit radius R_0 (enters only constant terms of H, Eq. 8)", json_schema_extra={"unit": "m"}
+    orbit_radius: Length = Field(
+        6620e3,
+        gt=0,
+        allow_inf_nan=False,
+        description="Orbit radius R_0 (enters only constant terms of H, Eq. 8)",
+        json_schema_extra={"unit": "m"},
     )
 
     @property

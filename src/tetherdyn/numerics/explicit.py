@@ -33,9 +33,7 @@ def _accelerations(pos, m, length, prm, force, eps, acc):
     """Non-Coriolis accelerations (elastic + gravity gradient) of nodes 0..m."""
     dx = prm[P_DX]
     h = first_segment_length(length, m, dx)
-    out = elastic_forces(
-        pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps
-    )
+    out = elastic_forces(pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps)
     om2x3 = 3.0 * prm[P_OMEGA] ** 2
     dca = prm[P_DCOSA]
     ms = prm[P_MS]

@@ -21,12 +21,12 @@ _TOL = 1e-9
 
 def node_count(dx: float) -> int:
     """Number of mesh nodes covering the whole tether (dimensionless length 1)."""
-    return int(math.floor(1.0 / dx + _TOL)) + 1
+    return math.floor(1.0 / dx + _TOL) + 1
 
 
 def last_deployed_node(length: float, dx: float) -> int:
     """Index m of the deployed node nearest the reel-out point (h = l - m dx in [dx, 2dx))."""
-    m = int(math.floor(length / dx + _TOL)) - 1
+    m = math.floor(length / dx + _TOL) - 1
     if m < 0:
         raise ValueError("the deployed length must be at least one mesh spacing dx")
     return m

@@ -158,7 +158,12 @@ def external_acceleration(x_rel: float, omega: float, d_cos_alpha: float) -> flo
 
 @njit(cache=True)
 def modified_hamiltonian(
-    pos: np.ndarray, vel: np.ndarray, m: int, length: float, length_rate: float, prm: np.ndarray,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    m: int,
+    length: float,
+    length_rate: float,
+    prm: np.ndarray,
     strain_energy: float,
 ) -> float:
     """Discrete modified Hamiltonian H_hat, Eq. (9), of the deployed tether and subsatellite.

@@ -1,0 +1,187 @@
+"""Command-line interface: parses, calls the API, prints.  No physics here."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from .errors import ConfigError, TetherdynError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="tetherdyn: deployment/retrieval of a tethered subsatellite on an elastic tether.",
+    pretty_exceptions_enable=False,
+)
+
+
+def _fail(message: str, code: int = 2) -> None:
+    typer.echo(f"tetherdyn: error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _length(text: str, key: str) -> float:
+    from .units import parse_length
+
+    try:
+        value = float(parse_length(text))  # type: ignore[arg-type]
+    except ValueError as exc:
+        raise ConfigError(key, str(exc)) from None
+    return value
+
+
+@app.command()
+def equilibrium(
+    length: Annotated[str, typer.Option(help="Deployed length, m or with a km suffix")] = "10km",
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON")] = False,
+) -> None:
+    """Static elongation and equilibrium tension, Eqs. (6)-(7)."""
+    from .analysis import equilibrium_summary
+    from .parameters import SystemParameters
+
+    params = SystemParameters()
+    out = equilibrium_summary(params, _length(length, "--length"))
+    if as_json:
+        typer.echo(json.dumps(out))
+        return
+    typer.echo(f"deployed length            {out['length_m']:.1f} m")
+    typer.echo(f"elongation at subsatellite {out['elongation_subsatellite_m']:.4f} m")
+    typer.echo(f"tension at reel-out point  {out['tension_reelout_N']:.4f} N")
+    typer.echo(f"tension at subsatellite    {out['tension_subsatellite_N']:.4f} N")
+
+
+@app.command()
+def modes(
+    length: Annotated[str, typer.Option(help="Deployed length, m or km")] = "10km",
+    count: Annotated[int, typer.Option(min=1, max=20, help="Number of transverse modes")] = 5,
+    dx: Annotated[str, typer.Option(help="Mesh spacing, m")] = "250",
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON")] = False,
+) -> None:
+    """Transverse natural frequencies (Table 2 layout), normalised by Omega."""
+    from .modal import format_mode_table, transverse_mode_table
+    from .parameters import SystemParameters
+
+    rows = transverse_mode_table(
+        SystemParameters(), _length(length, "--length"), count, _length(dx, "--dx")
+    )
+    if as_json:
+        typer.echo(json.dumps(rows))
+    else:
+        typer.echo(format_mode_table(rows))
+
+
+@app.command()
+def scenarios() -> None:
+    """List the built-in scenarios."""
+    from .config import builtin_scenarios, load_scenario
+
+    for name in builtin_scenarios():
+        sc = load_scenario(name)
+        typer.echo(
+            f"{name:12s} {sc.control.law:18s} l0 = {sc.initial.length / 1e3:g} km, {sc.run.duration / 3600:g} h"
+        )
+
+
+@app.command()
+def show(name: str) -> None:
+    """Print a scenario (built-in name or file) as TOML, every key with its unit."""
+    from .config import load_scenario, scenario_to_toml
+
+    typer.echo(scenario_to_toml(load_scenario(name)))
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="Built-in scenario name or a TOML file")],
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="Override: section.key=value")
+    ] = None,
+    out: Annotated[Path | None, typer.Option(help="Results file (.nc)")] = None,
+    plot: Annotated[Path | None, typer.Option(help="Also write the summary figure (.png)")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
+) -> None:
+    """Run a scenario and write its results."""
+    from .config import load_scenario
+    from .results import save
+    from .simulate import simulate
+
+    sc = load_scenario(scenario, set_ or [])
+    bar = _progress(sc.run.duration, quiet)
+    result = simulate(sc, progress=bar.update if bar else None)
+    if bar:
+        bar.close()
+    path = out or Path(f"{sc.name}.nc")
+    save(result, path)
+    _summary(result, path)
+    if plot is not None:
+        from .plotting import plot_summary
+        from .results import open_results
+
+        plot_summary(open_results(path), plot)
+        typer.echo(f"figure:  {plot}")
+    if "first_slack_time_s" in result.attrs:
+        typer.echo(
+            f"warning: tether slack (strain <= 0) first at t = {result.attrs['first_slack_time_s']:.1f} s, "
+            f"{result.attrs['first_slack_distance_m'] / 1e3:.2f} km from the subsatellite",
+            err=True,
+        )
+    if result.status != "completed":
+        _fail(f"run {result.status}: {result.message}", 3)
+
+
+class _Bar:
+    def __init__(self, total: float) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(
+            total=round(total / 3600, 3), unit="h sim", file=sys.stderr, dynamic_ncols=True
+        )
+        self.last = 0.0
+
+    def update(self, t: float, total: float) -> None:
+        h = round(t / 3600, 3)
+        self.bar.update(h - self.last)
+        self.last = h
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _progress(total: float, quiet: bool) -> _Bar | None:
+    if quiet or not sys.stderr.isatty():
+        return None
+    return _Bar(total)
+
+
+def _summary(result: Any, path: Path) -> None:
+    import numpy as np
+
+    s = result.series
+    lib = np.degrees(s["libration"])
+    i = int(np.nanargmax(np.abs(lib)))
+    typer.echo(f"results: {path}  ({result.status})")
+    typer.echo(f"final length            {s['length'][-1] / 1e3:.3f} km")
+    typer.echo(
+        f"peak |libration|        {abs(lib[i]):.2f} deg (sign {'+' if lib[i] >= 0 else '-'})"
+    )
+    typer.echo(f"peak |u - u_e| subsat.  {np.nanmax(np.abs(s['elastic_u_subsatellite'])):.3f} m")
+    typer.echo(f"peak |v| at probe       {np.nanmax(np.abs(s['elastic_v_probe'])):.3f} m")
+    typer.echo(f"slack                   {'yes' if np.nanmax(s['slack']) > 0 else 'no'}")
+    typer.echo(f"wall time               {result.attrs['wall_time_s']:.2f} s")
+
+
+def main() -> None:
+    """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
+    try:
+        app()
+    except TetherdynError as exc:
+        typer.echo(f"tetherdyn: error: {exc}", err=True)
+        raise SystemExit(2) from None
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

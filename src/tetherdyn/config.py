@@ -1,0 +1,439 @@
+"""Scenarios: TOML files and ``--set`` overrides -> validated, immutable parameter objects.
+
+A scenario has the sections ``[system] [initial] [control] [numerics] [run] [output]``,
+all in SI units (angles in degrees where the key says ``_deg``).  Every value is
+checked when the scenario is built; a refused value raises :class:`ConfigError`
+naming the key and the allowed range.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
+
+from .errors import ConfigError
+from .parameters import Length, SystemParameters
+from .units import parse_time
+
+Time = Annotated[float, BeforeValidator(parse_time)]
+
+#: The paper's time step (s) for dx = 250 m (Courant number 0.9974, ERRATA 9).
+PAPER_DT = 0.0365
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class InitialState(_Section):
+    """Initial state (Eqs. 20-21)."""
+
+    length: Length = Field(
+        10e3,
+        gt=0,
+        allow_inf_nan=False,
+        description="Deployed unstretched tether length l",
+        json_schema_extra={"unit": "m"},
+    )
+    length_rate: float = Field(
+        0.0, allow_inf_nan=False, description="Reel-out rate l'", json_schema_extra={"unit": "m/s"}
+    )
+    libration_deg: float = Field(
+        0.0,
+        gt=-90,
+        lt=90,
+        allow_inf_nan=False,
+        description="Libration angle Theta from the local vertical",
+        json_schema_extra={"unit": "deg"},
+    )
+    libration_rate: float = Field(
+        0.0,
+        allow_inf_nan=False,
+        description="Libration rate Theta'",
+        json_schema_extra={"unit": "rad/s"},
+    )
+    u_factor: float = Field(
+        1.0,
+        ge=0,
+        le=10,
+        allow_inf_nan=False,
+        description="Longitudinal displacement as a multiple of the static elongation u_e",
+        json_schema_extra={"unit": "1"},
+    )
+    v_amplitude: Length = Field(
+        0.0,
+        allow_inf_nan=False,
+        description="Amplitude of v = A sin(pi x / l)",
+        json_schema_extra={"unit": "m"},
+    )
+    v_modes: tuple[float, ...] = Field(
+        (),
+        description="Amplitudes A_n of v = sum A_n sin(n pi x / l), n = 1, 2, ... (replaces v_amplitude)",
+        json_schema_extra={"unit": "m"},
+    )
+
+    @model_validator(mode="after")
+    def _modes(self) -> InitialState:
+        if self.v_modes and self.v_amplitude != 0.0:
+            raise ConfigError(
+                "initial.v_modes", "give either initial.v_amplitude or initial.v_modes, not both"
+            )
+        if any(not math.isfinite(a) for a in self.v_modes):
+            raise ConfigError("initial.v_modes", "must be finite numbers (no NaN or inf)")
+        return self
+
+    @property
+    def mode_amplitudes(self) -> tuple[float, ...]:
+        """Amplitudes (m) of the sine shapes, n = 1, 2, ..."""
+        if self.v_modes:
+            return tuple(self.v_modes)
+        return (self.v_amplitude,) if self.v_amplitude else ()
+
+
+class ControlSettings(_Section):
+    """Reel control.  ``locked`` holds the drum (stationkeeping at fixed length)."""
+
+    law: Literal["locked"] = Field(
+        "locked", description="Control law: locked (fixed deployed length)"
+    )
+    torque_limit: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Optional limit on |drum torque|",
+        json_schema_extra={"unit": "N m"},
+    )
+
+
+class NumericsSettings(_Section):
+    """Discretization and time stepping."""
+
+    dx: Length = Field(
+        250.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Node spacing (unstretched)",
+        json_schema_extra={"unit": "m"},
+    )
+    dt: Time | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Time step (default: the paper's 0.0365 s scaled with dx)",
+        json_schema_extra={"unit": "s"},
+    )
+    courant: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Time step as the Courant number c dt / dx (alternative to dt)",
+        json_schema_extra={"unit": "1"},
+    )
+    scheme: Literal["explicit"] = Field("explicit", description="Time-stepping scheme")
+    strain: Literal["large_deflection", "linear"] = Field(
+        "large_deflection", description="Strain model: Eq. (1) or du/ds"
+    )
+    compression: Literal["allowed", "none"] = Field(
+        "allowed", description="allowed: tension = EA eps (the paper); none: EA max(eps, 0)"
+    )
+
+    @model_validator(mode="after")
+    def _step(self) -> NumericsSettings:
+        if self.dt is not None and self.courant is not None:
+            raise ConfigError(
+                "numerics.courant", "give either numerics.dt or numerics.courant, not both"
+            )
+        return self
+
+
+class RunSettings(_Section):
+    duration: Time = Field(
+        3600.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Simulated time",
+        json_schema_extra={"unit": "s"},
+    )
+
+
+class OutputSettings(_Section):
+    interval: Time = Field(
+        10.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Interval of the time series",
+        json_schema_extra={"unit": "s"},
+    )
+    snapshot_interval: Time = Field(
+        600.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Interval of the u, v snapshots along the tether",
+        json_schema_extra={"unit": "s"},
+    )
+    probe_distance: Length = Field(
+        5000.0,
+        ge=0,
+        allow_inf_nan=False,
+        description="Probe position: unstretched distance from the subsatellite",
+        json_schema_extra={"unit": "m"},
+    )
+
+
+class Scenario(_Section):
+    """A complete, validated scenario."""
+
+    name: str = Field("custom", description="Scenario name")
+    system: SystemParameters = Field(default_factory=SystemParameters)
+    initial: InitialState = Field(default_factory=InitialState)
+    control: ControlSettings = Field(default_factory=ControlSettings)
+    numerics: NumericsSettings = Field(default_factory=NumericsSettings)
+    run: RunSettings = Field(default_factory=RunSettings)
+    output: OutputSettings = Field(default_factory=OutputSettings)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        L = self.system.tether_length
+        dx = self.numerics.dx
+        if dx > L / 4:
+            raise ConfigError(
+                "numerics.dx",
+                f"{dx:g} m is too coarse: must be at most tether_length/4 = {L / 4:g} m",
+            )
+        if not (2 * dx <= self.initial.length < L):
+            raise ConfigError(
+                "initial.length",
+                f"{self.initial.length:g} m is outside the allowed range [2 dx, tether_length) = [{2 * dx:g}, {L:g}) m",
+            )
+        if self.output.probe_distance >= self.initial.length:
+            raise ConfigError(
+                "output.probe_distance",
+                f"{self.output.probe_distance:g} m must be less than the deployed length {self.initial.length:g} m",
+            )
+        courant = self.courant
+        limit = STABILITY_LIMITS[self.numerics.scheme]
+        if courant > limit:
+            key = "numerics.courant" if self.numerics.courant is not None else "numerics.dt"
+            raise ConfigError(
+                key,
+                f"Courant number c dt/dx = {courant:.4g} exceeds the stability limit {limit:g} of the "
+                f"{self.numerics.scheme} scheme (dt <= {limit * dx / self.system.wave_speed:.4g} s for dx = {dx:g} m)",
+            )
+        if self.output.interval < self.dt:
+            raise ConfigError(
+                "output.interval",
+                f"{self.output.interval:g} s is shorter than the time step {self.dt:.4g} s",
+            )
+        return self
+
+    @property
+    def dt(self) -> float:
+        """Time step, s."""
+        n = self.numerics
+        if n.dt is not None:
+            return n.dt
+        c = self.system.wave_speed
+        if n.courant is not None:
+            return n.courant * n.dx / c
+        return PAPER_DT * (n.dx / 250.0)
+
+    @property
+    def courant(self) -> float:
+        """c dt / dx."""
+        return self.dt * self.system.wave_speed / self.numerics.dx
+
+    def to_dict(self) -> dict[str, Any]:
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+STABILITY_LIMITS = {"explicit": 1.0}
+
+SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
+
+
+def _section_models() -> dict[str, type[BaseModel]]:
+    return {
+        "system": SystemParameters,
+        "initial": InitialState,
+        "control": ControlSettings,
+        "numerics": NumericsSettings,
+        "run": RunSettings,
+        "output": OutputSettings,
+    }
+
+
+def valid_keys() -> list[str]:
+    """Every dotted key a scenario accepts."""
+    keys = ["name"]
+    for sec, model in _section_models().items():
+        keys += [f"{sec}.{f}" for f in model.model_fields]
+    return keys
+
+
+def _suggest(key: str) -> str:
+    close = difflib.get_close_matches(key, valid_keys(), n=1, cutoff=0.5)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _describe(err: dict[str, Any], prefix: str = "") -> ConfigError:
+    loc = ".".join(str(p) for p in err["loc"] if not isinstance(p, int))
+    key = f"{prefix}{loc}" if loc else prefix.rstrip(".")
+    kind = err["type"]
+    ctx = err.get("ctx", {})
+    value = err.get("input")
+    if kind == "extra_forbidden":
+        return ConfigError(key, f"unknown key{_suggest(key)}")
+    if kind == "value_error" and isinstance(ctx.get("error"), ConfigError):
+        inner: ConfigError = ctx["error"]
+        return inner
+    bounds = {
+        "greater_than": f"must be > {ctx.get('gt')}",
+        "greater_than_equal": f"must be >= {ctx.get('ge')}",
+        "less_than": f"must be < {ctx.get('lt')}",
+        "less_than_equal": f"must be <= {ctx.get('le')}",
+        "finite_number": "must be a finite number (no NaN or inf)",
+    }
+    if kind in bounds:
+        return ConfigError(key, f"{value!r} {bounds[kind]}")
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    return ConfigError(
+        key, f"{msg} (got {value!r})" if value is not None and kind != "value_error" else msg
+    )
+
+
+def build_scenario(data: dict[str, Any]) -> Scenario:
+    """Validate a nested dict (TOML layout) into a :class:`Scenario`."""
+    for key in data:
+        if key not in (*SECTIONS, "name"):
+            raise ConfigError(key, f"unknown section{_suggest(key)}")
+    for sec in SECTIONS:
+        if sec in data and not isinstance(data[sec], dict):
+            raise ConfigError(sec, "must be a table of keys")
+        for key in data.get(sec, {}):
+            full = f"{sec}.{key}"
+            if full not in valid_keys():
+                raise ConfigError(full, f"unknown key{_suggest(full)}")
+    try:
+        return Scenario.model_validate(data)
+    except ConfigError:
+        raise
+    except ValidationError as exc:
+        raise _describe(dict(exc.errors()[0])) from None
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str] | dict[str, Any]) -> dict[str, Any]:
+    """Apply ``key=value`` strings (values read as TOML, else as text) or a dict to ``data``."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    items: list[tuple[str, Any]] = []
+    if isinstance(overrides, dict):
+        items = list(overrides.items())
+    else:
+        for item in overrides:
+            if "=" not in item:
+                raise ConfigError(item, "an override must look like section.key=value")
+            key, text = item.split("=", 1)
+            items.append((key.strip(), _parse_value(text.strip())))
+    for key, value in items:
+        if key == "name":
+            out["name"] = value
+            continue
+        if key not in valid_keys():
+            raise ConfigError(key, f"unknown key{_suggest(key)}")
+        sec, name = key.split(".", 1)
+        section = out.setdefault(sec, {})
+        # the time step is given one way: a new dt replaces a courant number and vice versa
+        if key == "numerics.dt":
+            section.pop("courant", None)
+        elif key == "numerics.courant":
+            section.pop("dt", None)
+        section[name] = value
+    return out
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenario files shipped with the package."""
+    files = resources.files("tetherdyn") / "scenarios"
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def builtin_text(name: str) -> str:
+    if name not in builtin_scenarios():
+        raise ConfigError(
+            "scenario", f"unknown scenario {name!r} (built-in: {', '.join(builtin_scenarios())})"
+        )
+    return (resources.files("tetherdyn") / "scenarios" / f"{name}.toml").read_text()
+
+
+def read_toml(source: str | Path) -> dict[str, Any]:
+    """The raw table of a built-in scenario name or a TOML file; syntax errors name file, line and column."""
+    path = Path(source)
+    if path.suffix == ".toml" or path.exists():
+        if not path.exists():
+            raise ConfigError("scenario", f"no such file: {path}")
+        text, where = path.read_text(), str(path)
+    else:
+        text, where = builtin_text(str(source)), f"<built-in {source}>"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("scenario", f"{where}: invalid TOML: {exc}") from None
+    data.setdefault("name", path.stem if path.suffix == ".toml" else str(source))
+    return data
+
+
+def load_scenario(
+    source: str | Path = "stationkeep", overrides: list[str] | dict[str, Any] | None = None
+) -> Scenario:
+    """Load a built-in scenario or a TOML file, apply overrides, validate."""
+    data = read_toml(source)
+    if overrides:
+        data = apply_overrides(data, overrides)
+    return build_scenario(data)
+
+
+def scenario_to_toml(scenario: Scenario) -> str:
+    """The scenario as a TOML document (every key, SI units)."""
+    d = scenario.to_dict()
+    lines = [f'name = "{d.pop("name")}"', ""]
+    fields = _section_models()
+    for sec in SECTIONS:
+        lines.append(f"[{sec}]")
+        for key, value in d.get(sec, {}).items():
+            info = fields[sec].model_fields[key]
+            unit = (info.json_schema_extra or {}).get("unit", "")  # type: ignore[union-attr]
+            comment = f"  # {info.description}" + (f" [{unit}]" if unit and unit != "1" else "")
+            lines.append(f"{key} = {_toml_value(value)}{comment}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return repr(value)

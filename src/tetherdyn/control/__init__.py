@@ -1,0 +1,1 @@
+"""Reel control laws behind one small protocol (see :mod:`tetherdyn.control.laws`)."""

@@ -1,0 +1,90 @@
+"""Registry of time-stepping schemes: name -> :class:`Scheme`.
+
+Every scheme declares its order of accuracy in time and space and its stability
+limit on the Courant number ``c dt / dx``; tests are parametrized over the registry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics.tether import P_SIZE
+from . import explicit
+from .mesh import State
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Preallocated arrays the kernels write into (no allocation per step)."""
+
+    force: np.ndarray
+    eps: np.ndarray
+    acc: np.ndarray
+
+    @classmethod
+    def for_state(cls, state: State) -> Workspace:
+        n = state.pos.shape[0]
+        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)))
+
+
+@dataclass(frozen=True)
+class Scheme:
+    name: str
+    order_time: int
+    order_space: int
+    stability_limit: float  # largest stable c dt / dx
+    description: str
+    _advance: Callable[..., bool]
+
+    def advance(
+        self, state: State, prm: np.ndarray, dt: float, n_steps: int, work: Workspace
+    ) -> bool:
+        """Advance ``state`` in place by ``n_steps`` steps of size ``dt`` (dimensionless).
+
+        Returns False when a non-finite value appeared.
+        """
+        assert prm.shape == (P_SIZE,)
+        return bool(
+            self._advance(
+                state.pos,
+                state.vel,
+                state.scalars,
+                state.integers,
+                prm,
+                dt,
+                int(n_steps),
+                work.force,
+                work.eps,
+                work.acc,
+            )
+        )
+
+
+SCHEMES: dict[str, Scheme] = {}
+
+
+def register(scheme: Scheme) -> Scheme:
+    SCHEMES[scheme.name] = scheme
+    return scheme
+
+
+register(
+    Scheme(
+        name="explicit",
+        order_time=explicit.ORDER_TIME,
+        order_space=explicit.ORDER_SPACE,
+        stability_limit=1.0,
+        description="central differences in space and time (the paper's scheme), lumped masses",
+        _advance=explicit.advance_locked,
+    )
+)
+
+
+def get_scheme(name: str) -> Scheme:
+    try:
+        return SCHEMES[name]
+    except KeyError:
+        raise KeyError(f"unknown scheme {name!r}; registered: {', '.join(SCHEMES)}") from None

@@ -1,0 +1,318 @@
+"""Small oscillations about the stationkeeping equilibrium: Table 2 of the paper.
+
+Dimensionless throughout (the paper's scaling: length L, time L/c, mass rho_T L, so
+the tether density is 1 and the tension equals the strain).  Frequencies are
+returned normalised by the orbital rate Omega, as in Table 2.
+
+Three levels of description:
+
+* :func:`uniform_string_frequencies`: the paper's "analysis" column, a uniform string
+  with both ends fixed under the equilibrium tension at the tether midpoint,
+  ``omega_n = n pi sqrt(N_e(l/2)) / l`` (ERRATA 10).
+* :func:`linearized_modes`: the lumped-mass model of :mod:`.tether` linearised about
+  its discrete equilibrium (:func:`.equilibrium.discrete_equilibrium`), every
+  Cartesian degree of freedom of nodes 0..m free, the subsatellite included (so the
+  libration is one of the modes and the subsatellite end of the string is not fixed).
+* :func:`continuum_modes`: the same on meshes refined by factors of 2, extrapolated to
+  dx -> 0 (Richardson, order 2: the lumped-mass scheme is second order in space).
+
+The linear model is ``M r'' + G r' + K r = 0`` with ``r`` the node displacements from
+equilibrium in the Hill frame (layout ``pos.ravel()``: X0, Y0, X1, Y1, ...), ``M`` the
+lumped masses, ``G = 2 Omega M (z x)`` the Coriolis term and
+``K = -d(F + 3 Omega^2 m X e_X)/dr`` (elastic forces F of Eqs. 2b-2e/3b, the
+gravity-gradient force of Eq. 4).  No I/O here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..parameters import DimensionlessSystem
+from .equilibrium import discrete_equilibrium, equilibrium_strain
+from .strain import COMPRESSION_ALLOWED, LARGE_DEFLECTION
+from .tether import elastic_forces, first_segment_length, node_mass
+
+#: A mode is "transverse" when more than this fraction of its kinetic energy is in Y.
+TRANSVERSE_ENERGY_FRACTION = 0.5
+
+_MESH_TOL = 1e-9
+
+
+def _last_deployed_node(length: float, dx: float) -> int:
+    """Index m of the deployed node nearest O, h = l - m dx in [dx, 2 dx).
+
+    The same rule as ``numerics.mesh.last_deployed_node`` (physics may not import
+    numerics, see the import-linter layers in pyproject.toml).
+    """
+    m = math.floor(length / dx + _MESH_TOL) - 1
+    if m < 1:
+        raise ValueError("the deployed length must be at least two mesh spacings dx")
+    return m
+
+
+def uniform_string_frequencies(length: float, count: int, sys: DimensionlessSystem) -> np.ndarray:
+    """Fixed-fixed uniform string frequencies ``omega_n / Omega``, n = 1..count (Table 2).
+
+    ``omega_n = n pi sqrt(N_mid) / l`` with ``N_mid = eps_e(l/2)`` the continuum
+    equilibrium tension (Eqs. 6-7) at the tether midpoint, density 1 and deployed
+    length ``l`` (all dimensionless).  This is the paper's "analysis" column
+    (ERRATA 10): exactly proportional to n.
+    """
+    tension = float(equilibrium_strain(length, 0.5 * length, sys))
+    n = np.arange(1, count + 1, dtype=float)
+    return n * math.pi * math.sqrt(tension) / length / sys.omega
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """Linearised lumped-mass model about the discrete equilibrium (dimensionless).
+
+    ``M r'' + G r' + K r = 0``; r has the layout of ``pos[:m+1].ravel()``
+    (X0, Y0, X1, Y1, ...).  ``q`` are the equilibrium node positions along the local
+    vertical (node 0 = subsatellite), ``tension`` the equilibrium segment tensions
+    (segment j joins node j to node j+1, segment m joins node m to O).
+    """
+
+    length: float
+    dx: float
+    m: int
+    h: float
+    q: np.ndarray
+    tension: np.ndarray
+    masses: np.ndarray
+    mass: np.ndarray
+    gyroscopic: np.ndarray
+    stiffness: np.ndarray
+
+
+def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearModel:
+    """Assemble M, G and the analytic stiffness K of the discrete model at equilibrium.
+
+    Derivation (see :mod:`.tether`): the strain energy ``E = sum_j W(eps_j) Delta_j``
+    depends on the node positions through the axis-frame coordinates
+    ``q_j = r_j . e_x``, ``v_j = r_j . e_y`` with ``Theta = atan2(Y_0, X_0)``
+    (``q_0 = |r_0|``, ``v_0 = 0``).  At the equilibrium ``r_j = (Q_j, 0)``:
+
+    * X block: ``d^2E/dX dX`` is the longitudinal tridiagonal ``sum_j d_j d_j^T / Delta_j``
+      (``W'' = 1``, O fixed), minus ``3 Omega^2 m_j`` from the gravity gradient (Eq. 4).
+    * Y block: ``B^T S B + C``.  ``S = sum_j (N_j / Delta_j) d_j d_j^T`` is the string
+      stiffness on v_1..v_m (v_0 = v_O = 0), ``B`` is the linearised map
+      ``v_j = Y_j - (Q_j / Q_0) Y_0``, and ``C`` collects the prestress terms
+      ``g_k d^2 q_k / dr^2`` with ``g_k = dE/dq_k = N_k - N_{k-1}``:
+      ``C[Y0, Y0] = g_0 / Q_0 - sum_{k>=1} g_k Q_k / Q_0^2`` and
+      ``C[Yk, Y0] = C[Y0, Yk] = g_k / Q_0``.  These make the rigid rotation about O
+      cost ``sum_k g_k Q_k = 3 Omega^2 sum_k m_k (d cos(alpha) + Q_k) Q_k``: the
+      libration restoring moment.
+    * X and Y are not coupled by K (only by the Coriolis matrix G).
+
+    The large-deflection strain (Eq. 1) with ``N = eps``; both tension laws agree here
+    because the equilibrium tension is positive.
+    """
+    m = _last_deployed_node(length, dx)
+    h = first_segment_length(length, m, dx)
+    n = m + 1
+    q = discrete_equilibrium(length, m, dx, sys)
+    om2 = sys.omega**2
+    masses = np.array([node_mass(j, m, h, dx, sys.subsatellite_mass) for j in range(n)])
+    delta = np.full(n, dx)
+    delta[m] = h
+    q_next = np.append(q[1:], 0.0)
+    tension = (q - q_next) / delta - 1.0  # N_j = eps_j, segment j
+    g = tension - np.append(0.0, tension[:-1])  # dE/dq_j
+
+    kx = np.zeros((n, n))
+    for j in range(n):
+        c = 1.0 / delta[j]
+        kx[j, j] += c
+        if j < m:
+            kx[j + 1, j + 1] += c
+            kx[j, j + 1] -= c
+            kx[j + 1, j] -= c
+    kx -= np.diag(3.0 * om2 * masses)
+
+    s = np.zeros((m, m))  # string stiffness on v_1..v_m (row j-1 for v_j)
+    for j in range(n):  # segment j joins v_j and v_{j+1} (v_0 = v_{m+1} = 0)
+        c = tension[j] / delta[j]
+        lo, hi = j - 1, j  # rows of v_j and v_{j+1}
+        if lo >= 0:
+            s[lo, lo] += c
+        if hi < m:
+            s[hi, hi] += c
+        if lo >= 0 and hi < m:
+            s[lo, hi] -= c
+            s[hi, lo] -= c
+    b = np.zeros((m, n))
+    b[np.arange(m), np.arange(1, n)] = 1.0
+    b[:, 0] = -q[1:] / q[0]
+    ky = b.T @ s @ b
+    ky[0, 0] += g[0] / q[0] - np.dot(g[1:], q[1:]) / q[0] ** 2
+    ky[1:, 0] += g[1:] / q[0]
+    ky[0, 1:] += g[1:] / q[0]
+
+    stiffness = np.zeros((2 * n, 2 * n))
+    stiffness[0::2, 0::2] = kx
+    stiffness[1::2, 1::2] = ky
+    mass = np.diag(np.repeat(masses, 2))
+    gyro = np.zeros((2 * n, 2 * n))
+    idx = np.arange(n)
+    gyro[2 * idx, 2 * idx + 1] = -2.0 * sys.omega * masses
+    gyro[2 * idx + 1, 2 * idx] = 2.0 * sys.omega * masses
+    return LinearModel(length, dx, m, h, q, tension, masses, mass, gyro, stiffness)
+
+
+def finite_difference_stiffness(
+    length: float, dx: float, sys: DimensionlessSystem, step: float = 1e-7
+) -> np.ndarray:
+    """K = -dF_total/dr by central differences of :func:`.tether.elastic_forces`.
+
+    ``F_total = F + 3 Omega^2 m_j (d cos(alpha) + X_j) e_X``, evaluated at the discrete
+    equilibrium with perturbations ``step`` (dimensionless length).  An independent
+    check of the analytic :func:`linear_model` stiffness.
+    """
+    m = _last_deployed_node(length, dx)
+    h = first_segment_length(length, m, dx)
+    n = m + 1
+    q = discrete_equilibrium(length, m, dx, sys)
+    masses = np.array([node_mass(j, m, h, dx, sys.subsatellite_mass) for j in range(n)])
+    force = np.zeros((n, 2))
+    eps = np.zeros(n)
+
+    def total_force(pos: np.ndarray) -> np.ndarray:
+        elastic_forces(pos, m, h, dx, LARGE_DEFLECTION, COMPRESSION_ALLOWED, force, eps)
+        out = force.copy()
+        out[:, 0] += 3.0 * sys.omega**2 * masses * (sys.d_cos_alpha + pos[:, 0])
+        return out.ravel()
+
+    base = np.zeros((n, 2))
+    base[:, 0] = q
+    k = np.zeros((2 * n, 2 * n))
+    for i in range(2 * n):
+        plus = base.copy()
+        minus = base.copy()
+        plus.ravel()[i] += step
+        minus.ravel()[i] -= step
+        k[:, i] = -(total_force(plus) - total_force(minus)) / (2.0 * step)
+    return k
+
+
+@dataclass(frozen=True)
+class Modes:
+    """Linear modes of the discrete model (frequencies normalised by Omega).
+
+    ``libration``: the lowest transverse mode (about sqrt(3)); ``transverse``: the next
+    ``count`` transverse (string) modes; ``frequencies``/``transverse_fraction``: every
+    mode with omega > 0 and the fraction of its kinetic energy in the Y components;
+    ``max_growth``: largest |Re(lambda)| / |lambda| (0 for a stable conservative model).
+    """
+
+    length: float
+    dx: float
+    m: int
+    libration: float
+    transverse: np.ndarray
+    frequencies: np.ndarray
+    transverse_fraction: np.ndarray
+    max_growth: float
+
+
+def linearized_modes(length: float, dx: float, sys: DimensionlessSystem, count: int) -> Modes:
+    """Eigenfrequencies of the discrete model linearised about its equilibrium.
+
+    Solves the gyroscopic quadratic eigenproblem ``(lambda^2 M + lambda G + K) r = 0`` in
+    the companion form ``z' = A z``, ``A = [[0, I], [-M^-1 K, -M^-1 G]]``
+    (:func:`scipy.linalg.eig`), keeps ``omega = Im(lambda) > 0``, classifies a mode as
+    transverse when ``sum m_j |Y_j|^2 / sum m_j |r_j|^2 > 0.5`` and returns the lowest
+    transverse mode (libration) separately from the next ``count`` ones.
+    ``length``, ``dx`` dimensionless.
+    """
+    model = linear_model(length, dx, sys)
+    ndof = model.stiffness.shape[0]
+    minv = 1.0 / np.repeat(model.masses, 2)
+    a = np.zeros((2 * ndof, 2 * ndof))
+    a[:ndof, ndof:] = np.eye(ndof)
+    a[ndof:, :ndof] = -minv[:, None] * model.stiffness
+    a[ndof:, ndof:] = -minv[:, None] * model.gyroscopic
+    lam, vec = scipy.linalg.eig(a)
+    keep = lam.imag > 0.0
+    lam = lam[keep]
+    r = vec[:ndof, keep]
+    order = np.argsort(lam.imag)
+    lam = lam[order]
+    r = r[:, order]
+    w = np.repeat(model.masses, 2)[:, None] * np.abs(r) ** 2
+    fraction = w[1::2].sum(axis=0) / w.sum(axis=0)
+    omega = lam.imag / sys.omega
+    transverse = omega[fraction > TRANSVERSE_ENERGY_FRACTION]
+    if transverse.size < count + 1:
+        raise ValueError(f"the mesh has only {transverse.size - 1} string modes, {count} asked")
+    return Modes(
+        length=length,
+        dx=dx,
+        m=model.m,
+        libration=float(transverse[0]),
+        transverse=transverse[1 : count + 1].copy(),
+        frequencies=omega,
+        transverse_fraction=fraction,
+        max_growth=float(np.max(np.abs(lam.real) / np.abs(lam))),
+    )
+
+
+@dataclass(frozen=True)
+class ContinuumModes:
+    """Mesh-converged transverse frequencies (normalised by Omega).
+
+    ``transverse``/``libration``: Richardson extrapolation (order 2) of the two finest
+    levels; ``error``/``libration_error``: ``|R_fine - R_coarse|``, the change between
+    the extrapolations from the two finest and the two coarsest pairs of levels (a
+    conservative estimate of the extrapolation error); ``levels_dx``: the meshes;
+    ``level_transverse``: frequencies per level (levels x count); ``observed_order``:
+    ``log2((f0 - f1) / (f1 - f2))`` from the three finest levels.
+    """
+
+    transverse: np.ndarray
+    error: np.ndarray
+    libration: float
+    libration_error: float
+    levels_dx: np.ndarray
+    level_transverse: np.ndarray
+    level_libration: np.ndarray
+    observed_order: np.ndarray
+
+
+def continuum_modes(
+    length: float, sys: DimensionlessSystem, count: int, dx0: float, levels: int = 3
+) -> ContinuumModes:
+    """Continuum limit of :func:`linearized_modes` on meshes ``dx0 / 2^k``, k < levels.
+
+    Richardson extrapolation with order 2, ``R = (4 f(dx/2) - f(dx)) / 3``.  ``dx0``
+    should divide ``length`` (then every level is a uniform mesh with h = dx and the
+    error expansion is smooth in dx).  ``levels >= 3``.  Dimensionless inputs.
+    """
+    if levels < 3:
+        raise ValueError("at least three levels are needed for an error estimate")
+    dxs = dx0 / 2.0 ** np.arange(levels)
+    results = [linearized_modes(length, dx, sys, count) for dx in dxs]
+    f = np.array([r.transverse for r in results])
+    lib = np.array([r.libration for r in results])
+
+    def rich(a, b):
+        return (4.0 * b - a) / 3.0
+
+    fine, coarse = rich(f[-2], f[-1]), rich(f[-3], f[-2])
+    lib_fine, lib_coarse = rich(lib[-2], lib[-1]), rich(lib[-3], lib[-2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        order = np.log2((f[-3] - f[-2]) / (f[-2] - f[-1]))
+    return ContinuumModes(
+        transverse=fine,
+        error=np.abs(fine - coarse),
+        libration=float(lib_fine),
+        libration_error=float(abs(lib_fine - lib_coarse)),
+        levels_dx=dxs,
+        level_transverse=f,
+        level_libration=lib,
+        observed_order=order,
+    )

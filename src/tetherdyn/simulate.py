@@ -1,0 +1,298 @@
+"""The one driver: ``simulate(scenario) -> Result``.
+
+Converts the SI scenario to the paper's dimensionless variables (through
+:class:`~tetherdyn.parameters.Scaling` only), builds the mesh and initial state,
+advances the compiled kernel between output times and records the diagnostics there;
+the result is converted back to SI.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .config import Scenario
+from .numerics.mesh import State, initial_state, node_count
+from .numerics.schemes import Scheme, Workspace, get_scheme
+from .parameters import DimensionlessSystem, Scaling
+from .physics import tether as T
+from .physics.equilibrium import discrete_equilibrium
+from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
+
+#: Time series recorded at every output time: name -> (unit, long name).
+SERIES: dict[str, tuple[str, str]] = {
+    "length": ("m", "deployed unstretched tether length l"),
+    "length_rate": ("m/s", "reel-out rate l'"),
+    "libration": ("rad", "libration angle Theta"),
+    "libration_rate": ("rad/s", "libration rate Theta'"),
+    "hamiltonian": ("1", "Hamiltonian H, Eq. (8), dimensionless"),
+    "modified_hamiltonian": ("1", "modified Hamiltonian H_hat, Eq. (9), dimensionless"),
+    "equilibrium_hamiltonian": (
+        "1",
+        "H_hat_e(l), Eq. (11), discrete equilibrium on the mesh, dimensionless",
+    ),
+    "elastic_u_subsatellite": ("m", "u - u_e at the subsatellite"),
+    "u_subsatellite": ("m", "u at the subsatellite"),
+    "tension_reelout": ("N", "tension at the reel-out point"),
+    "tension_subsatellite": ("N", "tension at the subsatellite"),
+    "elastic_v_probe": ("m", "transverse displacement v at the probe"),
+    "strain_ratio_probe": ("1", "(1/2)(dv/ds)^2 / strain at the probe"),
+    "strain_min": ("1", "smallest strain on the deployed tether"),
+    "strain_max": ("1", "largest strain on the deployed tether"),
+    "slack": ("1", "strain <= 0 somewhere on the deployed tether"),
+}
+
+
+@dataclass
+class Result:
+    """Output of one run, SI units.  ``series`` arrays share ``time`` (s)."""
+
+    scenario: Scenario
+    time: np.ndarray
+    series: dict[str, np.ndarray]
+    snapshot_time: np.ndarray
+    snapshot_u: np.ndarray  # (snapshot, node), m; NaN where not deployed
+    snapshot_v: np.ndarray
+    node_distance: np.ndarray  # unstretched distance of each node from the subsatellite, m
+    status: str = "completed"
+    message: str = ""
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.series[name]
+
+    def to_dataset(self):
+        """The result as an :class:`xarray.Dataset` (see :mod:`tetherdyn.results`)."""
+        from .results import to_dataset
+
+        return to_dataset(self)
+
+
+def kernel_parameters(
+    sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
+) -> np.ndarray:
+    """The float parameter vector of the kernels (layout ``tether.P_*``)."""
+    prm = np.zeros(T.P_SIZE)
+    prm[T.P_OMEGA] = sys.omega
+    prm[T.P_DCOSA] = sys.d_cos_alpha
+    prm[T.P_MS] = sys.subsatellite_mass
+    prm[T.P_MD] = sys.drum_mass
+    prm[T.P_RD] = sys.drum_radius
+    prm[T.P_DX] = dx
+    prm[T.P_R0] = sys.orbit_radius
+    prm[T.P_STRAIN] = strain_model
+    prm[T.P_COMPRESSION] = compression
+    return prm
+
+
+@dataclass
+class Problem:
+    """A scenario turned into dimensionless numerics (everything the kernel needs)."""
+
+    scenario: Scenario
+    scaling: Scaling
+    system: DimensionlessSystem
+    scheme: Scheme
+    dx: float
+    dt: float
+    prm: np.ndarray
+    state: State
+    steps_per_output: int
+    n_outputs: int
+    outputs_per_snapshot: int
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario) -> Problem:
+        scaling = sc.system.scaling
+        sys = sc.system.dimensionless()
+        dx = scaling.to_dimensionless(sc.numerics.dx, "length")
+        dt = scaling.to_dimensionless(sc.dt, "time")
+        prm = kernel_parameters(
+            sys, dx, STRAIN_MODELS[sc.numerics.strain], COMPRESSION_LAWS[sc.numerics.compression]
+        )
+        ini = sc.initial
+        state = initial_state(
+            sys,
+            dx,
+            scaling.to_dimensionless(ini.length, "length"),
+            length_rate=scaling.to_dimensionless(ini.length_rate, "velocity"),
+            libration=math.radians(ini.libration_deg),
+            libration_rate=scaling.to_dimensionless(ini.libration_rate, "rate"),
+            u_factor=ini.u_factor,
+            v_modes=tuple(scaling.to_dimensionless(a, "length") for a in ini.mode_amplitudes),
+        )
+        steps_per_output = max(1, round(sc.output.interval / sc.dt))
+        n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
+        per_snap = max(1, round(sc.output.snapshot_interval / (steps_per_output * sc.dt)))
+        return cls(
+            sc,
+            scaling,
+            sys,
+            get_scheme(sc.numerics.scheme),
+            dx,
+            dt,
+            prm,
+            state,
+            steps_per_output,
+            n_outputs,
+            per_snap,
+        )
+
+
+class _Recorder:
+    """Evaluates and stores the diagnostics at output times (compiled helpers, no per-step work)."""
+
+    def __init__(self, pb: Problem) -> None:
+        self.pb = pb
+        n_out = pb.n_outputs + 1
+        self.time = np.zeros(n_out)
+        self.series = {k: np.full(n_out, np.nan) for k in SERIES}
+        n_snap = pb.n_outputs // pb.outputs_per_snapshot + 1
+        n = node_count(pb.dx)
+        self.snap_t = np.full(n_snap, np.nan)
+        self.snap_u = np.full((n_snap, n), np.nan)
+        self.snap_v = np.full((n_snap, n), np.nan)
+        self.k = 0
+        self.ks = 0
+        self.diag = np.zeros(T.D_SIZE)
+        self.u = np.zeros(n)
+        self.v = np.zeros(n)
+        self.work = Workspace.for_state(pb.state)
+        self._eq_key: tuple[int, float] | None = None
+        self._eq: tuple[float, np.ndarray] | None = None
+        probe = pb.scaling.to_dimensionless(pb.scenario.output.probe_distance, "length")
+        self.probe = probe / pb.dx  # fractional node index
+
+    def equilibrium(self, length: float, m: int) -> tuple[float, np.ndarray]:
+        """(H_hat_e, q_e) of the discrete equilibrium at the current l (cached)."""
+        key = (m, length)
+        if key != self._eq_key or self._eq is None:
+            pb = self.pb
+            q = discrete_equilibrium(length, m, pb.dx, pb.system)
+            pos = np.zeros_like(pb.state.pos)
+            pos[: m + 1, 0] = q
+            d = np.zeros(T.D_SIZE)
+            T.diagnostics(
+                pos, np.zeros_like(pos), m, length, 0.0, pb.prm, self.work.force, self.work.eps, d
+            )
+            self._eq = (d[T.D_HAT_H], q)
+            self._eq_key = key
+        return self._eq
+
+    def record(self, state: State, snapshot: bool) -> None:
+        pb, d, sc = self.pb, self.diag, self.pb.scaling
+        m, length, rate = state.m, state.length, state.length_rate
+        T.diagnostics(
+            state.pos, state.vel, m, length, rate, pb.prm, self.work.force, self.work.eps, d
+        )
+        T.displacements(state.pos, m, length, pb.dx, self.u, self.v)
+        h_e, q_e = self.equilibrium(length, m)
+        eps = self.work.eps
+        k = self.k
+        L = sc.length
+        tension_unit = sc.unit("force")
+        s = self.series
+        self.time[k] = sc.to_si(state.time, "time")
+        s["length"][k] = length * L
+        s["length_rate"][k] = sc.to_si(rate, "velocity")
+        s["libration"][k] = d[T.D_LIBRATION]
+        s["libration_rate"][k] = sc.to_si(d[T.D_LIBRATION_RATE], "rate")
+        s["hamiltonian"][k] = d[T.D_H]
+        s["modified_hamiltonian"][k] = d[T.D_HAT_H]
+        s["equilibrium_hamiltonian"][k] = h_e
+        s["u_subsatellite"][k] = self.u[0] * L
+        s["elastic_u_subsatellite"][k] = (d[T.D_DISTANCE] - q_e[0]) * L
+        s["tension_reelout"][k] = d[T.D_TENSION_REELOUT] * tension_unit
+        s["tension_subsatellite"][k] = (
+            max(eps[0], 0.0) * tension_unit
+            if pb.scenario.numerics.compression == "none"
+            else eps[0] * tension_unit
+        )
+        # probe: linear interpolation in the material coordinate
+        jp = min(self.probe, m)
+        j0 = min(math.floor(jp), max(m - 1, 0))
+        w = jp - j0
+        s["elastic_v_probe"][k] = ((1 - w) * self.v[j0] + w * self.v[min(j0 + 1, m)]) * L
+        seg = min(j0, m)
+        delta = pb.dx if seg < m else length - m * pb.dx
+        v_next = self.v[seg + 1] if seg < m else 0.0
+        slope = (self.v[seg] - v_next) / delta
+        s["strain_ratio_probe"][k] = 0.5 * slope * slope / eps[seg] if eps[seg] != 0 else np.nan
+        s["strain_min"][k] = d[T.D_EPS_MIN]
+        s["strain_max"][k] = d[T.D_EPS_MAX]
+        s["slack"][k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
+        if not hasattr(self, "first_slack") and d[T.D_EPS_MIN] <= 0.0:
+            self.first_slack = (self.time[k], (int(d[T.D_EPS_MIN_NODE]) + 0.5) * pb.dx * L)
+        self.k += 1
+        if snapshot:
+            self.snap_t[self.ks] = self.time[k]
+            self.snap_u[self.ks] = self.u * L
+            self.snap_v[self.ks] = self.v * L
+            self.ks += 1
+
+
+ProgressCallback = Callable[[float, float], None]
+
+
+def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Result:
+    """Run a scenario and return its :class:`Result` (SI units).
+
+    ``progress(simulated_seconds, total_seconds)`` is called at output times.
+    """
+    wall0 = _time.perf_counter()
+    pb = Problem.from_scenario(scenario)
+    rec = _Recorder(pb)
+    state = pb.state
+    rec.record(state, snapshot=True)
+    total_steps = round(scenario.run.duration / scenario.dt)
+    status, message = "completed", ""
+    done = 0
+    first_step_wall = None
+    for k in range(pb.n_outputs):
+        n = min(pb.steps_per_output, total_steps - done)
+        ok = pb.scheme.advance(state, pb.prm, pb.dt, n, rec.work)
+        if first_step_wall is None:
+            first_step_wall = _time.perf_counter() - wall0
+        done += n
+        snap = (k + 1) % pb.outputs_per_snapshot == 0 or k == pb.n_outputs - 1
+        rec.record(state, snapshot=snap)
+        if not ok:
+            status = "diverged"
+            message = f"non-finite state at t = {state.time * pb.scaling.time:.1f} s"
+            break
+        if progress is not None:
+            progress(state.time * pb.scaling.time, scenario.run.duration)
+    k = rec.k
+    series = {name: arr[:k] for name, arr in rec.series.items()}
+    wall = _time.perf_counter() - wall0
+    attrs: dict[str, Any] = {
+        "tetherdyn_version": __version__,
+        "scheme": pb.scheme.name,
+        "dx_m": scenario.numerics.dx,
+        "dt_s": scenario.dt,
+        "courant": scenario.courant,
+        "steps": int(done),
+        "wall_time_s": wall,
+        "time_to_first_output_s": first_step_wall or 0.0,
+    }
+    if hasattr(rec, "first_slack"):
+        attrs["first_slack_time_s"], attrs["first_slack_distance_m"] = rec.first_slack
+    L = pb.scaling.length
+    return Result(
+        scenario=scenario,
+        time=rec.time[:k],
+        series=series,
+        snapshot_time=rec.snap_t[: rec.ks],
+        snapshot_u=rec.snap_u[: rec.ks],
+        snapshot_v=rec.snap_v[: rec.ks],
+        node_distance=np.arange(node_count(pb.dx)) * pb.dx * L,
+        status=status,
+        message=message,
+        attrs=attrs,
+    )
