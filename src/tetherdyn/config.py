@@ -104,16 +104,72 @@ class InitialState(_Section):
 
 
 class ControlSettings(_Section):
-    """Reel control.  ``locked`` holds the drum (stationkeeping at fixed length)."""
+    """Reel control (Sec. III).  ``locked`` holds the drum (stationkeeping at fixed length)."""
 
-    law: Literal["locked"] = Field(
-        "locked", description="Control law: locked (fixed deployed length)"
+    law: Literal["locked", "mission_function", "prescribed_torque", "prescribed_rate"] = Field(
+        "locked",
+        description="Control law: locked, mission_function (Eqs. 14-15), prescribed_torque, prescribed_rate",
+    )
+    a1: float = Field(
+        1.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Mission function weight a1 (dimensionless)",
+        json_schema_extra={"unit": "1"},
+    )
+    a2: float = Field(
+        0.002,
+        gt=0,
+        allow_inf_nan=False,
+        description="Mission function weight a2 (dimensionless)",
+        json_schema_extra={"unit": "1"},
+    )
+    a3: float = Field(
+        10.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Mission function weight a3 (dimensionless)",
+        json_schema_extra={"unit": "1"},
+    )
+    p: float = Field(
+        0.0,
+        ge=-10,
+        le=10,
+        allow_inf_nan=False,
+        description="Exponent p of the artificial potential l^p",
+        json_schema_extra={"unit": "1"},
+    )
+    k: float = Field(
+        1.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Dissipation gain k of Eq. (15) (dimensionless)",
+        json_schema_extra={"unit": "1"},
+    )
+    target_length: Length | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Objective length l_m (mission_function) or stop length (prescribed_rate)",
+        json_schema_extra={"unit": "m"},
+    )
+    torque: float = Field(
+        0.0,
+        allow_inf_nan=False,
+        description="Drum torque of prescribed_torque",
+        json_schema_extra={"unit": "N m"},
+    )
+    rate: float = Field(
+        0.0,
+        allow_inf_nan=False,
+        description="Reel rate l' of prescribed_rate",
+        json_schema_extra={"unit": "m/s"},
     )
     torque_limit: float | None = Field(
         None,
         gt=0,
         allow_inf_nan=False,
-        description="Optional limit on |drum torque|",
+        description="Optional limit on |drum torque| (saturation)",
         json_schema_extra={"unit": "N m"},
     )
 
@@ -222,6 +278,22 @@ class Scenario(_Section):
             raise ConfigError(
                 "output.probe_distance",
                 f"{self.output.probe_distance:g} m must be less than the deployed length {self.initial.length:g} m",
+            )
+        ctl = self.control
+        if ctl.law == "mission_function":
+            if ctl.target_length is None:
+                raise ConfigError(
+                    "control.target_length",
+                    "the mission_function law needs a target length l_m (m)",
+                )
+        if ctl.target_length is not None and not (2 * dx <= ctl.target_length < L):
+            raise ConfigError(
+                "control.target_length",
+                f"{ctl.target_length:g} m is outside the allowed range [2 dx, tether_length) = [{2 * dx:g}, {L:g}) m",
+            )
+        if ctl.law == "locked" and self.initial.length_rate != 0.0:
+            raise ConfigError(
+                "initial.length_rate", "must be 0 with control.law = 'locked' (the drum is held)"
             )
         courant = self.courant
         limit = STABILITY_LIMITS[self.numerics.scheme]

@@ -18,7 +18,22 @@ import numpy as np
 
 from . import __version__
 from .config import Scenario
-from .numerics.mesh import State, initial_state, node_count
+from .control.laws import LAWS, ControlLaw
+from .numerics.mesh import (
+    I_ACTIVATIONS,
+    I_DEACTIVATIONS,
+    I_SATURATED,
+    I_STATUS,
+    S_DISSIPATION,
+    S_INFLOW,
+    S_REEL_WORK,
+    S_TORQUE,
+    STATUS_MESSAGES,
+    STATUS_NONFINITE,
+    State,
+    initial_state,
+    node_count,
+)
 from .numerics.schemes import Scheme, Workspace, get_scheme
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
@@ -46,6 +61,21 @@ SERIES: dict[str, tuple[str, str]] = {
     "strain_min": ("1", "smallest strain on the deployed tether"),
     "strain_max": ("1", "largest strain on the deployed tether"),
     "slack": ("1", "strain <= 0 somewhere on the deployed tether"),
+    "torque": ("N m", "drum torque Tr"),
+    "mission_function": ("1", "mission function M, Eq. (10), dimensionless"),
+    "mission_dissipation": (
+        "1",
+        "integral of k l'^2 dt, the decrease of M by Eq. (16), dimensionless",
+    ),
+    "reel_work": (
+        "1",
+        "integral of T_reel l' dt: work done by the deployed tether on the reel, dimensionless",
+    ),
+    "energy_inflow": (
+        "1",
+        "integral of l'(l'^2/2 - 3/2 Omega^2 (d cos alpha)^2) dt: energy carried in at O, dimensionless",
+    ),
+    "deployed_nodes": ("1", "number of deployed mesh nodes (subsatellite included)"),
 }
 
 
@@ -102,6 +132,8 @@ class Problem:
     dx: float
     dt: float
     prm: np.ndarray
+    law: ControlLaw
+    ctrl: np.ndarray
     state: State
     steps_per_output: int
     n_outputs: int
@@ -127,6 +159,9 @@ class Problem:
             u_factor=ini.u_factor,
             v_modes=tuple(scaling.to_dimensionless(a, "length") for a in ini.mode_amplitudes),
         )
+        law = control_law(sc)
+        limit = sc.control.torque_limit
+        ctrl = law.vector(math.inf if limit is None else scaling.to_dimensionless(limit, "torque"))
         steps_per_output = max(1, round(sc.output.interval / sc.dt))
         n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
         per_snap = max(1, round(sc.output.snapshot_interval / (steps_per_output * sc.dt)))
@@ -138,11 +173,29 @@ class Problem:
             dx,
             dt,
             prm,
+            law,
+            ctrl,
             state,
             steps_per_output,
             n_outputs,
             per_snap,
         )
+
+
+def control_law(sc: Scenario) -> ControlLaw:
+    """The scenario's control law with dimensionless parameters."""
+    c = sc.control
+    s = sc.system.scaling
+    target = None if c.target_length is None else s.to_dimensionless(c.target_length, "length")
+    cls = LAWS[c.law]
+    if c.law == "mission_function":
+        return cls(a1=c.a1, a2=c.a2, a3=c.a3, p=c.p, k=c.k, target_length=target)  # type: ignore[call-arg]
+    if c.law == "prescribed_torque":
+        return cls(torque=s.to_dimensionless(c.torque, "torque"))  # type: ignore[call-arg]
+    if c.law == "prescribed_rate":
+        stop = target if target is not None else (1.0 if c.rate > 0 else 0.0)
+        return cls(rate=s.to_dimensionless(c.rate, "velocity"), target_length=stop)  # type: ignore[call-arg]
+    return cls()
 
 
 class _Recorder:
@@ -227,6 +280,14 @@ class _Recorder:
         s["strain_min"][k] = d[T.D_EPS_MIN]
         s["strain_max"][k] = d[T.D_EPS_MAX]
         s["slack"][k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
+        s["torque"][k] = sc.to_si(state.scalars[S_TORQUE], "torque")
+        law = pb.law
+        if hasattr(law, "mission_function"):
+            s["mission_function"][k] = law.mission_function(length, rate, d[T.D_HAT_H] - h_e)
+        s["mission_dissipation"][k] = state.scalars[S_DISSIPATION]
+        s["reel_work"][k] = state.scalars[S_REEL_WORK]
+        s["energy_inflow"][k] = state.scalars[S_INFLOW]
+        s["deployed_nodes"][k] = m + 1
         if not hasattr(self, "first_slack") and d[T.D_EPS_MIN] <= 0.0:
             self.first_slack = (self.time[k], (int(d[T.D_EPS_MIN_NODE]) + 0.5) * pb.dx * L)
         self.k += 1
@@ -249,6 +310,7 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Re
     pb = Problem.from_scenario(scenario)
     rec = _Recorder(pb)
     state = pb.state
+    pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, 0, rec.work)  # evaluates the torque at t = 0
     rec.record(state, snapshot=True)
     total_steps = round(scenario.run.duration / scenario.dt)
     status, message = "completed", ""
@@ -256,15 +318,16 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Re
     first_step_wall = None
     for k in range(pb.n_outputs):
         n = min(pb.steps_per_output, total_steps - done)
-        ok = pb.scheme.advance(state, pb.prm, pb.dt, n, rec.work)
+        ok = pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, n, rec.work)
         if first_step_wall is None:
             first_step_wall = _time.perf_counter() - wall0
         done += n
         snap = (k + 1) % pb.outputs_per_snapshot == 0 or k == pb.n_outputs - 1
         rec.record(state, snapshot=snap)
         if not ok:
-            status = "diverged"
-            message = f"non-finite state at t = {state.time * pb.scaling.time:.1f} s"
+            code = int(state.integers[I_STATUS])
+            status = "diverged" if code == STATUS_NONFINITE else "stopped"
+            message = f"{STATUS_MESSAGES[code]} at t = {state.time * pb.scaling.time:.1f} s"
             break
         if progress is not None:
             progress(state.time * pb.scaling.time, scenario.run.duration)
@@ -280,6 +343,10 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Re
         "steps": int(done),
         "wall_time_s": wall,
         "time_to_first_output_s": first_step_wall or 0.0,
+        "control_law": pb.law.name,
+        "node_activations": int(state.integers[I_ACTIVATIONS]),
+        "node_deactivations": int(state.integers[I_DEACTIVATIONS]),
+        "torque_saturated_steps": int(state.integers[I_SATURATED]),
     }
     if hasattr(rec, "first_slack"):
         attrs["first_slack_time_s"], attrs["first_slack_distance_m"] = rec.first_slack

@@ -1,27 +1,57 @@
 """Explicit central-difference time stepping (the paper's scheme), compiled with numba.
 
-Written in kick-drift-kick form, which is algebraically the central-difference
-scheme ``(r+ - 2r + r-)/dt^2 = a(r) - 2 Omega z x (r+ - r-)/(2 dt)``: the Coriolis
-term uses the central velocity, so each node needs a closed-form 2x2 solve and the
-scheme stays explicit.  Second order in time; stable for ``dt/dx < 1`` (the
-longitudinal wave speed is 1 in the paper's units).
+Written in kick-drift-kick form, which is algebraically the central-difference scheme
+``(r+ - 2r + r-)/dt^2 = a(r) - 2 Omega z x (r+ - r-)/(2 dt)``: the Coriolis term uses
+the central velocity, so each node needs a closed-form 2x2 solve and the scheme stays
+explicit.  Second order in time and space; stable for ``c dt/dx < 1`` (c = 1 here).
+
+The reel coordinate l is stepped the same way (Eq. 2a, torque from the control
+vector), and the moving reel-out boundary is handled on the Lagrangian mesh: the
+segment next to the reel-out point has reference length ``h = l - m dx``; when it
+grows past ``(2 + eta) dx`` the next node is deployed on that segment (position and
+velocity interpolated linearly between O and node m: momentum and strain energy are
+conserved exactly), and when it shrinks below ``(1 - eta) dx`` node m is wound onto the
+drum (its momentum shared with node m-1 in proportion to the mass each takes).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
+from ..physics import reel
 from ..physics.tether import (
     P_COMPRESSION,
     P_DCOSA,
     P_DX,
+    P_MD,
     P_MS,
     P_OMEGA,
+    P_RD,
     P_STRAIN,
     elastic_forces,
-    first_segment_length,
     node_mass,
+)
+from .mesh import (
+    ACTIVATION_HYSTERESIS,
+    I_ACTIVATIONS,
+    I_DEACTIVATIONS,
+    I_M,
+    I_SATURATED,
+    I_STATUS,
+    I_STEP,
+    S_DISSIPATION,
+    S_INFLOW,
+    S_LENGTH,
+    S_RATE,
+    S_REEL_WORK,
+    S_TIME,
+    S_TORQUE,
+    STATUS_NONFINITE,
+    STATUS_REELED_IN,
+    STATUS_REELED_OUT,
 )
 
 ORDER_TIME = 2
@@ -29,35 +59,86 @@ ORDER_SPACE = 2
 
 
 @njit(cache=True)
-def _accelerations(pos, m, length, prm, force, eps, acc):
-    """Non-Coriolis accelerations (elastic + gravity gradient) of nodes 0..m."""
+def accelerations(pos, m, length, prm, force, eps, inv_mass, acc):
+    """Non-Coriolis accelerations (elastic + gravity gradient) of nodes 0..m.
+
+    Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
+    """
     dx = prm[P_DX]
-    h = first_segment_length(length, m, dx)
+    h = length - m * dx
     out = elastic_forces(pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps)
     om2x3 = 3.0 * prm[P_OMEGA] ** 2
     dca = prm[P_DCOSA]
-    ms = prm[P_MS]
     for j in range(m + 1):
-        mj = node_mass(j, m, h, dx, ms)
-        acc[j, 0] = force[j, 0] / mj + om2x3 * (dca + pos[j, 0])
-        acc[j, 1] = force[j, 1] / mj
-    return out
+        acc[j, 0] = force[j, 0] * inv_mass[j] + om2x3 * (dca + pos[j, 0])
+        acc[j, 1] = force[j, 1] * inv_mass[j]
+    return out[3]
 
 
 @njit(cache=True)
-def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, acc):
-    """Advance ``n_steps`` with the reel locked (stationkeeping: l fixed, l' = 0).
+def _fill_inverse_masses(m, length, prm, inv_mass):
+    dx = prm[P_DX]
+    h = length - m * dx
+    for j in range(m + 1):
+        inv_mass[j] = 1.0 / node_mass(j, m, h, dx, prm[P_MS])
 
-    Arrays are updated in place.  Returns False if a non-finite value appeared.
+
+@njit(cache=True)
+def _reel_acceleration(ctrl, length, rate, q_l, prm):
+    """(torque, l'', saturated) of the dynamic laws at the current reel state."""
+    mass = reel.reel_mass(length, prm[P_MD])
+    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
+    eps_e = reel.equilibrium_reelout_strain(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_MS])
+    # the law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
+    # equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command)
+    q_e = eps_e + 0.5 * eps_e * eps_e
+    return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm[P_RD])
+
+
+@njit(cache=True)
+def _holding_torque(length, q_l, prm):
+    """Torque that holds a kinematic reel (l'' = 0), from Eq. (2a)."""
+    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
+    return prm[P_RD] * (q_l - grav)
+
+
+@njit(cache=True)
+def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc):
+    """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
+
+    Stops early, setting ``integers[I_STATUS]``, on a non-finite state or when the
+    tether is reeled fully in or out.  Returns True when no fault occurred.
     """
-    m = integers[0]
-    length = scalars[1]
+    n_nodes = pos.shape[0]
+    dx = prm[P_DX]
     omega = prm[P_OMEGA]
+    dca = prm[P_DCOSA]
     a = omega * dt
     inv = 1.0 / (1.0 + a * a)
     half = 0.5 * dt
-    _accelerations(pos, m, length, prm, force, eps, acc)
+    law = int(ctrl[reel.C_LAW])
+    kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
+    k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
+    inflow_pot = 1.5 * omega * omega * dca * dca
+    h_hi = (2.0 + ACTIVATION_HYSTERESIS) * dx
+    h_lo = (1.0 - ACTIVATION_HYSTERESIS) * dx
+    inv_mass = np.empty(n_nodes)
+
+    m = integers[I_M]
+    length = scalars[S_LENGTH]
+    rate = scalars[S_RATE]
+    if law == reel.LOCKED:
+        rate = 0.0
+    _fill_inverse_masses(m, length, prm, inv_mass)
+    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc)
+    l_acc = 0.0
+    if not kinematic:
+        torque, l_acc, sat = _reel_acceleration(ctrl, length, rate, q_l, prm)
+        scalars[S_TORQUE] = torque
+    else:
+        scalars[S_TORQUE] = _holding_torque(length, q_l, prm)
     for _ in range(n_steps):
+        # kick (half) and drift
         for j in range(m + 1):
             vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
             vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
@@ -65,16 +146,102 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
             vel[j, 1] = vy
             pos[j, 0] += dt * vx
             pos[j, 1] += dt * vy
-        _accelerations(pos, m, length, prm, force, eps, acc)
+        rate0 = rate
+        q_l0 = q_l
+        if law == reel.PRESCRIBED_RATE:
+            # l' = rate until the stop length is reached (exactly), then 0
+            target = ctrl[reel.C_TARGET]
+            new_length = length + dt * ctrl[reel.C_RATE]
+            if ctrl[reel.C_RATE] > 0.0:
+                new_length = min(new_length, max(target, length))
+            else:
+                new_length = max(new_length, min(target, length))
+            rate_half = (new_length - length) / dt
+        elif law == reel.LOCKED:
+            rate_half = 0.0
+            new_length = length
+        else:
+            rate_half = rate + half * l_acc
+            new_length = length + dt * rate_half
+        length = new_length
+        # moving boundary: deploy or wind nodes
+        h = length - m * dx
+        if h >= h_hi:
+            if m + 1 >= n_nodes:
+                integers[I_STATUS] = STATUS_REELED_OUT
+                break
+            frac = (h - dx) / h  # reference position of node m+1 on the segment O -> m
+            # material at O moves with the reel along the segment direction
+            seg = math.sqrt(pos[m, 0] ** 2 + pos[m, 1] ** 2)
+            ox = rate_half * pos[m, 0] / seg
+            oy = rate_half * pos[m, 1] / seg
+            pos[m + 1, 0] = frac * pos[m, 0]
+            pos[m + 1, 1] = frac * pos[m, 1]
+            vel[m + 1, 0] = frac * vel[m, 0] + (1.0 - frac) * ox
+            vel[m + 1, 1] = frac * vel[m, 1] + (1.0 - frac) * oy
+            m += 1
+            integers[I_ACTIVATIONS] += 1
+            _fill_inverse_masses(m, length, prm, inv_mass)
+        elif h < h_lo:
+            if m <= 1:
+                integers[I_STATUS] = STATUS_REELED_IN
+                break
+            # node m goes onto the drum; node m-1 takes the mass h/2 with its momentum share
+            m_keep = dx
+            m_take = 0.5 * h
+            wsum = m_keep + m_take
+            vel[m - 1, 0] = (m_keep * vel[m - 1, 0] + m_take * vel[m, 0]) / wsum
+            vel[m - 1, 1] = (m_keep * vel[m - 1, 1] + m_take * vel[m, 1]) / wsum
+            m -= 1
+            integers[I_DEACTIVATIONS] += 1
+            _fill_inverse_masses(m, length, prm, inv_mass)
+        elif law != reel.LOCKED:
+            # node m's lumped mass (dx + h)/2 follows the reel
+            inv_mass[m] = 1.0 / node_mass(m, m, h, dx, prm[P_MS])
+        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc)
+        # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
         for j in range(m + 1):
             bx = vel[j, 0] + half * acc[j, 0]
             by = vel[j, 1] + half * acc[j, 1]
             vel[j, 0] = (bx + a * by) * inv
             vel[j, 1] = (by - a * bx) * inv
-        integers[1] += 1
-        scalars[0] += dt
-    ok = True
-    for j in range(m + 1):
-        if not (np.isfinite(pos[j, 0]) and np.isfinite(pos[j, 1])):
-            ok = False
-    return ok
+        if kinematic:
+            rate = rate_half
+            scalars[S_TORQUE] = _holding_torque(length, q_l, prm)
+        else:
+            # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
+            y = rate_half + half * l_acc
+            for _it in range(4):
+                torque, l_acc, sat = _reel_acceleration(ctrl, length, y, q_l, prm)
+                y = rate_half + half * l_acc
+            rate = y
+            scalars[S_TORQUE] = torque
+            if sat:
+                integers[I_SATURATED] += 1
+        scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
+        scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
+        scalars[S_INFLOW] += half * (
+            rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
+        )
+        integers[I_STEP] += 1
+        scalars[S_TIME] += dt
+        if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
+            integers[I_STATUS] = STATUS_NONFINITE
+            break
+    integers[I_M] = m
+    scalars[S_LENGTH] = length
+    scalars[S_RATE] = rate
+    if integers[I_STATUS] == 0:
+        for j in range(m + 1):
+            if not (np.isfinite(pos[j, 0]) and np.isfinite(pos[j, 1])):
+                integers[I_STATUS] = STATUS_NONFINITE
+                break
+    return integers[I_STATUS] == 0
+
+
+@njit(cache=True)
+def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, acc):
+    """Advance with the reel locked (stationkeeping: l fixed, l' = 0)."""
+    ctrl = np.zeros(reel.C_SIZE)
+    ctrl[reel.C_TORQUE_LIMIT] = np.inf
+    return advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc)

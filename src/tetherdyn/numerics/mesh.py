@@ -18,6 +18,39 @@ from ..physics.equilibrium import discrete_equilibrium
 
 _TOL = 1e-9
 
+# layout of State.scalars
+S_TIME = 0
+S_LENGTH = 1
+S_RATE = 2
+S_DISSIPATION = 3  # integral of k l'^2 dt (mission function law), Eq. (16)
+S_REEL_WORK = 4  # integral of (-dE/dl) l' dt: work of the deployed tether on the reel
+S_INFLOW = 5  # integral of l' (l'^2/2 - (3/2) Omega^2 (d cos alpha)^2) dt: energy carried in at O
+S_TORQUE = 6  # drum torque at the last step
+S_SIZE = 7
+
+# layout of State.integers
+I_M = 0
+I_STEP = 1
+I_ACTIVATIONS = 2
+I_DEACTIVATIONS = 3
+I_SATURATED = 4  # steps with the torque at its limit
+I_STATUS = 5  # STATUS_* below
+I_SIZE = 6
+
+STATUS_OK = 0
+STATUS_NONFINITE = 1
+STATUS_REELED_IN = 2  # fewer than two segments left
+STATUS_REELED_OUT = 3  # no undeployed node left
+STATUS_MESSAGES = {
+    STATUS_OK: "",
+    STATUS_NONFINITE: "a non-finite value (NaN or inf) appeared in the state",
+    STATUS_REELED_IN: "the tether was reeled fully in",
+    STATUS_REELED_OUT: "the tether was reeled fully out",
+}
+
+#: Hysteresis of node activation: the reel-out segment h stays in [(1-eta) dx, (2+eta) dx].
+ACTIVATION_HYSTERESIS = 0.05
+
 
 def node_count(dx: float) -> int:
     """Number of mesh nodes covering the whole tether (dimensionless length 1)."""
@@ -37,14 +70,15 @@ class State:
     """State of the discrete system at one time level (dimensionless).
 
     ``pos``/``vel``: (n_nodes, 2) node positions relative to O and velocities in the
-    orbital frame; ``scalars`` = [time, deployed length l, length rate l'];
-    ``integers`` = [m (last deployed node), step count].
+    orbital frame; ``scalars`` (layout ``S_*``: time, deployed length l, reel rate l',
+    running integrals, last torque); ``integers`` (layout ``I_*``: m = last deployed
+    node, step count, node activations/deactivations, saturated steps, status).
     """
 
     pos: np.ndarray
     vel: np.ndarray
-    scalars: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    integers: np.ndarray = field(default_factory=lambda: np.zeros(2, dtype=np.int64))
+    scalars: np.ndarray = field(default_factory=lambda: np.zeros(S_SIZE))
+    integers: np.ndarray = field(default_factory=lambda: np.zeros(I_SIZE, dtype=np.int64))
 
     @property
     def time(self) -> float:
@@ -111,9 +145,8 @@ def initial_state(
     vt = q * libration_rate
     vel[: m + 1, 0] = va * c - vt * s
     vel[: m + 1, 1] = va * s + vt * c
-    return State(
-        pos=pos,
-        vel=vel,
-        scalars=np.array([0.0, length, length_rate]),
-        integers=np.array([m, 0], dtype=np.int64),
-    )
+    state = State(pos=pos, vel=vel)
+    state.scalars[S_LENGTH] = length
+    state.scalars[S_RATE] = length_rate
+    state.integers[I_M] = m
+    return state

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics.reel import C_SIZE
+from ..physics.reel import C_SIZE
 from ..physics.tether import P_SIZE
 from . import explicit
 from .mesh import State
@@ -40,13 +42,21 @@ class Scheme:
     _advance: Callable[..., bool]
 
     def advance(
-        self, state: State, prm: np.ndarray, dt: float, n_steps: int, work: Workspace
+        self,
+        state: State,
+        prm: np.ndarray,
+        ctrl: np.ndarray,
+        dt: float,
+        n_steps: int,
+        work: Workspace,
     ) -> bool:
         """Advance ``state`` in place by ``n_steps`` steps of size ``dt`` (dimensionless).
 
-        Returns False when a non-finite value appeared.
+        ``ctrl`` is the control vector of a :mod:`tetherdyn.control.laws` law.  Returns
+        False when the run stopped on a fault (``state.integers[I_STATUS]`` says which).
         """
         assert prm.shape == (P_SIZE,)
+        assert ctrl.shape == (C_SIZE,)
         return bool(
             self._advance(
                 state.pos,
@@ -54,6 +64,7 @@ class Scheme:
                 state.scalars,
                 state.integers,
                 prm,
+                ctrl,
                 dt,
                 int(n_steps),
                 work.force,
@@ -78,7 +89,7 @@ register(
         order_space=explicit.ORDER_SPACE,
         stability_limit=1.0,
         description="central differences in space and time (the paper's scheme), lumped masses",
-        _advance=explicit.advance_locked,
+        _advance=explicit.advance,
     )
 )
 

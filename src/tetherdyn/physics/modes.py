@@ -120,9 +120,13 @@ def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearMo
     masses = np.array([node_mass(j, m, h, dx, sys.subsatellite_mass) for j in range(n)])
     delta = np.full(n, dx)
     delta[m] = h
-    q_next = np.append(q[1:], 0.0)
-    tension = (q - q_next) / delta - 1.0  # N_j = eps_j, segment j
-    g = tension - np.append(0.0, tension[:-1])  # dE/dq_j
+    # Equilibrium: the elastic force on node j balances gravity gradient,
+    # g_j = dE/dq_j = N_j - N_{j-1} = 3 Omega^2 m_j (d cos(alpha) + q_j), so the segment
+    # tensions are cumulative sums of the load.  This equals (q_j - q_{j+1}) / Delta_j - 1
+    # up to the equilibrium solve, without its cancellation (N ~ 1e-4, O(1e-7) relative
+    # error on fine meshes).
+    g = 3.0 * om2 * masses * (sys.d_cos_alpha + q)
+    tension = np.cumsum(g)  # N_j = eps_j, segment j
 
     kx = np.zeros((n, n))
     for j in range(n):

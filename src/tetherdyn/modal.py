@@ -1,0 +1,306 @@
+"""Transverse frequencies at stationkeeping: simulation beside the linear analysis (Table 2).
+
+SI at the boundary (lengths in m, times in s); frequencies are normalised by the
+orbital rate Omega, as in Table 2 of the paper (Sec. IV, "Formulation Verification").
+
+* :func:`simulated_transverse_frequencies`: run the explicit scheme with the reel
+  locked from the discrete equilibrium plus ``v = sum_n A sin(n pi x / l)`` and read
+  the frequencies off the spectrum of v at a few probe nodes.
+* :func:`transverse_mode_table`: that beside the fixed-fixed uniform string (the
+  paper's "analysis"), the eigenvalues of the linearised discrete model on the same
+  mesh, and their mesh-converged (continuum) limit.
+* :func:`format_table2_markdown`: the table as Markdown, with the paper's columns.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError, SimulationError
+from .numerics.explicit import advance_locked
+from .numerics.mesh import initial_state, last_deployed_node
+from .parameters import SystemParameters
+from .physics.modes import continuum_modes, linearized_modes, uniform_string_frequencies
+from .physics.tether import displacements
+from .simulate import kernel_parameters
+
+__all__ = [
+    "PAPER_TABLE2_ANALYSIS",
+    "PAPER_TABLE2_NUMERICAL",
+    "ModeTable",
+    "TransverseSpectrum",
+    "format_table2_markdown",
+    "kernel_parameters",
+    "probe_nodes",
+    "simulated_transverse_frequencies",
+    "transverse_mode_table",
+    "transverse_spectrum",
+]
+
+#: Table 2 of the paper (10 km, stationkeeping), frequencies / Omega.
+PAPER_TABLE2_NUMERICAL = (18.231, 41.621, 54.203, 72.097, 89.907)
+PAPER_TABLE2_ANALYSIS = (18.047, 36.092, 54.137, 72.183, 90.229)
+
+#: The paper's Courant number c dt / dx (dt = 0.0365 s, dx = 250 m; ERRATA 9).
+PAPER_COURANT = 0.9974
+
+
+def probe_nodes(m: int, length: float, dx: float, count: int, n_probes: int = 4) -> np.ndarray:
+    """Mesh nodes where no mode n <= count has a node (dimensionless ``length``, ``dx``).
+
+    Node j sits at ``x = l - j dx`` from the reel-out point.  Each interior node is scored
+    by ``min_{n <= count} |sin(n pi x / l)|`` (the smallest modal amplitude of the
+    fixed-fixed string there); the best ones are taken greedily at least ``l / 10``
+    apart.  The midpoint is a node of every even mode, so it is never chosen for
+    ``count >= 2``.
+    """
+    j = np.arange(1, m)
+    x = length - j * dx
+    n = np.arange(1, count + 1)[:, None]
+    score = np.min(np.abs(np.sin(n * math.pi * x[None, :] / length)), axis=0)
+    chosen: list[int] = []
+    for k in np.argsort(-score, kind="stable"):
+        if all(abs(x[k] - x[c]) >= 0.1 * length for c in chosen):
+            chosen.append(int(k))
+        if len(chosen) == n_probes:
+            break
+    return np.sort(j[chosen])
+
+
+def _peak(freq: np.ndarray, logp: np.ndarray, lo: float, hi: float) -> float:
+    """Peak of ``logp`` in ``[lo, hi]``, refined by a parabola through three bins."""
+    idx = np.nonzero((freq >= lo) & (freq <= hi))[0]
+    k = int(idx[np.argmax(logp[idx])])
+    if k == 0 or k == freq.size - 1:
+        return float(freq[k])
+    a, b, c = logp[k - 1], logp[k], logp[k + 1]
+    den = a - 2.0 * b + c
+    delta = 0.5 * (a - c) / den if den != 0.0 else 0.0
+    return float(freq[k] + delta * (freq[1] - freq[0]))
+
+
+@dataclass(frozen=True)
+class TransverseSpectrum:
+    """Result of :func:`transverse_spectrum` (frequencies normalised by Omega).
+
+    ``frequencies``: the estimate from the summed (per-probe normalised) power spectra;
+    ``per_probe``: (probes x count) estimates from each probe alone; ``probe_x_m``:
+    probe distances from the reel-out point (m); ``bin_width``: the FFT bin
+    ``2 pi / duration`` (before zero padding) in units of Omega; ``times_s``,
+    ``v_m``: the recorded series (s, m; samples x probes); ``dt_s``, ``courant``: the
+    time step.
+    """
+
+    frequencies: np.ndarray
+    per_probe: np.ndarray
+    probe_x_m: np.ndarray
+    bin_width: float
+    times_s: np.ndarray
+    v_m: np.ndarray
+    dt_s: float
+    courant: float
+
+
+def transverse_spectrum(
+    params: SystemParameters,
+    length_m: float,
+    count: int = 5,
+    dx_m: float = 250.0,
+    dt_s: float | None = None,
+    duration_s: float = 12 * 3600.0,
+    amplitude_m: float = 0.1,
+    sample_s: float = 2.0,
+    probes_x_m: Sequence[float] | None = None,
+    zero_pad: int = 8,
+) -> TransverseSpectrum:
+    """Simulate stationkeeping and estimate the first ``count`` transverse frequencies.
+
+    Start: the discrete equilibrium on the mesh ``dx_m`` (Eqs. 4-5 discretised) with
+    ``v = sum_{n=1..count} amplitude_m sin(n pi x / l)`` and zero velocity (Eqs. 20-21
+    with l' = 0).  The reel is locked (``numerics.explicit.advance_locked``); ``dt_s`` defaults to the paper's Courant number
+    0.9974 (dt = 0.0365 s for dx = 250 m, ERRATA 9).  v (the displacement along e_y,
+    :func:`tether.displacements`) is recorded every ``sample_s`` at the probe nodes
+    (:func:`probe_nodes`, or the nodes nearest ``probes_x_m``, distances from the reel-out
+    point in m).  Spectrum: mean removed, Hann window, zero padding by ``zero_pad``,
+    and the peak of the log power in ``[n - 1/2, n + 1/2]`` times the uniform-string
+    fundamental, refined by a parabola through three bins.
+
+    A small amplitude (0.1 m) keeps the nonlinear strain of Eq. (1) from shifting the
+    frequencies (ERRATA pitfalls).
+    """
+    if not (0.0 < length_m < params.tether_length):
+        raise ConfigError("length_m", f"{length_m:g} m is outside (0, {params.tether_length:g})")
+    sys = params.dimensionless()
+    s = params.scaling
+    length = length_m / s.length
+    dx = dx_m / s.length
+    dt = PAPER_COURANT * dx if dt_s is None else dt_s / s.time  # wave speed 1
+    if not (0.0 < dt < dx):
+        raise ConfigError("dt_s", f"the Courant number must be in (0, 1), got {dt / dx:g}")
+    m = last_deployed_node(length, dx)
+    if probes_x_m is None:
+        probes = probe_nodes(m, length, dx, count)
+    else:
+        xs = np.asarray(probes_x_m, dtype=float) / s.length
+        probes = np.clip(np.rint((length - xs) / dx).astype(int), 1, m)
+    state = initial_state(sys, dx, length, v_modes=(amplitude_m / s.length,) * count)
+    prm = kernel_parameters(sys, dx)
+    n_nodes = state.pos.shape[0]
+    force, eps, acc = np.zeros((n_nodes, 2)), np.zeros(n_nodes), np.zeros((n_nodes, 2))
+    every = max(1, round(sample_s / s.time / dt))
+    n_samples = int(duration_s / s.time / (every * dt)) + 1
+    u = np.zeros(m + 1)
+    v = np.zeros(m + 1)
+    record = np.zeros((n_samples, probes.size))
+    for k in range(n_samples):
+        if k > 0 and not advance_locked(
+            state.pos, state.vel, state.scalars, state.integers, prm, dt, every, force, eps, acc
+        ):
+            raise SimulationError(f"non-finite state at t = {state.time * s.time:.1f} s")
+        displacements(state.pos, m, length, dx, u, v)
+        record[k] = v[probes]
+    sample = every * dt
+
+    signal = record - record.mean(axis=0)
+    window = np.hanning(n_samples)
+    nfft = 1 << math.ceil(math.log2(zero_pad * n_samples))
+    spec = np.abs(np.fft.rfft(signal * window[:, None], n=nfft, axis=0)) ** 2
+    spec /= spec.sum(axis=0)  # each probe weighs the same
+    omega = 2.0 * math.pi * np.fft.rfftfreq(nfft, d=sample) / sys.omega
+    spacing = float(uniform_string_frequencies(length, 1, sys)[0])
+    tiny = np.finfo(float).tiny
+
+    def estimate(power: np.ndarray) -> np.ndarray:
+        logp = np.log(power + tiny)
+        return np.array(
+            [
+                _peak(omega, logp, (n - 0.5) * spacing, (n + 0.5) * spacing)
+                for n in range(1, count + 1)
+            ]
+        )
+
+    combined = estimate(spec.sum(axis=1))
+    per_probe = np.array([estimate(spec[:, p]) for p in range(probes.size)])
+    return TransverseSpectrum(
+        frequencies=combined,
+        per_probe=per_probe,
+        probe_x_m=(length - probes * dx) * s.length,
+        bin_width=2.0 * math.pi / (n_samples * sample) / sys.omega,
+        times_s=np.arange(n_samples) * sample * s.time,
+        v_m=record * s.length,
+        dt_s=dt * s.time,
+        courant=dt / dx,
+    )
+
+
+def simulated_transverse_frequencies(
+    params: SystemParameters,
+    length_m: float,
+    count: int = 5,
+    dx_m: float = 250.0,
+    dt_s: float | None = None,
+    duration_s: float = 12 * 3600.0,
+    amplitude_m: float = 0.1,
+) -> np.ndarray:
+    """First ``count`` transverse frequencies / Omega from a simulated stationkeeping run.
+
+    See :func:`transverse_spectrum` (this returns its ``frequencies``).  The default 12 h
+    (about 150 periods of mode 1) puts the FFT bin at 0.12 Omega; the interpolated peak
+    is far finer than that (the frequencies are resolved to ~1e-5 relative).
+    """
+    return transverse_spectrum(
+        params, length_m, count, dx_m, dt_s, duration_s, amplitude_m
+    ).frequencies
+
+
+@dataclass(frozen=True)
+class ModeTable:
+    """Table 2 reproduced (frequencies normalised by Omega).
+
+    ``rows``: one dict per mode with keys ``mode``, ``simulated``, ``uniform_string``,
+    ``eigenvalue_mesh``, ``eigenvalue_continuum``, ``continuum_error``;
+    ``libration_mesh``/``libration_continuum``: the libration eigenfrequency (about
+    sqrt(3)); ``spectrum``: the simulated run; ``length_m``, ``dx_m``.
+    """
+
+    rows: list[dict[str, float]]
+    libration_mesh: float
+    libration_continuum: float
+    length_m: float
+    dx_m: float
+    spectrum: TransverseSpectrum
+
+
+def transverse_mode_table(
+    params: SystemParameters,
+    length_m: float = 10e3,
+    count: int = 5,
+    dx_m: float = 250.0,
+    duration_s: float = 12 * 3600.0,
+    levels: int = 4,
+) -> ModeTable:
+    """Simulated, uniform-string, mesh-eigenvalue and continuum frequencies side by side.
+
+    ``eigenvalue_mesh``: :func:`physics.modes.linearized_modes` on the simulation mesh;
+    ``eigenvalue_continuum``: :func:`physics.modes.continuum_modes` on ``levels``
+    meshes ``dx_m / 2^k`` with Richardson extrapolation; ``uniform_string``: the
+    paper's analysis (ERRATA 10).
+    """
+    sys = params.dimensionless()
+    s = params.scaling
+    length = length_m / s.length
+    dx = dx_m / s.length
+    spectrum = transverse_spectrum(params, length_m, count, dx_m, duration_s=duration_s)
+    string = uniform_string_frequencies(length, count, sys)
+    mesh = linearized_modes(length, dx, sys, count)
+    cont = continuum_modes(length, sys, count, dx, levels=levels)
+    rows = [
+        {
+            "mode": n + 1,
+            "simulated": float(spectrum.frequencies[n]),
+            "uniform_string": float(string[n]),
+            "eigenvalue_mesh": float(mesh.transverse[n]),
+            "eigenvalue_continuum": float(cont.transverse[n]),
+            "continuum_error": float(cont.error[n]),
+        }
+        for n in range(count)
+    ]
+    return ModeTable(rows, mesh.libration, cont.libration, length_m, dx_m, spectrum)
+
+
+def format_table2_markdown(table: ModeTable) -> str:
+    """Markdown table: the paper's Table 2 columns beside ours (all / Omega).
+
+    Relative differences in %: ``sim/mesh`` (simulation against the eigenvalue on the
+    same mesh), ``disp.`` (mesh dispersion, eigenvalue_mesh / continuum - 1) and
+    ``free end`` (continuum / uniform string - 1).
+    """
+    head = (
+        "| Mode | Paper numerical | Paper analysis | Paper error % | Simulated | Uniform string "
+        "| Eigen (mesh) | Eigen (continuum) | sim/mesh % | disp. % | free end % |\n"
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+    )
+    lines = []
+    for r in table.rows:
+        n = r["mode"]
+        if n <= len(PAPER_TABLE2_NUMERICAL):
+            pn, pa = PAPER_TABLE2_NUMERICAL[n - 1], PAPER_TABLE2_ANALYSIS[n - 1]
+            paper = f"{pn:.3f} | {pa:.3f} | {100.0 * abs(pn / pa - 1.0):.3f}"
+        else:
+            paper = " | | "
+        lines.append(
+            f"| {n} | {paper} | {r['simulated']:.3f} | {r['uniform_string']:.3f} "
+            f"| {r['eigenvalue_mesh']:.3f} | {r['eigenvalue_continuum']:.3f} "
+            f"| {100.0 * (r['simulated'] / r['eigenvalue_mesh'] - 1.0):+.3f} "
+            f"| {100.0 * (r['eigenvalue_mesh'] / r['eigenvalue_continuum'] - 1.0):+.3f} "
+            f"| {100.0 * (r['eigenvalue_continuum'] / r['uniform_string'] - 1.0):+.3f} |"
+        )
+    lib = (
+        f"\nLibration (lowest transverse mode): {table.libration_mesh:.5f} (mesh), "
+        f"{table.libration_continuum:.5f} (continuum); sqrt(3) = {math.sqrt(3.0):.5f}.\n"
+    )
+    return head + "\n".join(lines) + "\n" + lib
