@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.reel import C_SIZE
-from ..physics.reel import C_SIZE
 from ..physics.tether import P_SIZE
 from . import explicit
 from .mesh import State
