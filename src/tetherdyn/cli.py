@@ -158,20 +158,26 @@ def _progress(total: float, quiet: bool) -> _Bar | None:
 
 
 def _summary(result: Any, path: Path) -> None:
-    import numpy as np
-
-    s = result.series
-    lib = np.degrees(s["libration"])
-    i = int(np.nanargmax(np.abs(lib)))
-    typer.echo(f"results: {path}  ({result.status})")
-    typer.echo(f"final length            {s['length'][-1] / 1e3:.3f} km")
+    m = result.summary()
     typer.echo(
-        f"peak |libration|        {abs(lib[i]):.2f} deg (sign {'+' if lib[i] >= 0 else '-'})"
+        f"results: {path}  ({result.status}{': ' + result.message if result.message else ''})"
     )
-    typer.echo(f"peak |u - u_e| subsat.  {np.nanmax(np.abs(s['elastic_u_subsatellite'])):.3f} m")
-    typer.echo(f"peak |v| at probe       {np.nanmax(np.abs(s['elastic_v_probe'])):.3f} m")
-    typer.echo(f"slack                   {'yes' if np.nanmax(s['slack']) > 0 else 'no'}")
-    typer.echo(f"wall time               {result.attrs['wall_time_s']:.2f} s")
+    typer.echo(f"final length                 {m['final_length_m'] / 1e3:.3f} km")
+    if "settle_time_0.2pct_s" in m:
+        times = ", ".join(
+            f"{tol}%: {m[f'settle_time_{tol}pct_s'] / 3600:.2f} h"
+            for tol in ("1", "0.5", "0.2", "0.1")
+        )
+        typer.echo(f"time to settle near target   {times}")
+    lib = m["peak_libration_deg"]
+    typer.echo(f"peak |libration|             {abs(lib):.2f} deg (sign {'+' if lib >= 0 else '-'})")
+    typer.echo(
+        f"torque range                 {m['torque_min_Nm']:.1f} .. {m['torque_max_Nm']:.1f} N m"
+    )
+    typer.echo(f"peak |u - u_e| subsatellite  {m['peak_abs_u_subsatellite_m']:.3f} m")
+    typer.echo(f"peak |v| at probe            {m['peak_abs_v_probe_m']:.3f} m")
+    typer.echo(f"slack                        {'yes' if m['slack'] else 'no'}")
+    typer.echo(f"wall time                    {result.attrs['wall_time_s']:.2f} s")
 
 
 def main() -> None:

@@ -286,7 +286,7 @@ def format_table2_markdown(table: ModeTable) -> str:
     )
     lines = []
     for r in table.rows:
-        n = r["mode"]
+        n = int(r["mode"])
         if n <= len(PAPER_TABLE2_NUMERICAL):
             pn, pa = PAPER_TABLE2_NUMERICAL[n - 1], PAPER_TABLE2_ANALYSIS[n - 1]
             paper = f"{pn:.3f} | {pa:.3f} | {100.0 * abs(pn / pa - 1.0):.3f}"

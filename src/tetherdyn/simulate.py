@@ -97,6 +97,12 @@ class Result:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.series[name]
 
+    def summary(self) -> dict[str, float]:
+        """Headline metrics (:func:`tetherdyn.metrics.summarize`)."""
+        from .metrics import summarize
+
+        return summarize(self.time, self.series, self.scenario.control.target_length)
+
     def to_dataset(self):
         """The result as an :class:`xarray.Dataset` (see :mod:`tetherdyn.results`)."""
         from .results import to_dataset
@@ -206,7 +212,7 @@ class _Recorder:
         n_out = pb.n_outputs + 1
         self.time = np.zeros(n_out)
         self.series = {k: np.full(n_out, np.nan) for k in SERIES}
-        n_snap = pb.n_outputs // pb.outputs_per_snapshot + 1
+        n_snap = pb.n_outputs // pb.outputs_per_snapshot + 2  # t = 0, every interval, the end
         n = node_count(pb.dx)
         self.snap_t = np.full(n_snap, np.nan)
         self.snap_u = np.full((n_snap, n), np.nan)

@@ -169,13 +169,15 @@ def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearMo
 
 
 def finite_difference_stiffness(
-    length: float, dx: float, sys: DimensionlessSystem, step: float = 1e-7
+    length: float, dx: float, sys: DimensionlessSystem, step: float = 1e-8
 ) -> np.ndarray:
     """K = -dF_total/dr by central differences of :func:`.tether.elastic_forces`.
 
     ``F_total = F + 3 Omega^2 m_j (d cos(alpha) + X_j) e_X``, evaluated at the discrete
     equilibrium with perturbations ``step`` (dimensionless length).  An independent
-    check of the analytic :func:`linear_model` stiffness.
+    check of the analytic :func:`linear_model` stiffness: the difference falls as
+    ``step^2`` (truncation), to ~1e-7 relative in the (small, transverse) Y block at
+    ``step = 1e-8`` for 10 km / 250 m; round-off takes over below that.
     """
     m = _last_deployed_node(length, dx)
     h = first_segment_length(length, m, dx)

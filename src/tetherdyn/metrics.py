@@ -1,0 +1,96 @@
+"""Headline numbers of a run (the CLI summary, the paper comparison, sweeps).
+
+Computed from the recorded time series only (SI), so they work the same on a
+:class:`~tetherdyn.simulate.Result` and on a results file read back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+#: Tolerances (fractions of the target length) for "settled" times.
+SETTLE_TOLERANCES = (0.01, 0.005, 0.002, 0.001)
+
+
+def settle_time(time: np.ndarray, length: np.ndarray, target: float, tolerance: float) -> float:
+    """First time (s) from which |l - target| <= tolerance * target holds to the end; NaN if never."""
+    outside = np.abs(length - target) > tolerance * target
+    if not outside.any():
+        return float(time[0])
+    last = int(np.nonzero(outside)[0][-1])
+    return float(time[last + 1]) if last + 1 < time.size else float("nan")
+
+
+def last_exceedance(time: np.ndarray, values: np.ndarray, bound: float) -> float:
+    """Time (s) after which |values| <= bound to the end (the first sample past the last excess)."""
+    over = np.abs(values) > bound
+    if not over.any():
+        return float(time[0])
+    last = int(np.nonzero(over)[0][-1])
+    return float(time[last + 1]) if last + 1 < time.size else float("nan")
+
+
+def moving_average(values: np.ndarray, window: int) -> np.ndarray:
+    """Centered moving average over ``window`` samples (valid part only)."""
+    window = max(1, int(window))
+    if values.size < window:
+        return np.array([np.mean(values)])
+    kernel = np.ones(window) / window
+    return np.convolve(values, kernel, mode="valid")
+
+
+def _reeling_mean(lib: np.ndarray, rate: np.ndarray) -> float:
+    moving = np.abs(rate) > 0.1
+    return float(np.mean(lib[moving])) if moving.any() else float("nan")
+
+
+def summarize(
+    time: np.ndarray,
+    series: Mapping[str, np.ndarray],
+    target_length: float | None = None,
+    late_fraction: float = 0.25,
+) -> dict[str, float]:
+    """The headline metrics of a run (SI units, angles in degrees, times in s).
+
+    ``late`` values are taken over the last ``late_fraction`` of the run; the steady
+    torque is the mean torque over that window; the minimum of the torque's 60-s
+    moving average is reported beside the raw minimum (the raw one carries acoustic
+    noise).
+    """
+    t = np.asarray(time)
+    s = {k: np.asarray(v) for k, v in series.items()}
+    lib = np.degrees(s["libration"])
+    i = int(np.nanargmax(np.abs(lib)))
+    late = t >= t[0] + (1.0 - late_fraction) * (t[-1] - t[0])
+    du = np.abs(s["elastic_u_subsatellite"])
+    v = np.abs(s["elastic_v_probe"])
+    torque = s["torque"]
+    dt_out = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    out: dict[str, float] = {
+        "final_length_m": float(s["length"][-1]),
+        "peak_libration_deg": float(lib[i]),
+        "peak_libration_time_s": float(t[i]),
+        "peak_abs_u_subsatellite_m": float(np.nanmax(du)),
+        "late_abs_u_subsatellite_m": float(np.nanmax(du[late])),
+        "peak_abs_v_probe_m": float(np.nanmax(v)),
+        "late_abs_v_probe_m": float(np.nanmax(v[late])),
+        "torque_min_Nm": float(np.nanmin(torque)),
+        "torque_max_Nm": float(np.nanmax(torque)),
+        "torque_steady_Nm": float(np.nanmean(torque[late])),
+        "torque_min_60s_mean_Nm": float(np.nanmin(moving_average(torque, round(60.0 / dt_out)))),
+        "slack": float(np.nanmax(s["slack"]) > 0),
+        # mean libration while the reel moves (|l'| > 0.1 m/s): the Coriolis deflection
+        "reeling_mean_libration_deg": _reeling_mean(lib, s["length_rate"]),
+        "strain_ratio_probe_max": float(np.nanmax(s["strain_ratio_probe"])),
+    }
+    if target_length is not None:
+        for tol in SETTLE_TOLERANCES:
+            out[f"settle_time_{tol * 100:g}pct_s"] = settle_time(t, s["length"], target_length, tol)
+    if "mission_function" in s and np.isfinite(s["mission_function"]).all():
+        m = s["mission_function"]
+        dis = s["mission_dissipation"]
+        scale = abs(dis[-1]) if dis[-1] != 0 else 1.0
+        out["eq16_max_relative_error"] = float(np.max(np.abs((m - m[0]) + dis)) / scale)
+    return out
