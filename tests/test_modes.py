@@ -95,7 +95,7 @@ def test_libration_is_the_hill_pendulum(dimensionless):
     model = linear_model(l, dx, sys)
     q, mass = model.q, model.masses
     rigid = math.sqrt(3.0 * np.sum(mass * (sys.d_cos_alpha + q) * q) / np.sum(mass * q * q))
-    assert abs(modes.libration / rigid - 1.0) < 1e-3
+    assert abs(modes.libration / rigid - 1.0) < 2e-4
 
 
 def test_simulated_frequencies_match_the_eigenvalues(table):

@@ -103,12 +103,6 @@ class Result:
 
         return summarize(self.time, self.series, self.scenario.control.target_length)
 
-    def to_dataset(self):
-        """The result as an :class:`xarray.Dataset` (see :mod:`tetherdyn.results`)."""
-        from .results import to_dataset
-
-        return to_dataset(self)
-
 
 def kernel_parameters(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0

@@ -15,8 +15,7 @@ import numpy as np
 
 from ..parameters import DimensionlessSystem
 from ..physics.equilibrium import discrete_equilibrium
-
-_TOL = 1e-9
+from ..physics.tether import last_deployed_node, node_count
 
 # layout of State.scalars
 S_TIME = 0
@@ -50,19 +49,6 @@ STATUS_MESSAGES = {
 
 #: Hysteresis of node activation: the reel-out segment h stays in [(1-eta) dx, (2+eta) dx].
 ACTIVATION_HYSTERESIS = 0.05
-
-
-def node_count(dx: float) -> int:
-    """Number of mesh nodes covering the whole tether (dimensionless length 1)."""
-    return math.floor(1.0 / dx + _TOL) + 1
-
-
-def last_deployed_node(length: float, dx: float) -> int:
-    """Index m of the deployed node nearest the reel-out point (h = l - m dx in [dx, 2dx))."""
-    m = math.floor(length / dx + _TOL) - 1
-    if m < 0:
-        raise ValueError("the deployed length must be at least one mesh spacing dx")
-    return m
 
 
 @dataclass

@@ -34,24 +34,10 @@ import scipy.linalg
 from ..parameters import DimensionlessSystem
 from .equilibrium import discrete_equilibrium, equilibrium_strain
 from .strain import COMPRESSION_ALLOWED, LARGE_DEFLECTION
-from .tether import elastic_forces, first_segment_length, node_mass
+from .tether import elastic_forces, first_segment_length, last_deployed_node, node_mass
 
 #: A mode is "transverse" when more than this fraction of its kinetic energy is in Y.
 TRANSVERSE_ENERGY_FRACTION = 0.5
-
-_MESH_TOL = 1e-9
-
-
-def _last_deployed_node(length: float, dx: float) -> int:
-    """Index m of the deployed node nearest O, h = l - m dx in [dx, 2 dx).
-
-    The same rule as ``numerics.mesh.last_deployed_node`` (physics may not import
-    numerics, see the import-linter layers in pyproject.toml).
-    """
-    m = math.floor(length / dx + _MESH_TOL) - 1
-    if m < 1:
-        raise ValueError("the deployed length must be at least two mesh spacings dx")
-    return m
 
 
 def uniform_string_frequencies(length: float, count: int, sys: DimensionlessSystem) -> np.ndarray:
@@ -112,7 +98,7 @@ def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearMo
     The large-deflection strain (Eq. 1) with ``N = eps``; both tension laws agree here
     because the equilibrium tension is positive.
     """
-    m = _last_deployed_node(length, dx)
+    m = last_deployed_node(length, dx)
     h = first_segment_length(length, m, dx)
     n = m + 1
     q = discrete_equilibrium(length, m, dx, sys)
@@ -179,7 +165,7 @@ def finite_difference_stiffness(
     ``step^2`` (truncation), to ~1e-7 relative in the (small, transverse) Y block at
     ``step = 1e-8`` for 10 km / 250 m; round-off takes over below that.
     """
-    m = _last_deployed_node(length, dx)
+    m = last_deployed_node(length, dx)
     h = first_segment_length(length, m, dx)
     n = m + 1
     q = discrete_equilibrium(length, m, dx, sys)

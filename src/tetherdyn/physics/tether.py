@@ -60,6 +60,25 @@ D_EPS_MAX = 11
 D_SIZE = 12
 
 
+_MESH_TOL = 1e-9
+
+
+def node_count(dx: float) -> int:
+    """Number of mesh nodes covering the whole tether (dimensionless length 1)."""
+    return math.floor(1.0 / dx + _MESH_TOL) + 1
+
+
+def last_deployed_node(length: float, dx: float) -> int:
+    """Index m of the deployed node nearest the reel-out point, so that h = l - m dx is in [dx, 2dx).
+
+    A shorter reel-out segment would break the explicit stability limit (ERRATA pitfalls).
+    """
+    m = math.floor(length / dx + _MESH_TOL) - 1
+    if m < 0:
+        raise ValueError("the deployed length must be at least one mesh spacing dx")
+    return m
+
+
 @njit(cache=True)
 def first_segment_length(length: float, m: int, dx: float) -> float:
     """Reference length h = l - m dx of the segment between node m and the reel-out point."""
