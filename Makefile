@@ -14,10 +14,12 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## The main job (for now): a 6-hour stationkeeping run at 100 km, results file and plot in out/.
+## The main job: the paper's deployment and retrieval, and stationkeeping at 100 km (results + plots in out/).
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/tetherdyn run stationkeep --set initial.length=100km --set run.duration=21600 \
+	$(BIN)/tetherdyn run deploy --out out/deploy.nc --plot out/deploy.png
+	$(BIN)/tetherdyn run retrieve --out out/retrieve.nc --plot out/retrieve.png
+	$(BIN)/tetherdyn run stationkeep --set initial.length=100km --set run.duration=6h \
 		--out out/stationkeep.nc --plot out/stationkeep.png
 
 lint: $(STAMP)
