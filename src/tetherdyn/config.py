@@ -198,7 +198,10 @@ class NumericsSettings(_Section):
         description="Time step as the Courant number c dt / dx (alternative to dt)",
         json_schema_extra={"unit": "1"},
     )
-    scheme: Literal["explicit"] = Field("explicit", description="Time-stepping scheme")
+    scheme: Literal["explicit", "imex"] = Field(
+        "explicit",
+        description="Time-stepping scheme: explicit (the paper's) or imex (implicit elastic forces)",
+    )
     strain: Literal["large_deflection", "linear"] = Field(
         "large_deflection", description="Strain model: Eq. (1) or du/ds"
     )
@@ -331,7 +334,7 @@ class Scenario(_Section):
         return self.model_dump(mode="json", exclude_none=True)
 
 
-STABILITY_LIMITS = {"explicit": 1.0}
+STABILITY_LIMITS = {"explicit": 1.0, "imex": math.inf}
 
 SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
 

@@ -16,8 +16,6 @@ drum (its momentum shared with node m-1 in proportion to the mass each takes).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -26,16 +24,20 @@ from ..physics.tether import (
     P_COMPRESSION,
     P_DCOSA,
     P_DX,
-    P_MD,
     P_MS,
     P_OMEGA,
-    P_RD,
     P_STRAIN,
     elastic_forces,
     node_mass,
 )
+from .boundary import (
+    activation_thresholds,
+    deploy_node,
+    holding_torque,
+    reel_acceleration,
+    wind_node,
+)
 from .mesh import (
-    ACTIVATION_HYSTERESIS,
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
     I_M,
@@ -84,25 +86,6 @@ def _fill_inverse_masses(m, length, prm, inv_mass):
 
 
 @njit(cache=True)
-def _reel_acceleration(ctrl, length, rate, q_l, prm):
-    """(torque, l'', saturated) of the dynamic laws at the current reel state."""
-    mass = reel.reel_mass(length, prm[P_MD])
-    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
-    eps_e = reel.equilibrium_reelout_strain(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_MS])
-    # the law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
-    # equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command)
-    q_e = eps_e + 0.5 * eps_e * eps_e
-    return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm[P_RD])
-
-
-@njit(cache=True)
-def _holding_torque(length, q_l, prm):
-    """Torque that holds a kinematic reel (l'' = 0), from Eq. (2a)."""
-    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
-    return prm[P_RD] * (q_l - grav)
-
-
-@njit(cache=True)
 def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc):
     """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
 
@@ -120,8 +103,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
     k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
     inflow_pot = 1.5 * omega * omega * dca * dca
-    h_hi = (2.0 + ACTIVATION_HYSTERESIS) * dx
-    h_lo = (1.0 - ACTIVATION_HYSTERESIS) * dx
+    h_lo, h_hi = activation_thresholds(dx)
     inv_mass = np.empty(n_nodes)
 
     m = integers[I_M]
@@ -133,10 +115,10 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc)
     l_acc = 0.0
     if not kinematic:
-        torque, l_acc, sat = _reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
         scalars[S_TORQUE] = torque
     else:
-        scalars[S_TORQUE] = _holding_torque(length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
     for _ in range(n_steps):
         # kick (half) and drift
         for j in range(m + 1):
@@ -170,29 +152,14 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             if m + 1 >= n_nodes:
                 integers[I_STATUS] = STATUS_REELED_OUT
                 break
-            frac = (h - dx) / h  # reference position of node m+1 on the segment O -> m
-            # material at O moves with the reel along the segment direction
-            seg = math.sqrt(pos[m, 0] ** 2 + pos[m, 1] ** 2)
-            ox = rate_half * pos[m, 0] / seg
-            oy = rate_half * pos[m, 1] / seg
-            pos[m + 1, 0] = frac * pos[m, 0]
-            pos[m + 1, 1] = frac * pos[m, 1]
-            vel[m + 1, 0] = frac * vel[m, 0] + (1.0 - frac) * ox
-            vel[m + 1, 1] = frac * vel[m, 1] + (1.0 - frac) * oy
-            m += 1
+            m = deploy_node(pos, vel, m, h, dx, rate_half)
             integers[I_ACTIVATIONS] += 1
             _fill_inverse_masses(m, length, prm, inv_mass)
         elif h < h_lo:
             if m <= 1:
                 integers[I_STATUS] = STATUS_REELED_IN
                 break
-            # node m goes onto the drum; node m-1 takes the mass h/2 with its momentum share
-            m_keep = dx
-            m_take = 0.5 * h
-            wsum = m_keep + m_take
-            vel[m - 1, 0] = (m_keep * vel[m - 1, 0] + m_take * vel[m, 0]) / wsum
-            vel[m - 1, 1] = (m_keep * vel[m - 1, 1] + m_take * vel[m, 1]) / wsum
-            m -= 1
+            m = wind_node(vel, m, h, dx)
             integers[I_DEACTIVATIONS] += 1
             _fill_inverse_masses(m, length, prm, inv_mass)
         elif law != reel.LOCKED:
@@ -207,12 +174,12 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             vel[j, 1] = (by - a * bx) * inv
         if kinematic:
             rate = rate_half
-            scalars[S_TORQUE] = _holding_torque(length, q_l, prm)
+            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
             y = rate_half + half * l_acc
             for _it in range(4):
-                torque, l_acc, sat = _reel_acceleration(ctrl, length, y, q_l, prm)
+                torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
                 y = rate_half + half * l_acc
             rate = y
             scalars[S_TORQUE] = torque

@@ -6,6 +6,7 @@ limit on the Courant number ``c dt / dx``; tests are parametrized over the regis
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from ..physics.reel import C_SIZE
 from ..physics.tether import P_SIZE
-from . import explicit
+from . import explicit, imex
 from .mesh import State
 
 
@@ -89,6 +90,18 @@ register(
         stability_limit=1.0,
         description="central differences in space and time (the paper's scheme), lumped masses",
         _advance=explicit.advance,
+    )
+)
+
+
+register(
+    Scheme(
+        name="imex",
+        order_time=imex.ORDER_TIME,
+        order_space=imex.ORDER_SPACE,
+        stability_limit=math.inf,
+        description="elastic forces implicit (linearized trapezoidal, full tangent), reel coupled",
+        _advance=imex.advance_imex,
     )
 )
 

@@ -67,3 +67,54 @@ def reel_force(eps: float, transverse_slope: float, model: int, compression: int
     if model == LINEAR:
         return n * (1.0 + eps) - w
     return n * (1.0 + eps + 0.5 * transverse_slope * transverse_slope) - w
+
+
+@njit(cache=True, inline="always")
+def tension_slope(eps: float, compression: int) -> float:
+    """dN/deps: 1, or 0 on the compressed side of the ``none`` law."""
+    if compression == COMPRESSION_NONE and eps < 0.0:
+        return 0.0
+    return 1.0
+
+
+@njit(cache=True, inline="always")
+def segment_tangent(
+    eps: float, transverse_slope: float, delta: float, model: int, compression: int
+) -> tuple[float, float, float, float]:
+    """Tangent stiffness of one segment in the tether frame.
+
+    Derivatives of the segment's pull on its subsatellite-side node, (N, N dv/ds), with
+    respect to that node's (q, v), for a segment of reference length ``delta``:
+    ``(dN/dq, dN/dv, d(N t)/dq, d(N t)/dv)``; the other node enters with the opposite
+    sign.  For the large-deflection strain this is the Hessian of W(eps) delta.
+    """
+    n = tension(eps, compression)
+    w2 = tension_slope(eps, compression)
+    t = transverse_slope
+    tl = t if model == LARGE_DEFLECTION else 0.0
+    return w2 / delta, w2 * tl / delta, w2 * t / delta, (w2 * t * tl + n) / delta
+
+
+@njit(cache=True, inline="always")
+def reel_force_gradient(
+    eps: float, transverse_slope: float, h: float, model: int, compression: int
+) -> tuple[float, float, float, float, float]:
+    """Derivatives of the reel-out segment's forces (node m at (q, v), O fixed, length h).
+
+    Returns ``(dQ/dq, dQ/dv, dQ/dh, dFq/dh, dFv/dh)``: ``Q = reel_force`` and
+    ``(Fq, Fv) = -(N, N t)`` the force on node m in the tether frame.
+    """
+    n = tension(eps, compression)
+    w2 = tension_slope(eps, compression)
+    t = transverse_slope
+    if model == LINEAR:
+        g = w2 * (1.0 + eps)
+        return g / h, 0.0, -g * (1.0 + eps) / h, g / h, (g + n) * t / h
+    g = w2 * (1.0 + eps + 0.5 * t * t)
+    return (
+        g / h,
+        (g + n) * t / h,
+        -(g * (1.0 + eps + 0.5 * t * t) + n * t * t) / h,
+        g / h,
+        (g + n) * t / h,
+    )

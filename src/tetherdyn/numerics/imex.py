@@ -1,0 +1,377 @@
+"""IMEX time stepping: elastic forces implicit (trapezoidal), the rest exact, O(n) per step.
+
+The elastic force is the only stiff term (longitudinal waves at c = 1, and the
+large-deflection coupling of the transverse slope into the strain).  Each step applies
+the trapezoidal rule (Newmark average acceleration, beta = 1/4, gamma = 1/2) to the
+whole system, solved by two simplified-Newton iterations with one Jacobian per step:
+the block-tridiagonal tangent stiffness of every segment in the tether frame (both
+du/ds and dv/ds: the 2x2 Hessian of W(eps)), the gravity-gradient and Coriolis terms
+(linear, local) and the reel coordinate l bordered onto the last block (the paper's
+gains make the controlled reel a stiff spring on the reel-out segment).  What the
+Jacobian leaves out (the rotation of the tether frame with the subsatellite and the
+-dE/dTheta/rho force it carries, both soft) is picked up by the second iteration, whose
+residual is exact; this keeps the scheme second order.
+
+Per step: two force evaluations, one block factorization (2x2 blocks), two
+substitutions.  The trapezoidal rule is A-stable: the step is limited by accuracy
+(transverse waves, libration), not by the acoustic limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..physics import reel
+from ..physics.strain import reel_force_gradient, segment_tangent
+from ..physics.tether import (
+    P_COMPRESSION,
+    P_DCOSA,
+    P_DX,
+    P_MS,
+    P_OMEGA,
+    P_STRAIN,
+    axis,
+    elastic_forces,
+    node_mass,
+)
+from .boundary import (
+    activation_thresholds,
+    deploy_node,
+    holding_torque,
+    reel_acceleration,
+    wind_node,
+)
+from .mesh import (
+    I_ACTIVATIONS,
+    I_DEACTIVATIONS,
+    I_M,
+    I_SATURATED,
+    I_STATUS,
+    I_STEP,
+    S_DISSIPATION,
+    S_INFLOW,
+    S_LENGTH,
+    S_RATE,
+    S_REEL_WORK,
+    S_TIME,
+    S_TORQUE,
+    STATUS_NONFINITE,
+    STATUS_REELED_IN,
+    STATUS_REELED_OUT,
+)
+
+ORDER_TIME = 2
+ORDER_SPACE = 2
+NEWTON_ITERATIONS = 2
+
+
+@njit(cache=True, inline="always")
+def _to_cartesian(c, s, kqq, kqv, kvq, kvv):
+    """K = Q k Q^T with Q = [e_x e_y] = [[c, -s], [s, c]]."""
+    a00 = c * kqq - s * kvq
+    a01 = c * kqv - s * kvv
+    a10 = s * kqq + c * kvq
+    a11 = s * kqv + c * kvv
+    return a00 * c - a01 * s, a00 * s + a01 * c, a10 * c - a11 * s, a10 * s + a11 * c
+
+
+@njit(cache=True)
+def _reel_derivatives(ctrl, length, rate, q_l, prm):
+    """l'' and its partial derivatives in l, l' and the reel force (forward differences)."""
+    _, f0, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+    dl = 1e-7
+    dr = 1e-9 + 1e-7 * abs(rate)
+    dq = 1e-10 + 1e-7 * abs(q_l)
+    _, fl, _ = reel_acceleration(ctrl, length + dl, rate, q_l, prm)
+    _, fr, _ = reel_acceleration(ctrl, length, rate + dr, q_l, prm)
+    _, fq, _ = reel_acceleration(ctrl, length, rate, q_l + dq, prm)
+    return f0, (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
+
+
+@njit(cache=True)
+def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv):
+    """Block LU of A = M (1 - q4 G + Omega dt J) + q4 K, eliminating from node 0 to m.
+
+    Stores the Cartesian tangent ``kc[j]`` of segment j and the inverse of the
+    eliminated diagonal block ``dinv[j]``.  Returns the tether frame (cos, sin).
+    """
+    cth, sth, rho = axis(pos)
+    q_j = rho
+    v_j = 0.0
+    p00 = p01 = p10 = p11 = 0.0
+    for j in range(m + 1):
+        if j < m:
+            q_n = pos[j + 1, 0] * cth + pos[j + 1, 1] * sth
+            v_n = -pos[j + 1, 0] * sth + pos[j + 1, 1] * cth
+            delta = dx
+        else:
+            q_n = 0.0
+            v_n = 0.0
+            delta = h
+        kqq, kqv, kvq, kvv = segment_tangent(eps[j], (v_j - v_n) / delta, delta, model, compression)
+        k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
+        kc[j, 0] = k00
+        kc[j, 1] = k01
+        kc[j, 2] = k10
+        kc[j, 3] = k11
+        mj = masses[j]
+        d00 = mj * (1.0 - q4 * g3) + q4 * k00
+        d01 = -mj * od + q4 * k01
+        d10 = mj * od + q4 * k10
+        d11 = mj + q4 * k11
+        if j > 0:
+            d00 += q4 * kc[j - 1, 0] - p00
+            d01 += q4 * kc[j - 1, 1] - p01
+            d10 += q4 * kc[j - 1, 2] - p10
+            d11 += q4 * kc[j - 1, 3] - p11
+        det = d00 * d11 - d01 * d10
+        i00 = d11 / det
+        i01 = -d01 / det
+        i10 = -d10 / det
+        i11 = d00 / det
+        dinv[j, 0] = i00
+        dinv[j, 1] = i01
+        dinv[j, 2] = i10
+        dinv[j, 3] = i11
+        if j < m:
+            # B = -q4 k_j couples j and j+1; the next block gets B D^-1 B
+            b00 = -q4 * k00
+            b01 = -q4 * k01
+            b10 = -q4 * k10
+            b11 = -q4 * k11
+            t00 = i00 * b00 + i01 * b10
+            t01 = i00 * b01 + i01 * b11
+            t10 = i10 * b00 + i11 * b10
+            t11 = i10 * b01 + i11 * b11
+            p00 = b00 * t00 + b01 * t10
+            p01 = b00 * t01 + b01 * t11
+            p10 = b10 * t00 + b11 * t10
+            p11 = b10 * t01 + b11 * t11
+        q_j = q_n
+        v_j = v_n
+    return cth, sth
+
+
+@njit(cache=True)
+def _solve(m, q4, kc, dinv, rhs, bp, dr, fh0, fh1, border):
+    """Solve A dr = rhs with the stored factorization; the reel bordered at node m.
+
+    ``border = (active, qr0, qr1, alpha, reel_rhs, f_q)``: when active, the reel row
+    ``alpha dl - q4 f_q (qr . dr_m) = reel_rhs`` and the node-m column ``-q4 fh dl`` are
+    included and dl is returned; otherwise dl = reel_rhs is imposed (kinematic reel).
+    """
+    pb0 = 0.0
+    pb1 = 0.0
+    for j in range(m + 1):
+        b0 = rhs[j, 0] - pb0
+        b1 = rhs[j, 1] - pb1
+        bp[j, 0] = b0
+        bp[j, 1] = b1
+        if j < m:
+            y0 = dinv[j, 0] * b0 + dinv[j, 1] * b1
+            y1 = dinv[j, 2] * b0 + dinv[j, 3] * b1
+            pb0 = -q4 * (kc[j, 0] * y0 + kc[j, 1] * y1)
+            pb1 = -q4 * (kc[j, 2] * y0 + kc[j, 3] * y1)
+    active, qr0, qr1, alpha, reel_rhs, f_q = border
+    i00 = dinv[m, 0]
+    i01 = dinv[m, 1]
+    i10 = dinv[m, 2]
+    i11 = dinv[m, 3]
+    y0 = i00 * bp[m, 0] + i01 * bp[m, 1]
+    y1 = i10 * bp[m, 0] + i11 * bp[m, 1]
+    z0 = q4 * (i00 * fh0 + i01 * fh1)
+    z1 = q4 * (i10 * fh0 + i11 * fh1)
+    if active:
+        c_y = q4 * f_q * (qr0 * y0 + qr1 * y1)
+        c_z = q4 * f_q * (qr0 * z0 + qr1 * z1)
+        d_len = (reel_rhs + c_y) / (alpha - c_z)
+    else:
+        d_len = reel_rhs
+    dr[m, 0] = y0 + z0 * d_len
+    dr[m, 1] = y1 + z1 * d_len
+    for j in range(m - 1, -1, -1):
+        r0 = bp[j, 0] + q4 * (kc[j, 0] * dr[j + 1, 0] + kc[j, 1] * dr[j + 1, 1])
+        r1 = bp[j, 1] + q4 * (kc[j, 2] * dr[j + 1, 0] + kc[j, 3] * dr[j + 1, 1])
+        dr[j, 0] = dinv[j, 0] * r0 + dinv[j, 1] * r1
+        dr[j, 1] = dinv[j, 2] * r0 + dinv[j, 3] * r1
+    return d_len
+
+
+@njit(cache=True)
+def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc):
+    """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit)."""
+    n_nodes = pos.shape[0]
+    dx = prm[P_DX]
+    omega = prm[P_OMEGA]
+    dca = prm[P_DCOSA]
+    ms = prm[P_MS]
+    model = int(prm[P_STRAIN])
+    compression = int(prm[P_COMPRESSION])
+    law = int(ctrl[reel.C_LAW])
+    kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
+    k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
+    inflow_pot = 1.5 * omega * omega * dca * dca
+    h_lo, h_hi = activation_thresholds(dx)
+    q4 = 0.25 * dt * dt
+    g3 = 3.0 * omega * omega
+    od = omega * dt
+    kc = np.empty((n_nodes, 4))
+    dinv = np.empty((n_nodes, 4))
+    bp = np.empty((n_nodes, 2))
+    dr = np.empty((n_nodes, 2))
+    rhs0 = np.empty((n_nodes, 2))
+    rhs = np.empty((n_nodes, 2))
+    masses = np.empty(n_nodes)
+    trial = np.empty((n_nodes, 2))
+    f_trial = acc  # work array: forces at the trial state
+
+    m = integers[I_M]
+    length = scalars[S_LENGTH]
+    rate = 0.0 if law == reel.LOCKED else scalars[S_RATE]
+    h = length - m * dx
+    _, _, _, q_l = elastic_forces(pos, m, h, dx, model, compression, force, eps)
+    l_acc = 0.0
+    if not kinematic:
+        torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+        scalars[S_TORQUE] = torque
+    else:
+        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+
+    for _ in range(n_steps):
+        h = length - m * dx
+        for j in range(m + 1):
+            masses[j] = node_mass(j, m, h, dx, ms)
+        cth, sth = _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv)
+        # reel-out segment: coupling of the reel force and node m
+        q_m = pos[m, 0] * cth + pos[m, 1] * sth
+        v_m = -pos[m, 0] * sth + pos[m, 1] * cth
+        dq_q, dq_v, dq_h, df_q, df_v = reel_force_gradient(eps[m], v_m / h, h, model, compression)
+        qr0 = cth * dq_q - sth * dq_v
+        qr1 = sth * dq_q + cth * dq_v
+        fh0 = cth * df_q - sth * df_v
+        fh1 = sth * df_q + cth * df_v
+        # right-hand side of the linearized trapezoidal step
+        for j in range(m + 1):
+            mj = masses[j]
+            rhs0[j, 0] = dt * mj * vel[j, 0] + 0.5 * dt * dt * (
+                force[j, 0] + mj * g3 * (dca + pos[j, 0])
+            )
+            rhs0[j, 1] = dt * mj * vel[j, 1] + 0.5 * dt * dt * force[j, 1]
+        rate0 = rate
+        q_l0 = q_l
+        f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
+        if law == reel.LOCKED:
+            d_len = 0.0
+        elif law == reel.PRESCRIBED_RATE:
+            target = ctrl[reel.C_TARGET]
+            new_length = length + dt * ctrl[reel.C_RATE]
+            if ctrl[reel.C_RATE] > 0.0:
+                new_length = min(new_length, max(target, length))
+            else:
+                new_length = max(new_length, min(target, length))
+            d_len = new_length - length
+        else:
+            l_acc, f_l, f_r, f_q = _reel_derivatives(ctrl, length, rate, q_l, prm)
+            alpha = 1.0 - q4 * (f_l + f_q * dq_h) - 0.5 * dt * f_r
+            reel_rhs0 = dt * rate + 0.5 * dt * dt * l_acc - 0.5 * dt * dt * f_r * rate
+            d_len = 0.0
+        for it in range(NEWTON_ITERATIONS):
+            if it == 0:
+                for j in range(m + 1):
+                    rhs[j, 0] = rhs0[j, 0]
+                    rhs[j, 1] = rhs0[j, 1]
+                reel_rhs = reel_rhs0
+            else:
+                # exact residual at the trial state: rhs0 + q4 (F(trial) - F_lin(trial))
+                for j in range(m + 1):
+                    trial[j, 0] = pos[j, 0] + dr[j, 0]
+                    trial[j, 1] = pos[j, 1] + dr[j, 1]
+                h1 = length + d_len - m * dx
+                _, _, _, q1 = elastic_forces(trial, m, h1, dx, model, compression, f_trial, bp)
+                for j in range(m + 1):
+                    # linearized force change: -K dr (+ fh dl at node m)
+                    lx = -(kc[j, 0] * dr[j, 0] + kc[j, 1] * dr[j, 1])
+                    ly = -(kc[j, 2] * dr[j, 0] + kc[j, 3] * dr[j, 1])
+                    if j < m:
+                        lx += kc[j, 0] * dr[j + 1, 0] + kc[j, 1] * dr[j + 1, 1]
+                        ly += kc[j, 2] * dr[j + 1, 0] + kc[j, 3] * dr[j + 1, 1]
+                    if j > 0:
+                        ex = dr[j, 0] - dr[j - 1, 0]
+                        ey = dr[j, 1] - dr[j - 1, 1]
+                        lx -= kc[j - 1, 0] * ex + kc[j - 1, 1] * ey
+                        ly -= kc[j - 1, 2] * ex + kc[j - 1, 3] * ey
+                    if j == m:
+                        lx += fh0 * d_len
+                        ly += fh1 * d_len
+                    rhs[j, 0] = rhs0[j, 0] + q4 * (f_trial[j, 0] - force[j, 0] - lx)
+                    rhs[j, 1] = rhs0[j, 1] + q4 * (f_trial[j, 1] - force[j, 1] - ly)
+                if not kinematic:
+                    rate1 = 2.0 * d_len / dt - rate
+                    _, acc1, _ = reel_acceleration(ctrl, length + d_len, rate1, q1, prm)
+                    dq_lin = qr0 * dr[m, 0] + qr1 * dr[m, 1] + dq_h * d_len
+                    lin = l_acc + f_l * d_len + f_r * (rate1 - rate) + f_q * dq_lin
+                    reel_rhs = reel_rhs0 + q4 * (acc1 - lin)
+                else:
+                    reel_rhs = d_len
+            if kinematic:
+                reel_rhs = d_len
+            border = (not kinematic, qr0, qr1, alpha, reel_rhs, f_q)
+            d_len = _solve(m, q4, kc, dinv, rhs, bp, dr, fh0, fh1, border)
+        # --- update: trapezoidal velocities
+        inv_half = 2.0 / dt
+        for j in range(m + 1):
+            pos[j, 0] += dr[j, 0]
+            pos[j, 1] += dr[j, 1]
+            vel[j, 0] = inv_half * dr[j, 0] - vel[j, 0]
+            vel[j, 1] = inv_half * dr[j, 1] - vel[j, 1]
+        length += d_len
+        if kinematic:
+            rate = d_len / dt
+        else:
+            rate = inv_half * d_len - rate
+        # --- moving boundary
+        h = length - m * dx
+        if h >= h_hi:
+            if m + 1 >= n_nodes:
+                integers[I_STATUS] = STATUS_REELED_OUT
+                break
+            m = deploy_node(pos, vel, m, h, dx, rate)
+            integers[I_ACTIVATIONS] += 1
+        elif h < h_lo:
+            if m <= 1:
+                integers[I_STATUS] = STATUS_REELED_IN
+                break
+            m = wind_node(vel, m, h, dx)
+            integers[I_DEACTIVATIONS] += 1
+        h = length - m * dx
+        _, _, _, q_l = elastic_forces(pos, m, h, dx, model, compression, force, eps)
+        if kinematic:
+            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        else:
+            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+            scalars[S_TORQUE] = torque
+            if sat:
+                integers[I_SATURATED] += 1
+        half = 0.5 * dt
+        scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
+        scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
+        scalars[S_INFLOW] += half * (
+            rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
+        )
+        integers[I_STEP] += 1
+        scalars[S_TIME] += dt
+        if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
+            integers[I_STATUS] = STATUS_NONFINITE
+            break
+    integers[I_M] = m
+    scalars[S_LENGTH] = length
+    scalars[S_RATE] = rate
+    if integers[I_STATUS] == 0:
+        for j in range(m + 1):
+            if not (math.isfinite(pos[j, 0]) and math.isfinite(pos[j, 1])):
+                integers[I_STATUS] = STATUS_NONFINITE
+                break
+    return integers[I_STATUS] == 0
