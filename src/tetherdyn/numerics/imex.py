@@ -98,17 +98,14 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
     Stores the Cartesian tangent ``kc[j]`` of segment j and the inverse of the
     eliminated diagonal block ``dinv[j]``.  Returns the tether frame (cos, sin).
     """
-    cth, sth, rho = axis(pos)
-    q_j = rho
+    cth, sth, _ = axis(pos)
     v_j = 0.0
     p00 = p01 = p10 = p11 = 0.0
     for j in range(m + 1):
         if j < m:
-            q_n = pos[j + 1, 0] * cth + pos[j + 1, 1] * sth
             v_n = -pos[j + 1, 0] * sth + pos[j + 1, 1] * cth
             delta = dx
         else:
-            q_n = 0.0
             v_n = 0.0
             delta = h
         kqq, kqv, kvq, kvv = segment_tangent(eps[j], (v_j - v_n) / delta, delta, model, compression)
@@ -150,7 +147,6 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
             p01 = b00 * t01 + b01 * t11
             p10 = b10 * t00 + b11 * t10
             p11 = b10 * t01 + b11 * t11
-        q_j = q_n
         v_j = v_n
     return cth, sth
 
@@ -246,7 +242,6 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             masses[j] = node_mass(j, m, h, dx, ms)
         cth, sth = _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv)
         # reel-out segment: coupling of the reel force and node m
-        q_m = pos[m, 0] * cth + pos[m, 1] * sth
         v_m = -pos[m, 0] * sth + pos[m, 1] * cth
         dq_q, dq_v, dq_h, df_q, df_v = reel_force_gradient(eps[m], v_m / h, h, model, compression)
         qr0 = cth * dq_q - sth * dq_v
