@@ -67,6 +67,7 @@ def summarize(
     du = np.abs(s["elastic_u_subsatellite"])
     v = np.abs(s["elastic_v_probe"])
     torque = s["torque"]
+    torque_mean = s.get("torque_mean", torque)
     dt_out = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     out: dict[str, float] = {
         "final_length_m": float(s["length"][-1]),
@@ -79,7 +80,12 @@ def summarize(
         "torque_min_Nm": float(np.nanmin(torque)),
         "torque_max_Nm": float(np.nanmax(torque)),
         "torque_steady_Nm": float(np.nanmean(torque[late])),
-        "torque_min_60s_mean_Nm": float(np.nanmin(moving_average(torque, round(60.0 / dt_out)))),
+        # interval means are exact averages, so their moving average is a true 60-s mean
+        "torque_min_60s_mean_Nm": float(
+            np.nanmin(moving_average(torque_mean[1:], round(60.0 / dt_out)))
+            if torque_mean.size > 1
+            else torque_mean[0]
+        ),
         "slack": float(np.nanmax(s["slack"]) > 0),
         # mean libration while the reel moves (|l'| > 0.1 m/s): the Coriolis deflection
         "reeling_mean_libration_deg": _reeling_mean(lib, s["length_rate"]),

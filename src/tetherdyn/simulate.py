@@ -28,6 +28,7 @@ from .numerics.mesh import (
     S_INFLOW,
     S_REEL_WORK,
     S_TORQUE,
+    S_TORQUE_INTEGRAL,
     STATUS_MESSAGES,
     STATUS_NONFINITE,
     State,
@@ -62,6 +63,7 @@ SERIES: dict[str, tuple[str, str]] = {
     "strain_max": ("1", "largest strain on the deployed tether"),
     "slack": ("1", "strain <= 0 somewhere on the deployed tether"),
     "torque": ("N m", "drum torque Tr"),
+    "torque_mean": ("N m", "drum torque averaged over the preceding output interval"),
     "mission_function": ("1", "mission function M, Eq. (10), dimensionless"),
     "mission_dissipation": (
         "1",
@@ -213,6 +215,8 @@ class _Recorder:
         self.snap_v = np.full((n_snap, n), np.nan)
         self.k = 0
         self.ks = 0
+        self.last_time = 0.0
+        self.last_torque_integral = 0.0
         self.diag = np.zeros(T.D_SIZE)
         self.u = np.zeros(n)
         self.v = np.zeros(n)
@@ -281,6 +285,12 @@ class _Recorder:
         s["strain_max"][k] = d[T.D_EPS_MAX]
         s["slack"][k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
         s["torque"][k] = sc.to_si(state.scalars[S_TORQUE], "torque")
+        elapsed = state.time - self.last_time
+        integral = state.scalars[S_TORQUE_INTEGRAL]
+        mean = (integral - self.last_torque_integral) / elapsed if elapsed > 0 else state.scalars[S_TORQUE]
+        s["torque_mean"][k] = sc.to_si(mean, "torque")
+        self.last_time = state.time
+        self.last_torque_integral = integral
         law = pb.law
         if hasattr(law, "mission_function"):
             s["mission_function"][k] = law.mission_function(length, rate, d[T.D_HAT_H] - h_e)

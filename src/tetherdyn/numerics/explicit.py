@@ -51,6 +51,7 @@ from .mesh import (
     S_REEL_WORK,
     S_TIME,
     S_TORQUE,
+    S_TORQUE_INTEGRAL,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -130,6 +131,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             pos[j, 1] += dt * vy
         rate0 = rate
         q_l0 = q_l
+        torque0 = scalars[S_TORQUE]
         if law == reel.PRESCRIBED_RATE:
             # l' = rate until the stop length is reached (exactly), then 0
             target = ctrl[reel.C_TARGET]
@@ -185,6 +187,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
+        scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
         scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
         scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
         scalars[S_INFLOW] += half * (

@@ -58,6 +58,7 @@ from .mesh import (
     S_REEL_WORK,
     S_TIME,
     S_TORQUE,
+    S_TORQUE_INTEGRAL,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -257,6 +258,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             rhs0[j, 1] = dt * mj * vel[j, 1] + 0.5 * dt * dt * force[j, 1]
         rate0 = rate
         q_l0 = q_l
+        torque0 = scalars[S_TORQUE]
         f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
         if law == reel.LOCKED:
             d_len = 0.0
@@ -351,6 +353,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             if sat:
                 integers[I_SATURATED] += 1
         half = 0.5 * dt
+        scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
         scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
         scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
         scalars[S_INFLOW] += half * (

@@ -25,7 +25,8 @@ S_DISSIPATION = 3  # integral of k l'^2 dt (mission function law), Eq. (16)
 S_REEL_WORK = 4  # integral of (-dE/dl) l' dt: work of the deployed tether on the reel
 S_INFLOW = 5  # integral of l' (l'^2/2 - (3/2) Omega^2 (d cos alpha)^2) dt: energy carried in at O
 S_TORQUE = 6  # drum torque at the last step
-S_SIZE = 7
+S_TORQUE_INTEGRAL = 7  # integral of the drum torque over time (interval means)
+S_SIZE = 8
 
 # layout of State.integers
 I_M = 0
