@@ -17,11 +17,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from scipy.integrate import quad, solve_bvp
-from scipy.linalg import solve_banded
 
 from ..parameters import DimensionlessSystem
-from .tether import first_segment_length, node_mass
+from .tether import node_mass
 
 
 def _f(length: float, sys: DimensionlessSystem) -> float:
@@ -88,29 +88,41 @@ def equilibrium_hamiltonian_continuous(length: float, sys: DimensionlessSystem) 
     return 0.5 * integral - 1.5 * sys.subsatellite_mass * om2 * (dca + length + uel) ** 2
 
 
+@njit(cache=True)
+def _discrete_equilibrium(length, m, dx, omega, d_cos_alpha, m_s, q):
+    """Thomas algorithm for the lumped-mass static equations (symmetric negative definite)."""
+    h = length - m * dx
+    om2x3 = 3.0 * omega * omega
+    n = m + 1
+    cp = np.empty(n)  # modified super-diagonal
+    for j in range(n):
+        d_right = h if j == m else dx
+        mj = node_mass(j, m, h, dx, m_s)
+        diag = -1.0 / d_right + om2x3 * mj
+        rhs = -om2x3 * mj * d_cos_alpha - (1.0 if j == 0 else 0.0)
+        lower = 0.0
+        if j > 0:
+            diag -= 1.0 / dx
+            lower = 1.0 / dx
+            diag -= lower * cp[j - 1]
+            rhs -= lower * q[j - 1]
+        upper = 1.0 / dx if j < m else 0.0
+        cp[j] = upper / diag
+        q[j] = rhs / diag
+    for j in range(n - 2, -1, -1):
+        q[j] -= cp[j] * q[j + 1]
+
+
 def discrete_equilibrium(length: float, m: int, dx: float, sys: DimensionlessSystem) -> np.ndarray:
     """Node positions q_j = x_j + u_e,j (j = 0..m) along the local vertical in equilibrium.
 
-    Solves the lumped-mass static equations (a tridiagonal linear system: with v = 0
-    the strain is linear in q), node 0 being the subsatellite.
+    Solves the lumped-mass static equations, node 0 being the subsatellite: with v = 0
+    the strain is linear in q, so this is a tridiagonal linear system
+    ``-(N_j - N_{j-1}) + 3 Omega^2 m_j (d cos(alpha) + q_j) = 0``, ``N_j = (q_j - q_{j+1})/Delta_j - 1``.
     """
-    h = first_segment_length(length, m, dx)
-    om2 = sys.omega**2
-    n = m + 1
-    ab = np.zeros((3, n))  # banded: ab[0] upper, ab[1] diagonal, ab[2] lower
-    rhs = np.zeros(n)
-    for j in range(n):
-        d_right = h if j == m else dx
-        mj = node_mass(j, m, h, dx, sys.subsatellite_mass)
-        diag = -1.0 / d_right + 3.0 * om2 * mj
-        if j > 0:
-            diag -= 1.0 / dx
-            ab[2, j - 1] = 1.0 / dx  # coefficient of q_{j-1} in row j
-        if j < m:
-            ab[0, j + 1] = 1.0 / dx  # coefficient of q_{j+1} in row j
-        ab[1, j] = diag
-        rhs[j] = -3.0 * om2 * mj * sys.d_cos_alpha - (1.0 if j == 0 else 0.0)
-    return solve_banded((1, 1), ab, rhs)
+    q = np.empty(m + 1)
+    _discrete_equilibrium(length, m, dx, sys.omega, sys.d_cos_alpha, sys.subsatellite_mass, q)
+    return q
 
 
 def node_reference_positions(length: float, m: int, dx: float) -> np.ndarray:
