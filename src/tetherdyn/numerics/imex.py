@@ -67,6 +67,11 @@ from .mesh import (
 ORDER_TIME = 2
 ORDER_SPACE = 2
 NEWTON_ITERATIONS = 2
+#: The Jacobian is rebuilt every REFACTOR_EVERY steps, when a node is deployed or wound,
+#: and at the start of each call; in between the simplified-Newton iterations reuse it.
+REFACTOR_EVERY = 4
+#: No NaN/inf assumptions (the kernels detect them); contraction and reassociation allowed.
+FASTMATH = {"contract", "arcp", "nsz", "reassoc"}
 
 
 @njit(cache=True, inline="always")
@@ -92,12 +97,13 @@ def _reel_derivatives(ctrl, length, rate, q_l, prm):
     return f0, (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
 
 
-@njit(cache=True)
-def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv):
+@njit(cache=True, fastmath=FASTMATH)
+def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, plast):
     """Block LU of A = M (1 - q4 G + Omega dt J) + q4 K, eliminating from node 0 to m.
 
-    Stores the Cartesian tangent ``kc[j]`` of segment j and the inverse of the
-    eliminated diagonal block ``dinv[j]``.  Returns the tether frame (cos, sin).
+    Stores the Cartesian tangent ``kc[j]`` of segment j, the inverse ``dinv[j]`` of the
+    eliminated diagonal block, and the products ``fw[j] = B_j dinv[j]`` and
+    ``bw[j] = dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need.
     """
     cth, sth, _ = axis(pos)
     v_j = 0.0
@@ -125,25 +131,38 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
             d01 += q4 * kc[j - 1, 1] - p01
             d10 += q4 * kc[j - 1, 2] - p10
             d11 += q4 * kc[j - 1, 3] - p11
-        det = d00 * d11 - d01 * d10
-        i00 = d11 / det
-        i01 = -d01 / det
-        i10 = -d10 / det
-        i11 = d00 / det
+        if j == m:
+            plast[0] = p00
+            plast[1] = p01
+            plast[2] = p10
+            plast[3] = p11
+        rdet = 1.0 / (d00 * d11 - d01 * d10)
+        i00 = d11 * rdet
+        i01 = -d01 * rdet
+        i10 = -d10 * rdet
+        i11 = d00 * rdet
         dinv[j, 0] = i00
         dinv[j, 1] = i01
         dinv[j, 2] = i10
         dinv[j, 3] = i11
         if j < m:
-            # B = -q4 k_j couples j and j+1; the next block gets B D^-1 B
             b00 = -q4 * k00
             b01 = -q4 * k01
             b10 = -q4 * k10
             b11 = -q4 * k11
+            # bw = dinv B, fw = B dinv; the next block gets B dinv B = B bw
             t00 = i00 * b00 + i01 * b10
             t01 = i00 * b01 + i01 * b11
             t10 = i10 * b00 + i11 * b10
             t11 = i10 * b01 + i11 * b11
+            bw[j, 0] = t00
+            bw[j, 1] = t01
+            bw[j, 2] = t10
+            bw[j, 3] = t11
+            fw[j, 0] = b00 * i00 + b01 * i10
+            fw[j, 1] = b00 * i01 + b01 * i11
+            fw[j, 2] = b10 * i00 + b11 * i10
+            fw[j, 3] = b10 * i01 + b11 * i11
             p00 = b00 * t00 + b01 * t10
             p01 = b00 * t01 + b01 * t11
             p10 = b10 * t00 + b11 * t10
@@ -152,52 +171,77 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
     return cth, sth
 
 
-@njit(cache=True)
-def _solve(m, q4, kc, dinv, rhs, bp, dr, fh0, fh1, border):
+@njit(cache=True, fastmath=FASTMATH)
+def _refresh_last(pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast):
+    """Rebuild the last block (node m and the reel-out segment, which change with h every step)."""
+    v_m = -pos[m, 0] * sth + pos[m, 1] * cth
+    kqq, kqv, kvq, kvv = segment_tangent(eps[m], v_m / h, h, model, compression)
+    k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
+    kc[m, 0] = k00
+    kc[m, 1] = k01
+    kc[m, 2] = k10
+    kc[m, 3] = k11
+    mj = masses[m]
+    d00 = mj * (1.0 - q4 * g3) + q4 * k00
+    d01 = -mj * od + q4 * k01
+    d10 = mj * od + q4 * k10
+    d11 = mj + q4 * k11
+    if m > 0:
+        d00 += q4 * kc[m - 1, 0] - plast[0]
+        d01 += q4 * kc[m - 1, 1] - plast[1]
+        d10 += q4 * kc[m - 1, 2] - plast[2]
+        d11 += q4 * kc[m - 1, 3] - plast[3]
+    rdet = 1.0 / (d00 * d11 - d01 * d10)
+    dinv[m, 0] = d11 * rdet
+    dinv[m, 1] = -d01 * rdet
+    dinv[m, 2] = -d10 * rdet
+    dinv[m, 3] = d00 * rdet
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
     """Solve A dr = rhs with the stored factorization; the reel bordered at node m.
 
     ``border = (active, qr0, qr1, alpha, reel_rhs, f_q)``: when active, the reel row
     ``alpha dl - q4 f_q (qr . dr_m) = reel_rhs`` and the node-m column ``-q4 fh dl`` are
     included and dl is returned; otherwise dl = reel_rhs is imposed (kinematic reel).
+    On return ``bp`` holds dinv * (eliminated rhs).
     """
     pb0 = 0.0
     pb1 = 0.0
     for j in range(m + 1):
         b0 = rhs[j, 0] - pb0
         b1 = rhs[j, 1] - pb1
-        bp[j, 0] = b0
-        bp[j, 1] = b1
+        bp[j, 0] = dinv[j, 0] * b0 + dinv[j, 1] * b1
+        bp[j, 1] = dinv[j, 2] * b0 + dinv[j, 3] * b1
         if j < m:
-            y0 = dinv[j, 0] * b0 + dinv[j, 1] * b1
-            y1 = dinv[j, 2] * b0 + dinv[j, 3] * b1
-            pb0 = -q4 * (kc[j, 0] * y0 + kc[j, 1] * y1)
-            pb1 = -q4 * (kc[j, 2] * y0 + kc[j, 3] * y1)
+            pb0 = fw[j, 0] * b0 + fw[j, 1] * b1
+            pb1 = fw[j, 2] * b0 + fw[j, 3] * b1
     active, qr0, qr1, alpha, reel_rhs, f_q = border
-    i00 = dinv[m, 0]
-    i01 = dinv[m, 1]
-    i10 = dinv[m, 2]
-    i11 = dinv[m, 3]
-    y0 = i00 * bp[m, 0] + i01 * bp[m, 1]
-    y1 = i10 * bp[m, 0] + i11 * bp[m, 1]
-    z0 = q4 * (i00 * fh0 + i01 * fh1)
-    z1 = q4 * (i10 * fh0 + i11 * fh1)
+    y0 = bp[m, 0]
+    y1 = bp[m, 1]
+    z0 = q4 * (dinv[m, 0] * fh0 + dinv[m, 1] * fh1)
+    z1 = q4 * (dinv[m, 2] * fh0 + dinv[m, 3] * fh1)
     if active:
         c_y = q4 * f_q * (qr0 * y0 + qr1 * y1)
         c_z = q4 * f_q * (qr0 * z0 + qr1 * z1)
         d_len = (reel_rhs + c_y) / (alpha - c_z)
     else:
         d_len = reel_rhs
-    dr[m, 0] = y0 + z0 * d_len
-    dr[m, 1] = y1 + z1 * d_len
+    x0 = y0 + z0 * d_len
+    x1 = y1 + z1 * d_len
+    dr[m, 0] = x0
+    dr[m, 1] = x1
     for j in range(m - 1, -1, -1):
-        r0 = bp[j, 0] + q4 * (kc[j, 0] * dr[j + 1, 0] + kc[j, 1] * dr[j + 1, 1])
-        r1 = bp[j, 1] + q4 * (kc[j, 2] * dr[j + 1, 0] + kc[j, 3] * dr[j + 1, 1])
-        dr[j, 0] = dinv[j, 0] * r0 + dinv[j, 1] * r1
-        dr[j, 1] = dinv[j, 2] * r0 + dinv[j, 3] * r1
+        x0n = bp[j, 0] - (bw[j, 0] * x0 + bw[j, 1] * x1)
+        x1 = bp[j, 1] - (bw[j, 2] * x0 + bw[j, 3] * x1)
+        x0 = x0n
+        dr[j, 0] = x0
+        dr[j, 1] = x1
     return d_len
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit)."""
     n_nodes = pos.shape[0]
@@ -217,6 +261,11 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     od = omega * dt
     kc = np.empty((n_nodes, 4))
     dinv = np.empty((n_nodes, 4))
+    fw = np.empty((n_nodes, 4))
+    bw = np.empty((n_nodes, 4))
+    plast = np.zeros(4)
+    fact_m = -1
+    since = 0
     bp = np.empty((n_nodes, 2))
     dr = np.empty((n_nodes, 2))
     rhs0 = np.empty((n_nodes, 2))
@@ -239,9 +288,21 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
 
     for _ in range(n_steps):
         h = length - m * dx
-        for j in range(m + 1):
-            masses[j] = node_mass(j, m, h, dx, ms)
-        cth, sth = _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv)
+        if m != fact_m:
+            for j in range(m + 1):
+                masses[j] = node_mass(j, m, h, dx, ms)
+        else:
+            masses[m] = node_mass(m, m, h, dx, ms)  # the reel-out segment's half follows h
+        if m != fact_m or since >= REFACTOR_EVERY:
+            cth, sth = _factorize(
+                pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, plast
+            )
+            fact_m = m
+            since = 0
+        else:
+            cth, sth, _ = axis(pos)
+            _refresh_last(pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast)
+        since += 1
         # reel-out segment: coupling of the reel force and node m
         v_m = -pos[m, 0] * sth + pos[m, 1] * cth
         dq_q, dq_v, dq_h, df_q, df_v = reel_force_gradient(eps[m], v_m / h, h, model, compression)
@@ -277,46 +338,35 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             d_len = 0.0
         for it in range(NEWTON_ITERATIONS):
             if it == 0:
-                for j in range(m + 1):
-                    rhs[j, 0] = rhs0[j, 0]
-                    rhs[j, 1] = rhs0[j, 1]
                 reel_rhs = reel_rhs0
+                src = rhs0
             else:
-                # exact residual at the trial state: rhs0 + q4 (F(trial) - F_lin(trial))
+                # Newton correction with the exact residual at the trial state.  Since
+                # A dr = rhs0 held for the last solve, q4 (K dr - fh dl) = rhs0 - M_loc dr
+                # (M_loc: mass, gravity-gradient and Coriolis terms), so the new
+                # right-hand side needs only local terms.
                 for j in range(m + 1):
                     trial[j, 0] = pos[j, 0] + dr[j, 0]
                     trial[j, 1] = pos[j, 1] + dr[j, 1]
                 h1 = length + d_len - m * dx
                 _, _, _, q1 = elastic_forces(trial, m, h1, dx, model, compression, f_trial, bp)
                 for j in range(m + 1):
-                    # linearized force change: -K dr (+ fh dl at node m)
-                    lx = -(kc[j, 0] * dr[j, 0] + kc[j, 1] * dr[j, 1])
-                    ly = -(kc[j, 2] * dr[j, 0] + kc[j, 3] * dr[j, 1])
-                    if j < m:
-                        lx += kc[j, 0] * dr[j + 1, 0] + kc[j, 1] * dr[j + 1, 1]
-                        ly += kc[j, 2] * dr[j + 1, 0] + kc[j, 3] * dr[j + 1, 1]
-                    if j > 0:
-                        ex = dr[j, 0] - dr[j - 1, 0]
-                        ey = dr[j, 1] - dr[j - 1, 1]
-                        lx -= kc[j - 1, 0] * ex + kc[j - 1, 1] * ey
-                        ly -= kc[j - 1, 2] * ex + kc[j - 1, 3] * ey
-                    if j == m:
-                        lx += fh0 * d_len
-                        ly += fh1 * d_len
-                    rhs[j, 0] = rhs0[j, 0] + q4 * (f_trial[j, 0] - force[j, 0] - lx)
-                    rhs[j, 1] = rhs0[j, 1] + q4 * (f_trial[j, 1] - force[j, 1] - ly)
+                    mj = masses[j]
+                    ml0 = mj * ((1.0 - q4 * g3) * dr[j, 0] - od * dr[j, 1])
+                    ml1 = mj * (od * dr[j, 0] + dr[j, 1])
+                    rhs[j, 0] = 2.0 * rhs0[j, 0] - ml0 + q4 * (f_trial[j, 0] - force[j, 0])
+                    rhs[j, 1] = 2.0 * rhs0[j, 1] - ml1 + q4 * (f_trial[j, 1] - force[j, 1])
+                src = rhs
                 if not kinematic:
                     rate1 = 2.0 * d_len / dt - rate
                     _, acc1, _ = reel_acceleration(ctrl, length + d_len, rate1, q1, prm)
                     dq_lin = qr0 * dr[m, 0] + qr1 * dr[m, 1] + dq_h * d_len
                     lin = l_acc + f_l * d_len + f_r * (rate1 - rate) + f_q * dq_lin
                     reel_rhs = reel_rhs0 + q4 * (acc1 - lin)
-                else:
-                    reel_rhs = d_len
             if kinematic:
                 reel_rhs = d_len
             border = (not kinematic, qr0, qr1, alpha, reel_rhs, f_q)
-            d_len = _solve(m, q4, kc, dinv, rhs, bp, dr, fh0, fh1, border)
+            d_len = _solve(m, q4, dinv, fw, bw, src, bp, dr, fh0, fh1, border)
         # --- update: trapezoidal velocities
         inv_half = 2.0 / dt
         for j in range(m + 1):
