@@ -287,7 +287,11 @@ class _Recorder:
         s["torque"][k] = sc.to_si(state.scalars[S_TORQUE], "torque")
         elapsed = state.time - self.last_time
         integral = state.scalars[S_TORQUE_INTEGRAL]
-        mean = (integral - self.last_torque_integral) / elapsed if elapsed > 0 else state.scalars[S_TORQUE]
+        mean = (
+            (integral - self.last_torque_integral) / elapsed
+            if elapsed > 0
+            else state.scalars[S_TORQUE]
+        )
         s["torque_mean"][k] = sc.to_si(mean, "torque")
         self.last_time = state.time
         self.last_torque_integral = integral

@@ -27,7 +27,7 @@ from ..physics.tether import (
     P_MS,
     P_OMEGA,
     P_STRAIN,
-    elastic_forces,
+    elastic_forces_into,
     node_mass,
 )
 from .boundary import (
@@ -62,14 +62,16 @@ ORDER_SPACE = 2
 
 
 @njit(cache=True)
-def accelerations(pos, m, length, prm, force, eps, inv_mass, acc):
+def accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch):
     """Non-Coriolis accelerations (elastic + gravity gradient) of nodes 0..m.
 
     Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
     dx = prm[P_DX]
     h = length - m * dx
-    out = elastic_forces(pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps)
+    out = elastic_forces_into(
+        pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps, scratch
+    )
     om2x3 = 3.0 * prm[P_OMEGA] ** 2
     dca = prm[P_DCOSA]
     for j in range(m + 1):
@@ -106,6 +108,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     inv_mass = np.empty(n_nodes)
+    scratch = np.empty((n_nodes + 1, 4))
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
@@ -113,7 +116,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     if law == reel.LOCKED:
         rate = 0.0
     _fill_inverse_masses(m, length, prm, inv_mass)
-    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc)
+    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
         torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
@@ -167,7 +170,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         elif law != reel.LOCKED:
             # node m's lumped mass (dx + h)/2 follows the reel
             inv_mass[m] = 1.0 / node_mass(m, m, h, dx, prm[P_MS])
-        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc)
+        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
         # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
         for j in range(m + 1):
             bx = vel[j, 0] + half * acc[j, 0]

@@ -34,7 +34,7 @@ from ..physics.tether import (
     P_OMEGA,
     P_STRAIN,
     axis,
-    elastic_forces,
+    elastic_forces_into,
     node_mass,
 )
 from .boundary import (
@@ -172,7 +172,9 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _refresh_last(pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast):
+def _refresh_last(
+    pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast
+):
     """Rebuild the last block (node m and the reel-out segment, which change with h every step)."""
     v_m = -pos[m, 0] * sth + pos[m, 1] * cth
     kqq, kqv, kvq, kvv = segment_tangent(eps[m], v_m / h, h, model, compression)
@@ -271,6 +273,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     rhs0 = np.empty((n_nodes, 2))
     rhs = np.empty((n_nodes, 2))
     masses = np.empty(n_nodes)
+    scratch = np.empty((n_nodes + 1, 4))
+    eps_trial = np.empty(n_nodes)
     trial = np.empty((n_nodes, 2))
     f_trial = acc  # work array: forces at the trial state
 
@@ -278,7 +282,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     length = scalars[S_LENGTH]
     rate = 0.0 if law == reel.LOCKED else scalars[S_RATE]
     h = length - m * dx
-    _, _, _, q_l = elastic_forces(pos, m, h, dx, model, compression, force, eps)
+    _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
     if not kinematic:
         torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
@@ -301,7 +305,9 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             since = 0
         else:
             cth, sth, _ = axis(pos)
-            _refresh_last(pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast)
+            _refresh_last(
+                pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast
+            )
         since += 1
         # reel-out segment: coupling of the reel force and node m
         v_m = -pos[m, 0] * sth + pos[m, 1] * cth
@@ -349,7 +355,9 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                     trial[j, 0] = pos[j, 0] + dr[j, 0]
                     trial[j, 1] = pos[j, 1] + dr[j, 1]
                 h1 = length + d_len - m * dx
-                _, _, _, q1 = elastic_forces(trial, m, h1, dx, model, compression, f_trial, bp)
+                _, _, _, q1 = elastic_forces_into(
+                    trial, m, h1, dx, model, compression, f_trial, eps_trial, scratch
+                )
                 for j in range(m + 1):
                     mj = masses[j]
                     ml0 = mj * ((1.0 - q4 * g3) * dr[j, 0] - od * dr[j, 1])
@@ -394,7 +402,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             m = wind_node(vel, m, h, dx)
             integers[I_DEACTIVATIONS] += 1
         h = length - m * dx
-        _, _, _, q_l = elastic_forces(pos, m, h, dx, model, compression, force, eps)
+        _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
         if kinematic:
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:

@@ -124,49 +124,60 @@ def elastic_forces(
 
     Fills ``eps_out[j]`` with the strain of segment j (node j to node j+1, or to O).
     Returns ``(strain_energy, eps_reelout, transverse_slope_reelout, reel_force)``.
+    Allocates its scratch space; the time steppers call :func:`elastic_forces_into`.
+    """
+    scratch = np.empty((pos.shape[0] + 1, 4))
+    return elastic_forces_into(pos, m, h, dx, model, compression, force, eps_out, scratch)
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz", "reassoc"})
+def elastic_forces_into(pos, m, h, dx, model, compression, force, eps_out, scratch):
+    """:func:`elastic_forces` with caller-provided ``scratch`` of shape (>= m + 2, 4).
+
+    Three vectorizable passes: projections on the tether frame, segment strains and
+    tensions, node forces and the moment dE/dTheta.
     """
     cth, sth, rho = axis(pos)
-    n_prev = 0.0  # tension of the segment on the subsatellite side of node j
-    nv_prev = 0.0  # tension times dv/ds of that segment
+    for j in range(1, m + 1):  # q = pos . e_x, v = pos . e_y
+        scratch[j, 0] = pos[j, 0] * cth + pos[j, 1] * sth
+        scratch[j, 1] = -pos[j, 0] * sth + pos[j, 1] * cth
+    scratch[0, 0] = rho
+    scratch[0, 1] = 0.0
+    scratch[m + 1, 0] = 0.0  # the reel-out point O
+    scratch[m + 1, 1] = 0.0
     energy = 0.0
-    torque = 0.0  # dE/dTheta at fixed node positions
-    q_j = rho
-    v_j = 0.0
-    t_s = 0.0
-    eps = 0.0
-    for j in range(m + 1):
-        if j < m:
-            q_n = pos[j + 1, 0] * cth + pos[j + 1, 1] * sth
-            v_n = -pos[j + 1, 0] * sth + pos[j + 1, 1] * cth
-            delta = dx
-        else:
-            q_n = 0.0
-            v_n = 0.0
-            delta = h
-        a_s = (q_j - q_n) / delta - 1.0
-        t_s = (v_j - v_n) / delta
+    inv = 1.0 / dx
+    for j in range(m):  # interior segments, reference length dx
+        a_s = (scratch[j, 0] - scratch[j + 1, 0]) * inv - 1.0
+        t_s = (scratch[j, 1] - scratch[j + 1, 1]) * inv
         eps = strain(a_s, t_s, model)
         eps_out[j] = eps
         n_j = tension(eps, compression)
-        nv_j = n_j * t_s
-        energy += energy_density(eps, compression) * delta
-        g = n_j - n_prev  # dE/dq_j
-        p = nv_j - nv_prev  # dE/dv_j
-        if j == 0:
-            force[0, 0] = -g * cth
-            force[0, 1] = -g * sth
-        else:
-            force[j, 0] = -(g * cth - p * sth)
-            force[j, 1] = -(g * sth + p * cth)
-            torque += g * v_j - p * q_j
-        n_prev = n_j
-        nv_prev = nv_j
-        q_j = q_n
-        v_j = v_n
+        scratch[j, 2] = n_j
+        scratch[j, 3] = n_j * t_s
+        energy += energy_density(eps, compression) * dx
+    # the reel-out segment, reference length h
+    a_s = scratch[m, 0] / h - 1.0
+    t_o = scratch[m, 1] / h
+    eps_o = strain(a_s, t_o, model)
+    eps_out[m] = eps_o
+    n_o = tension(eps_o, compression)
+    scratch[m, 2] = n_o
+    scratch[m, 3] = n_o * t_o
+    energy += energy_density(eps_o, compression) * h
+    # node forces: dE/dq_j = N_j - N_{j-1}, dE/dv_j = N_j t_j - N_{j-1} t_{j-1}
+    g0 = scratch[0, 2]
+    torque = 0.0  # dE/dTheta at fixed node positions
+    for j in range(1, m + 1):
+        g = scratch[j, 2] - scratch[j - 1, 2]
+        p = scratch[j, 3] - scratch[j - 1, 3]
+        force[j, 0] = -(g * cth - p * sth)
+        force[j, 1] = -(g * sth + p * cth)
+        torque += g * scratch[j, 1] - p * scratch[j, 0]
     # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
-    force[0, 0] += torque / rho * sth
-    force[0, 1] -= torque / rho * cth
-    return energy, eps, t_s, reel_force(eps, t_s, model, compression)
+    force[0, 0] = -g0 * cth + torque / rho * sth
+    force[0, 1] = -g0 * sth - torque / rho * cth
+    return energy, eps_o, t_o, reel_force(eps_o, t_o, model, compression)
 
 
 @njit(cache=True)
