@@ -22,6 +22,7 @@ from .control.laws import LAWS, ControlLaw
 from .numerics.mesh import (
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
+    I_NODE_STEPS,
     I_SATURATED,
     I_STATUS,
     S_DISSIPATION,
@@ -358,6 +359,7 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Re
         "wall_time_s": wall,
         "time_to_first_output_s": first_step_wall or 0.0,
         "control_law": pb.law.name,
+        "node_updates": int(state.integers[I_NODE_STEPS]),
         "node_activations": int(state.integers[I_ACTIVATIONS]),
         "node_deactivations": int(state.integers[I_DEACTIVATIONS]),
         "torque_saturated_steps": int(state.integers[I_SATURATED]),

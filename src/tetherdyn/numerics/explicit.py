@@ -41,6 +41,7 @@ from .mesh import (
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
     I_M,
+    I_NODE_STEPS,
     I_SATURATED,
     I_STATUS,
     I_STEP,
@@ -197,6 +198,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
         )
         integers[I_STEP] += 1
+        integers[I_NODE_STEPS] += m + 1
         scalars[S_TIME] += dt
         if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
             integers[I_STATUS] = STATUS_NONFINITE

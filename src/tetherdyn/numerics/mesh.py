@@ -35,7 +35,8 @@ I_ACTIVATIONS = 2
 I_DEACTIVATIONS = 3
 I_SATURATED = 4  # steps with the torque at its limit
 I_STATUS = 5  # STATUS_* below
-I_SIZE = 6
+I_NODE_STEPS = 6  # sum over steps of the deployed node count (node updates)
+I_SIZE = 7
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1

@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy.integrate import quad, solve_bvp
 
 from ..parameters import DimensionlessSystem
 from .tether import node_mass
@@ -55,6 +54,8 @@ def static_elongation_bvp(length: float, sys: DimensionlessSystem, tol: float = 
 
     Returns a callable ``x -> (u_e, u_e')``.
     """
+    from scipy.integrate import solve_bvp  # imported here: keeps start-up fast
+
     om2 = sys.omega**2
     dca = sys.d_cos_alpha
     ms = sys.subsatellite_mass
@@ -75,6 +76,8 @@ def static_elongation_bvp(length: float, sys: DimensionlessSystem, tol: float = 
 
 def equilibrium_hamiltonian_continuous(length: float, sys: DimensionlessSystem) -> float:
     """H_hat_e(l) of Eq. (11) for the continuum (quadrature of the closed form)."""
+    from scipy.integrate import quad
+
     om2 = sys.omega**2
     dca = sys.d_cos_alpha
 
