@@ -61,17 +61,22 @@ def modes(
     dx: Annotated[str, typer.Option(help="Mesh spacing, m")] = "250",
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON")] = False,
 ) -> None:
-    """Transverse natural frequencies (Table 2 layout), normalised by Omega."""
-    from .modal import format_mode_table, transverse_mode_table
+    """Transverse natural frequencies (Table 2 layout), normalised by Omega.
+
+    Simulated (spectrum of a stationkeeping run excited with 0.1 m per mode), the
+    paper's uniform-string analysis, and the eigenvalues of the linearized model on the
+    mesh and converged to the continuum.
+    """
+    from .modal import format_table2_markdown, transverse_mode_table
     from .parameters import SystemParameters
 
-    rows = transverse_mode_table(
-        SystemParameters(), _length(length, "--length"), count, _length(dx, "--dx")
-    )
+    params = SystemParameters()
+    table = transverse_mode_table(params, _length(length, "--length"), count, _length(dx, "--dx"))
     if as_json:
-        typer.echo(json.dumps(rows))
+        keys = ("mode", "simulated", "uniform_string", "eigenvalue_mesh", "eigenvalue_continuum")
+        typer.echo(json.dumps([{k: r[k] for k in keys} for r in table.rows]))
     else:
-        typer.echo(format_mode_table(rows))
+        typer.echo(format_table2_markdown(table))
 
 
 @app.command()

@@ -25,7 +25,7 @@ from pydantic import (
 )
 
 from .errors import ConfigError
-from .parameters import Length, SystemParameters
+from .parameters import Length, Real, SystemParameters
 from .units import parse_time
 
 Time = Annotated[float, BeforeValidator(parse_time)]
@@ -48,10 +48,10 @@ class InitialState(_Section):
         description="Deployed unstretched tether length l",
         json_schema_extra={"unit": "m"},
     )
-    length_rate: float = Field(
+    length_rate: Real = Field(
         0.0, allow_inf_nan=False, description="Reel-out rate l'", json_schema_extra={"unit": "m/s"}
     )
-    libration_deg: float = Field(
+    libration_deg: Real = Field(
         0.0,
         gt=-90,
         lt=90,
@@ -59,13 +59,13 @@ class InitialState(_Section):
         description="Libration angle Theta from the local vertical",
         json_schema_extra={"unit": "deg"},
     )
-    libration_rate: float = Field(
+    libration_rate: Real = Field(
         0.0,
         allow_inf_nan=False,
         description="Libration rate Theta'",
         json_schema_extra={"unit": "rad/s"},
     )
-    u_factor: float = Field(
+    u_factor: Real = Field(
         1.0,
         ge=0,
         le=10,
@@ -79,7 +79,7 @@ class InitialState(_Section):
         description="Amplitude of v = A sin(pi x / l)",
         json_schema_extra={"unit": "m"},
     )
-    v_modes: tuple[float, ...] = Field(
+    v_modes: tuple[Real, ...] = Field(
         (),
         description="Amplitudes A_n of v = sum A_n sin(n pi x / l), n = 1, 2, ... (replaces v_amplitude)",
         json_schema_extra={"unit": "m"},
@@ -110,28 +110,28 @@ class ControlSettings(_Section):
         "locked",
         description="Control law: locked, mission_function (Eqs. 14-15), prescribed_torque, prescribed_rate",
     )
-    a1: float = Field(
+    a1: Real = Field(
         1.0,
         gt=0,
         allow_inf_nan=False,
         description="Mission function weight a1 (dimensionless)",
         json_schema_extra={"unit": "1"},
     )
-    a2: float = Field(
+    a2: Real = Field(
         0.002,
         gt=0,
         allow_inf_nan=False,
         description="Mission function weight a2 (dimensionless)",
         json_schema_extra={"unit": "1"},
     )
-    a3: float = Field(
+    a3: Real = Field(
         10.0,
         gt=0,
         allow_inf_nan=False,
         description="Mission function weight a3 (dimensionless)",
         json_schema_extra={"unit": "1"},
     )
-    p: float = Field(
+    p: Real = Field(
         0.0,
         ge=-10,
         le=10,
@@ -139,7 +139,7 @@ class ControlSettings(_Section):
         description="Exponent p of the artificial potential l^p",
         json_schema_extra={"unit": "1"},
     )
-    k: float = Field(
+    k: Real = Field(
         1.0,
         gt=0,
         allow_inf_nan=False,
@@ -153,19 +153,19 @@ class ControlSettings(_Section):
         description="Objective length l_m (mission_function) or stop length (prescribed_rate)",
         json_schema_extra={"unit": "m"},
     )
-    torque: float = Field(
+    torque: Real = Field(
         0.0,
         allow_inf_nan=False,
         description="Drum torque of prescribed_torque",
         json_schema_extra={"unit": "N m"},
     )
-    rate: float = Field(
+    rate: Real = Field(
         0.0,
         allow_inf_nan=False,
         description="Reel rate l' of prescribed_rate",
         json_schema_extra={"unit": "m/s"},
     )
-    torque_limit: float | None = Field(
+    torque_limit: Real | None = Field(
         None,
         gt=0,
         allow_inf_nan=False,
@@ -191,7 +191,7 @@ class NumericsSettings(_Section):
         description="Time step (default: the paper's 0.0365 s scaled with dx)",
         json_schema_extra={"unit": "s"},
     )
-    courant: float | None = Field(
+    courant: Real | None = Field(
         None,
         gt=0,
         allow_inf_nan=False,
@@ -395,7 +395,9 @@ def build_scenario(data: dict[str, Any]) -> Scenario:
     """Validate a nested dict (TOML layout) into a :class:`Scenario`."""
     for key in data:
         if key not in (*SECTIONS, "name"):
-            raise ConfigError(key, f"unknown section{_suggest(key)}")
+            close = difflib.get_close_matches(key, SECTIONS, n=1, cutoff=0.5)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ConfigError(key, f"unknown section{hint}; sections are {', '.join(SECTIONS)}")
     for sec in SECTIONS:
         if sec in data and not isinstance(data[sec], dict):
             raise ConfigError(sec, "must be a table of keys")

@@ -14,9 +14,11 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-from .units import parse_length
+from .units import parse_length, reject_bool
 
 Length = Annotated[float, BeforeValidator(parse_length)]
+#: A plain number: booleans are refused.
+Real = Annotated[float, BeforeValidator(reject_bool)]
 
 Quantity = Literal[
     "length", "time", "mass", "velocity", "acceleration", "rate", "force", "torque", "energy"
@@ -38,35 +40,35 @@ class SystemParameters(BaseModel):
         description="Total unstretched tether length L",
         json_schema_extra={"unit": "m"},
     )
-    youngs_modulus: float = Field(
+    youngs_modulus: Real = Field(
         7.0e10,
         gt=0,
         allow_inf_nan=False,
         description="Young's modulus E_T",
         json_schema_extra={"unit": "Pa"},
     )
-    cross_section: float = Field(
+    cross_section: Real = Field(
         3.14e-6,
         gt=0,
         allow_inf_nan=False,
         description="Tether cross section A_T",
         json_schema_extra={"unit": "m^2"},
     )
-    linear_density: float = Field(
+    linear_density: Real = Field(
         4.71e-3,
         gt=0,
         allow_inf_nan=False,
         description="Mass per unit length rho_T",
         json_schema_extra={"unit": "kg/m"},
     )
-    drum_mass: float = Field(
+    drum_mass: Real = Field(
         1500.0,
         gt=0,
         allow_inf_nan=False,
         description="Reel drum mass m_D (solid disc)",
         json_schema_extra={"unit": "kg"},
     )
-    subsatellite_mass: float = Field(
+    subsatellite_mass: Real = Field(
         500.0,
         gt=0,
         allow_inf_nan=False,
@@ -87,7 +89,7 @@ class SystemParameters(BaseModel):
         description="Distance |d| of the drum axis P from the centre of mass",
         json_schema_extra={"unit": "m"},
     )
-    drum_angle: float = Field(
+    drum_angle: Real = Field(
         math.pi / 3,
         ge=-math.pi,
         le=math.pi,
@@ -95,7 +97,7 @@ class SystemParameters(BaseModel):
         description="Angle alpha of d from the local vertical",
         json_schema_extra={"unit": "rad"},
     )
-    orbit_rate: float = Field(
+    orbit_rate: Real = Field(
         1.18e-3,
         gt=0,
         allow_inf_nan=False,

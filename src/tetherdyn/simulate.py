@@ -56,8 +56,14 @@ SERIES: dict[str, tuple[str, str]] = {
     ),
     "elastic_u_subsatellite": ("m", "u - u_e at the subsatellite"),
     "u_subsatellite": ("m", "u at the subsatellite"),
-    "tension_reelout": ("N", "tension at the reel-out point"),
-    "tension_subsatellite": ("N", "tension at the subsatellite"),
+    "tension_reelout": (
+        "N",
+        "tension at the reel-out point (extrapolated from the segment tensions)",
+    ),
+    "tension_subsatellite": (
+        "N",
+        "tension at the subsatellite (extrapolated from the segment tensions)",
+    ),
     "elastic_v_probe": ("m", "transverse displacement v at the probe"),
     "strain_ratio_probe": ("1", "(1/2)(dv/ds)^2 / strain at the probe"),
     "strain_min": ("1", "smallest strain on the deployed tether"),
@@ -266,12 +272,20 @@ class _Recorder:
         s["equilibrium_hamiltonian"][k] = h_e
         s["u_subsatellite"][k] = self.u[0] * L
         s["elastic_u_subsatellite"][k] = (d[T.D_DISTANCE] - q_e[0]) * L
-        s["tension_reelout"][k] = d[T.D_TENSION_REELOUT] * tension_unit
-        s["tension_subsatellite"][k] = (
-            max(eps[0], 0.0) * tension_unit
-            if pb.scenario.numerics.compression == "none"
-            else eps[0] * tension_unit
+        # End tensions.  At the subsatellite the segment tensions (at the segment
+        # midpoints) are extrapolated linearly (second order).  At the reel-out point the
+        # reel-out segment's own tension is used: the static tension gradient there is
+        # 3 Omega^2 (d cos(alpha) + x), nearly zero, so the midpoint value is closer to
+        # the point value than a linear extrapolation through the curvature would be.
+        n = (
+            eps[: m + 1]
+            if pb.scenario.numerics.compression == "allowed"
+            else np.maximum(eps[: m + 1], 0.0)
         )
+        t_sub = n[0] + 0.5 * (n[0] - n[1]) if m >= 1 else n[0]
+        t_reel = n[m]
+        s["tension_reelout"][k] = t_reel * tension_unit
+        s["tension_subsatellite"][k] = t_sub * tension_unit
         # probe: linear interpolation in the material coordinate
         jp = min(self.probe, m)
         j0 = min(math.floor(jp), max(m - 1, 0))

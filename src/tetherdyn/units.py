@@ -10,7 +10,15 @@ _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _PATTERN = re.compile(rf"^\s*({_NUMBER})\s*([a-zA-Z]*)\s*$")
 
 
+def reject_bool(value: object) -> object:
+    """Refuse booleans where a number is expected (pydantic would read true as 1.0)."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number, got the boolean {str(value).lower()}")
+    return value
+
+
 def _parse(value: object, table: dict[str, float], what: str) -> object:
+    value = reject_bool(value)
     if not isinstance(value, str):
         return value
     match = _PATTERN.match(value)
