@@ -101,26 +101,73 @@ def show(name: str) -> None:
 
 @app.command()
 def run(
-    scenario: Annotated[str, typer.Argument(help="Built-in scenario name or a TOML file")],
+    scenario: Annotated[
+        str | None, typer.Argument(help="Built-in scenario name or a TOML file")
+    ] = None,
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="Override: section.key=value")
     ] = None,
     out: Annotated[Path | None, typer.Option(help="Results file (.nc)")] = None,
     plot: Annotated[Path | None, typer.Option(help="Also write the summary figure (.png)")] = None,
+    resume: Annotated[
+        Path | None, typer.Option(help="Continue the run saved in this checkpoint")
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
 ) -> None:
-    """Run a scenario and write its results."""
+    """Run a scenario (or resume a checkpoint) and write its results.
+
+    Ctrl-C or SIGTERM saves the results so far (status "interrupted") and a checkpoint
+    ``<out>.checkpoint`` to resume from, and exits with 130 / 143.  Exit code 3: the
+    run stopped on a physical or numerical fault (results saved, status in the file).
+    """
+    import signal
+
     from .config import load_scenario
     from .results import save
-    from .simulate import simulate
+    from .simulate import Run
 
-    sc = load_scenario(scenario, set_ or [])
+    if resume is not None:
+        if scenario is not None or set_:
+            raise ConfigError("--resume", "a resumed run takes its scenario from the checkpoint")
+        job = Run.from_checkpoint(resume)
+        default_out = Path(str(resume).removesuffix(".checkpoint"))
+    else:
+        if scenario is None:
+            raise ConfigError("scenario", "give a scenario name or file, or --resume CHECKPOINT")
+        job = Run(load_scenario(scenario, set_ or []))
+        default_out = Path(f"{job.scenario.name}.nc")
+    sc = job.scenario
+    path = out or default_out
+    ckpt = Path(f"{path}.checkpoint")
+    received: list[int] = []
+
+    def _on_signal(signum: int, _frame: object) -> None:
+        received.append(signum)
+
+    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     bar = _progress(sc.run.duration, quiet)
-    result = simulate(sc, progress=bar.update if bar else None)
-    if bar:
-        bar.close()
-    path = out or Path(f"{sc.name}.nc")
+    try:
+        result = job.run(
+            progress=bar.update if bar else None,
+            should_stop=lambda: bool(received),
+            checkpoint=str(ckpt) if sc.numerics.checkpoint_interval else None,
+        )
+    finally:
+        if bar:
+            bar.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     save(result, path)
+    if result.status == "interrupted":
+        job.save_checkpoint(ckpt)
+        typer.echo(f"interrupted at t = {job.state.time * job.pb.scaling.time:.1f} s", err=True)
+        typer.echo(f"partial results: {path}", err=True)
+        typer.echo(
+            f"checkpoint:      {ckpt}  (continue with: tetherdyn run --resume {ckpt})", err=True
+        )
+        raise typer.Exit(128 + (received[0] if received else signal.SIGINT))
+    if ckpt.exists() and result.status == "completed":
+        ckpt.unlink()
     _summary(result, path)
     if plot is not None:
         from .plotting import plot_summary
@@ -134,8 +181,14 @@ def run(
             f"{result.attrs['first_slack_distance_m'] / 1e3:.2f} km from the subsatellite",
             err=True,
         )
+    if result.attrs.get("torque_saturated_steps", 0):
+        typer.echo(
+            f"warning: drum torque held at the limit control.torque_limit = "
+            f"{sc.control.torque_limit:g} N m during {result.attrs['torque_saturated_steps']} steps",
+            err=True,
+        )
     if result.status != "completed":
-        _fail(f"run {result.status}: {result.message}", 3)
+        _fail(f"run {result.status}: {result.message} (results so far saved in {path})", 3)
 
 
 class _Bar:

@@ -209,6 +209,24 @@ class NumericsSettings(_Section):
         "allowed", description="allowed: tension = EA eps (the paper); none: EA max(eps, 0)"
     )
 
+    strain_limit: Real = Field(
+        0.05,
+        gt=0,
+        allow_inf_nan=False,
+        description="Largest |strain| before a run is stopped as diverged (the model is linear elastic)",
+        json_schema_extra={"unit": "1"},
+    )
+    checkpoint_interval: Time | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Simulated time between checkpoints (CLI: next to the results file)",
+        json_schema_extra={"unit": "s"},
+    )
+    unsafe: bool = Field(
+        False, description="Skip the stability-limit check of the time step (for experiments)"
+    )
+
     @model_validator(mode="after")
     def _step(self) -> NumericsSettings:
         if self.dt is not None and self.courant is not None:
@@ -300,7 +318,7 @@ class Scenario(_Section):
             )
         courant = self.courant
         limit = STABILITY_LIMITS[self.numerics.scheme]
-        if courant > limit:
+        if courant > limit and not self.numerics.unsafe:
             key = "numerics.courant" if self.numerics.courant is not None else "numerics.dt"
             raise ConfigError(
                 key,

@@ -8,10 +8,14 @@ the result is converted back to SI.
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import tempfile
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +23,7 @@ import numpy as np
 from . import __version__
 from .config import Scenario
 from .control.laws import LAWS, ControlLaw
+from .errors import ConfigError
 from .numerics.mesh import (
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
@@ -228,10 +233,34 @@ class _Recorder:
         self.u = np.zeros(n)
         self.v = np.zeros(n)
         self.work = Workspace.for_state(pb.state)
+        self.first_slack: tuple[float, float] | None = None
         self._eq_key: tuple[int, float] | None = None
         self._eq: tuple[float, np.ndarray] | None = None
         probe = pb.scaling.to_dimensionless(pb.scenario.output.probe_distance, "length")
         self.probe = probe / pb.dx  # fractional node index
+
+    def check_bounds(self) -> str:
+        """The physical-bounds check of the last recorded state: '' or what broke."""
+        s, k = self.series, self.k - 1
+        num = self.pb.scenario.numerics
+        L = self.pb.scenario.system.tether_length
+        for name in ("libration", "modified_hamiltonian", "strain_max", "u_subsatellite"):
+            if not math.isfinite(s[name][k]):
+                return f"{name} is not finite"
+        if abs(s["strain_max"][k]) > num.strain_limit or abs(s["strain_min"][k]) > num.strain_limit:
+            worst = max(abs(s["strain_max"][k]), abs(s["strain_min"][k]))
+            return (
+                f"strain {worst:.4g} beyond the limit numerics.strain_limit = {num.strain_limit:g}"
+            )
+        if abs(s["libration"][k]) > 0.5 * math.pi:
+            return f"libration {math.degrees(s['libration'][k]):.1f} deg beyond 90 deg"
+        u_max = np.nanmax(np.abs(self.u)) * self.pb.scaling.length
+        v_max = np.nanmax(np.abs(self.v)) * self.pb.scaling.length
+        if max(u_max, v_max) > L:
+            return (
+                f"elastic displacement {max(u_max, v_max):.4g} m beyond the tether length {L:g} m"
+            )
+        return ""
 
     def equilibrium(self, length: float, m: int) -> tuple[float, np.ndarray]:
         """(H_hat_e, q_e) of the discrete equilibrium at the current l (cached)."""
@@ -317,7 +346,7 @@ class _Recorder:
         s["reel_work"][k] = state.scalars[S_REEL_WORK]
         s["energy_inflow"][k] = state.scalars[S_INFLOW]
         s["deployed_nodes"][k] = m + 1
-        if not hasattr(self, "first_slack") and d[T.D_EPS_MIN] <= 0.0:
+        if self.first_slack is None and d[T.D_EPS_MIN] <= 0.0:
             self.first_slack = (self.time[k], (int(d[T.D_EPS_MIN_NODE]) + 0.5) * pb.dx * L)
         self.k += 1
         if snapshot:
@@ -329,67 +358,255 @@ class _Recorder:
 
 ProgressCallback = Callable[[float, float], None]
 
+CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
+CHECKPOINT_VERSION = 1
 
-def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Result:
-    """Run a scenario and return its :class:`Result` (SI units).
 
-    ``progress(simulated_seconds, total_seconds)`` is called at output times.
+class Run:
+    """A run in progress: advance it output interval by output interval, checkpoint it,
+    resume it.  :func:`simulate` and :func:`resume` drive it to the end.
+
+    A checkpoint holds the scenario, the full kernel state and everything recorded so
+    far, so a resumed run produces the same floats as an uninterrupted one.
     """
-    wall0 = _time.perf_counter()
-    pb = Problem.from_scenario(scenario)
-    rec = _Recorder(pb)
-    state = pb.state
-    pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, 0, rec.work)  # evaluates the torque at t = 0
-    rec.record(state, snapshot=True)
-    total_steps = round(scenario.run.duration / scenario.dt)
-    status, message = "completed", ""
-    done = 0
-    first_step_wall = None
-    for k in range(pb.n_outputs):
-        n = min(pb.steps_per_output, total_steps - done)
-        ok = pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, n, rec.work)
-        if first_step_wall is None:
-            first_step_wall = _time.perf_counter() - wall0
-        done += n
+
+    def __init__(self, scenario: Scenario, *, _initialize: bool = True) -> None:
+        self.scenario = scenario
+        self.pb = Problem.from_scenario(scenario)
+        self.rec = _Recorder(self.pb)
+        self.total_steps = round(scenario.run.duration / scenario.dt)
+        self.done = 0
+        self.k_out = 0
+        self.status = "running"
+        self.message = ""
+        self.wall_before = 0.0
+        self.first_output_wall: float | None = None
+        self._wall0 = _time.perf_counter()
+        if _initialize:
+            # evaluates the torque at t = 0, then records the initial state
+            self.pb.scheme.advance(
+                self.pb.state, self.pb.prm, self.pb.ctrl, self.pb.dt, 0, self.rec.work
+            )
+            self.rec.record(self.pb.state, snapshot=True)
+
+    @property
+    def state(self) -> State:
+        return self.pb.state
+
+    @property
+    def finished(self) -> bool:
+        return self.status != "running" or self.k_out >= self.pb.n_outputs
+
+    def advance_output(self) -> None:
+        """Advance one output interval and record; sets ``status`` on a fault."""
+        pb, state = self.pb, self.pb.state
+        n = min(pb.steps_per_output, self.total_steps - self.done)
+        ok = pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, n, self.rec.work)
+        if self.first_output_wall is None:
+            self.first_output_wall = _time.perf_counter() - self._wall0
+        self.done += n
+        k = self.k_out
         snap = (k + 1) % pb.outputs_per_snapshot == 0 or k == pb.n_outputs - 1
-        rec.record(state, snapshot=snap)
+        self.rec.record(state, snapshot=snap)
+        self.k_out += 1
+        t = state.time * pb.scaling.time
         if not ok:
             code = int(state.integers[I_STATUS])
-            status = "diverged" if code == STATUS_NONFINITE else "stopped"
-            message = f"{STATUS_MESSAGES[code]} at t = {state.time * pb.scaling.time:.1f} s"
-            break
-        if progress is not None:
-            progress(state.time * pb.scaling.time, scenario.run.duration)
-    k = rec.k
-    series = {name: arr[:k] for name, arr in rec.series.items()}
-    wall = _time.perf_counter() - wall0
-    attrs: dict[str, Any] = {
-        "tetherdyn_version": __version__,
-        "scheme": pb.scheme.name,
-        "dx_m": scenario.numerics.dx,
-        "dt_s": scenario.dt,
-        "courant": scenario.courant,
-        "steps": int(done),
-        "wall_time_s": wall,
-        "time_to_first_output_s": first_step_wall or 0.0,
-        "control_law": pb.law.name,
-        "node_updates": int(state.integers[I_NODE_STEPS]),
-        "node_activations": int(state.integers[I_ACTIVATIONS]),
-        "node_deactivations": int(state.integers[I_DEACTIVATIONS]),
-        "torque_saturated_steps": int(state.integers[I_SATURATED]),
-    }
-    if hasattr(rec, "first_slack"):
-        attrs["first_slack_time_s"], attrs["first_slack_distance_m"] = rec.first_slack
-    L = pb.scaling.length
-    return Result(
-        scenario=scenario,
-        time=rec.time[:k],
-        series=series,
-        snapshot_time=rec.snap_t[: rec.ks],
-        snapshot_u=rec.snap_u[: rec.ks],
-        snapshot_v=rec.snap_v[: rec.ks],
-        node_distance=np.arange(node_count(pb.dx)) * pb.dx * L,
-        status=status,
-        message=message,
-        attrs=attrs,
-    )
+            self.status = "diverged" if code == STATUS_NONFINITE else "stopped"
+            self.message = f"{STATUS_MESSAGES[code]} at t = {t:.1f} s"
+            return
+        fault = self.rec.check_bounds()
+        if fault:
+            self.status = "diverged"
+            self.message = f"{fault} at t = {t:.1f} s"
+            return
+        if self.k_out >= pb.n_outputs:
+            self.status = "completed"
+
+    def run(
+        self,
+        progress: ProgressCallback | None = None,
+        should_stop: Callable[[], bool] | None = None,
+        checkpoint: str | None = None,
+    ) -> Result:
+        """Advance to the end (or until ``should_stop()``; then status "interrupted").
+
+        With ``checkpoint`` (a path) and ``numerics.checkpoint_interval`` set, a
+        checkpoint is written there (atomically) every that many simulated seconds.
+        """
+        interval = self.scenario.numerics.checkpoint_interval
+        next_ckpt = None
+        if checkpoint and interval:
+            next_ckpt = (
+                math.floor(self.state.time * self.pb.scaling.time / interval) + 1
+            ) * interval
+        while not self.finished:
+            if should_stop is not None and should_stop():
+                self.status = "interrupted"
+                self.message = f"interrupted at t = {self.state.time * self.pb.scaling.time:.1f} s"
+                break
+            self.advance_output()
+            t = self.state.time * self.pb.scaling.time
+            if progress is not None:
+                progress(t, self.scenario.run.duration)
+            if next_ckpt is not None and checkpoint and t >= next_ckpt and not self.finished:
+                self.save_checkpoint(checkpoint)
+                next_ckpt += interval  # type: ignore[operator]
+        return self.result()
+
+    def wall_time(self) -> float:
+        return self.wall_before + (_time.perf_counter() - self._wall0)
+
+    def result(self) -> Result:
+        pb, rec, state = self.pb, self.rec, self.pb.state
+        k = rec.k
+        attrs: dict[str, Any] = {
+            "tetherdyn_version": __version__,
+            "scheme": pb.scheme.name,
+            "dx_m": self.scenario.numerics.dx,
+            "dt_s": self.scenario.dt,
+            "courant": self.scenario.courant,
+            "steps": int(self.done),
+            "wall_time_s": self.wall_time(),
+            "time_to_first_output_s": self.first_output_wall or 0.0,
+            "control_law": pb.law.name,
+            "node_updates": int(state.integers[I_NODE_STEPS]),
+            "node_activations": int(state.integers[I_ACTIVATIONS]),
+            "node_deactivations": int(state.integers[I_DEACTIVATIONS]),
+            "torque_saturated_steps": int(state.integers[I_SATURATED]),
+        }
+        if rec.first_slack is not None:
+            attrs["first_slack_time_s"], attrs["first_slack_distance_m"] = rec.first_slack
+        return Result(
+            scenario=self.scenario,
+            time=rec.time[:k].copy(),
+            series={name: arr[:k].copy() for name, arr in rec.series.items()},
+            snapshot_time=rec.snap_t[: rec.ks].copy(),
+            snapshot_u=rec.snap_u[: rec.ks].copy(),
+            snapshot_v=rec.snap_v[: rec.ks].copy(),
+            node_distance=np.arange(node_count(pb.dx)) * pb.dx * pb.scaling.length,
+            status=self.status if self.status != "running" else "interrupted",
+            message=self.message,
+            attrs=attrs,
+        )
+
+    # --- checkpoints -------------------------------------------------------------------
+    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
+        rec, st = self.rec, self.pb.state
+        k, ks = rec.k, rec.ks
+        arrays: dict[str, np.ndarray] = {
+            "format": np.array(CHECKPOINT_FORMAT),
+            "version": np.array(CHECKPOINT_VERSION),
+            "tetherdyn_version": np.array(__version__),
+            "scenario_json": np.array(json.dumps(self.scenario.to_dict())),
+            "pos": st.pos,
+            "vel": st.vel,
+            "scalars": st.scalars,
+            "integers": st.integers,
+            "time": rec.time[:k],
+            "snap_t": rec.snap_t[:ks],
+            "snap_u": rec.snap_u[:ks],
+            "snap_v": rec.snap_v[:ks],
+            "driver": np.array([self.done, self.k_out, rec.k, rec.ks], dtype=np.int64),
+            "recorder": np.array([rec.last_time, rec.last_torque_integral, self.wall_time()]),
+            "first_slack": np.array(
+                rec.first_slack if rec.first_slack is not None else [np.nan, np.nan]
+            ),
+        }
+        for name, arr in rec.series.items():
+            arrays[f"series.{name}"] = arr[:k]
+        return arrays
+
+    def save_checkpoint(self, path: str | Path) -> Path:
+        """Write the checkpoint atomically (temporary file in the same folder, then rename)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, **self.checkpoint_arrays())  # type: ignore[arg-type]
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path) -> Run:
+        """Rebuild a run from a checkpoint; refuses anything that is not one."""
+        from .config import build_scenario
+
+        path = Path(path)
+        if not path.exists():
+            raise ConfigError("checkpoint", f"no such file: {path}")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {key: z[key] for key in z.files}
+        except Exception as exc:  # any reader failure: not a readable checkpoint
+            raise ConfigError(
+                "checkpoint", f"{path} is not a readable checkpoint ({type(exc).__name__})"
+            ) from None
+        if str(data.get("format", "")) != CHECKPOINT_FORMAT:
+            raise ConfigError("checkpoint", f"{path} is not a tetherdyn checkpoint")
+        if int(data["version"]) != CHECKPOINT_VERSION:
+            raise ConfigError(
+                "checkpoint",
+                f"{path} has checkpoint version {int(data['version'])}, this tetherdyn reads {CHECKPOINT_VERSION}",
+            )
+        scenario = build_scenario(json.loads(str(data["scenario_json"])))
+        run = cls(scenario, _initialize=False)
+        st, rec = run.pb.state, run.rec
+        if data["pos"].shape != st.pos.shape:
+            raise ConfigError("checkpoint", f"{path} does not match its scenario's mesh")
+        st.pos[...] = data["pos"]
+        st.vel[...] = data["vel"]
+        st.scalars[...] = data["scalars"]
+        st.integers[...] = data["integers"]
+        run.done, run.k_out, rec.k, rec.ks = (int(x) for x in data["driver"])
+        rec.last_time, rec.last_torque_integral, run.wall_before = (
+            float(x) for x in data["recorder"]
+        )
+        k, ks = rec.k, rec.ks
+        rec.time[:k] = data["time"]
+        for name in rec.series:
+            rec.series[name][:k] = data[f"series.{name}"]
+        rec.snap_t[:ks] = data["snap_t"]
+        rec.snap_u[:ks] = data["snap_u"]
+        rec.snap_v[:ks] = data["snap_v"]
+        fs = data["first_slack"]
+        rec.first_slack = None if np.isnan(fs[0]) else (float(fs[0]), float(fs[1]))
+        run.status = "running"
+        return run
+
+
+def simulate(
+    scenario: Scenario,
+    progress: ProgressCallback | None = None,
+    *,
+    should_stop: Callable[[], bool] | None = None,
+    checkpoint: str | None = None,
+) -> Result:
+    """Run a scenario and return its :class:`Result` (SI units).
+
+    ``progress(simulated_seconds, total_seconds)`` is called at output times;
+    ``should_stop()`` is polled there too (status "interrupted" when it returns True);
+    ``checkpoint`` is the path of the periodic checkpoint (``numerics.checkpoint_interval``).
+    """
+    return Run(scenario).run(progress, should_stop, checkpoint)
+
+
+def resume(
+    checkpoint_path: str | Path,
+    progress: ProgressCallback | None = None,
+    *,
+    should_stop: Callable[[], bool] | None = None,
+    checkpoint: str | None = None,
+) -> Result:
+    """Continue a run from a checkpoint to its end; same floats as an uninterrupted run."""
+    return Run.from_checkpoint(checkpoint_path).run(progress, should_stop, checkpoint)
