@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import warnings
+
 import numpy as np
 
 #: Tolerances (fractions of the target length) for "settled" times.
@@ -59,6 +61,18 @@ def summarize(
     moving average is reported beside the raw minimum (the raw one carries acoustic
     noise).
     """
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # all-NaN windows (a run that stopped early) give NaN metrics, not warnings
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _summarize(time, series, target_length, late_fraction)
+
+
+def _summarize(
+    time: np.ndarray,
+    series: Mapping[str, np.ndarray],
+    target_length: float | None,
+    late_fraction: float,
+) -> dict[str, float]:
     t = np.asarray(time)
     s = {k: np.asarray(v) for k, v in series.items()}
     lib = np.degrees(s["libration"])

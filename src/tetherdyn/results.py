@@ -41,6 +41,8 @@ def to_dataset(result: Result) -> xr.Dataset:
     """Build the Dataset of a :class:`~tetherdyn.simulate.Result`."""
     data_vars = {}
     for name, arr in result.series.items():
+        if name == "mission_function" and result.scenario.control.law != "mission_function":
+            continue  # M (Eq. 10) is defined only for the mission-function law
         unit, long_name = SERIES[name]
         values = arr.astype(np.int8) if name == "slack" else arr
         data_vars[name] = xr.Variable(("time",), values, {"units": unit, "long_name": long_name})

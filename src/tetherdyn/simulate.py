@@ -406,14 +406,17 @@ class Run:
             self.first_output_wall = _time.perf_counter() - self._wall0
         self.done += n
         k = self.k_out
-        snap = (k + 1) % pb.outputs_per_snapshot == 0 or k == pb.n_outputs - 1
-        self.rec.record(state, snapshot=snap)
         self.k_out += 1
         t = state.time * pb.scaling.time
         if not ok:
             code = int(state.integers[I_STATUS])
             self.status = "diverged" if code == STATUS_NONFINITE else "stopped"
             self.message = f"{STATUS_MESSAGES[code]} at t = {t:.1f} s"
+            if code == STATUS_NONFINITE:
+                return  # the last finite state stays the last record: no NaN in the file
+        snap = (k + 1) % pb.outputs_per_snapshot == 0 or k == pb.n_outputs - 1 or not ok
+        self.rec.record(state, snapshot=snap)
+        if not ok:
             return
         fault = self.rec.check_bounds()
         if fault:
