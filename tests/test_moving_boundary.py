@@ -130,14 +130,14 @@ def _residual(r: Result) -> tuple[np.ndarray, float]:
     return res, abs(float(s["reel_work"][-1]))
 
 
-def _kinetic_jump(r: Result) -> float:
-    """int l'^3 eps_O dt (dimensionless, trapezoid over the outputs): the ERRATA 12 term."""
+def _kinetic_jump_relative(r: Result) -> float:
+    """int l'^3 eps_O dt / |reel_work| = (l'/c)^2 for a constant rate (ERRATA 12 term).
+
+    reel_work = int q_l l' dt with q_l = eps_O + O(eps^2), so int l'^3 eps_O dt =
+    (l'/c)^2 reel_work to relative O(eps) (2.1e-6 at 10 m/s, 5.4e-7 at 5 m/s).
+    """
     sc = r.scenario
-    rate = r.series["length_rate"] / sc.system.wave_speed
-    eps = r.series["tension_reelout"] / sc.system.axial_stiffness
-    t = r.time / sc.system.scaling.time
-    f = rate**3 * eps
-    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t)))
+    return (sc.control.rate / sc.system.wave_speed) ** 2 * float(np.sign(r.series["reel_work"][-1]))
 
 
 @pytest.mark.parametrize(("source", "length", "rate"), BALANCE_CASES)
@@ -178,18 +178,17 @@ def test_energy_residual_is_second_order_plus_the_kinetic_jump_floor(source, len
     the sign of, and at most 1.2x the size of, J = int l'^3 eps_O dt / |reel_work| (the
     kinetic-energy jump of ERRATA 12): measured limit / J = 0.45, 0.95, 0.33, 0.85.
     """
-    finals, jump = [], None
+    finals = []
     for dx in BALANCE_DX:
         r = _balance_run(source, length, rate, dx)
         res, work = _residual(r)
         finals.append(res[-1] / work)
-        if dx == BALANCE_DX[-1]:
-            jump = _kinetic_jump(r) / work
+    jump = _kinetic_jump_relative(r)
     diffs = [a - b for a, b in itertools.pairwise(finals)]
     ratios = [abs(a / b) for a, b in itertools.pairwise(diffs)]
     assert all(2.8 <= q <= 6.0 for q in ratios), (finals, ratios)
     limit = finals[-1] + (finals[-1] - finals[-2]) / 3.0
-    assert jump is not None and np.sign(limit) == np.sign(jump), (limit, jump)
+    assert np.sign(limit) == np.sign(jump), (limit, jump)
     assert abs(limit) <= 1.2 * abs(jump), (limit, jump)
 
 

@@ -6,9 +6,8 @@ Computed from the recorded time series only (SI), so they work the same on a
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import warnings
+from collections.abc import Mapping
 
 import numpy as np
 
