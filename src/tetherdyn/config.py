@@ -459,10 +459,15 @@ def apply_overrides(data: dict[str, Any], overrides: list[str] | dict[str, Any])
         sec, name = key.split(".", 1)
         section = out.setdefault(sec, {})
         # the time step is given one way: a new dt replaces a courant number and vice versa
-        if key == "numerics.dt":
-            section.pop("courant", None)
-        elif key == "numerics.courant":
-            section.pop("dt", None)
+        # and the transverse shape one way: v_modes replaces v_amplitude and vice versa
+        replaces = {
+            "numerics.dt": "courant",
+            "numerics.courant": "dt",
+            "initial.v_modes": "v_amplitude",
+            "initial.v_amplitude": "v_modes",
+        }
+        if key in replaces:
+            section.pop(replaces[key], None)
         section[name] = value
     return out
 

@@ -1,7 +1,21 @@
-"""Figures from results files only: plotting never re-runs physics."""
+"""Figures from results files only: plotting never re-runs physics.
+
+Every function here takes an :class:`xarray.Dataset` read from a tetherdyn results
+file (:func:`tetherdyn.results.open_results`) and writes PNG files:
+
+* :func:`plot_paper_figure`: the paper's Figs. 4a-4g (deployment) or 5a-5g (retrieval),
+  one PNG per panel and one combined page, with the paper's quantities and axes;
+* :func:`plot_fig2`: Fig. 2, u at the subsatellite for several time steps;
+* :func:`plot_standard_set`: the standard figure set of any run (``tetherdyn plot``);
+* :func:`plot_shape`: the tether shape (u or v along the tether) at one time;
+* :func:`plot_summary`: the one-page summary of ``tetherdyn run --plot``.
+"""
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -10,20 +24,424 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .metrics import settle_time
+
+HOUR = 3600.0
+#: Resolution of every PNG written here (dots per inch).
+DPI = 120
+#: Size (in) of a single-panel figure.
+PANEL_SIZE = (6.4, 4.0)
+
+__all__ = [
+    "PAPER_PANELS",
+    "STANDARD_PANELS",
+    "Panel",
+    "fig2_max_difference",
+    "phase_of",
+    "plot_fig2",
+    "plot_paper_figure",
+    "plot_shape",
+    "plot_standard_set",
+    "plot_summary",
+    "snapshot_index",
+]
+
+
+# --------------------------------------------------------------------------------------
+# data access (SI in the file; converted here for display only)
+# --------------------------------------------------------------------------------------
+
+
+def _hours(ds: xr.Dataset) -> np.ndarray:
+    return np.asarray(ds["time"].values, dtype=float) / HOUR
+
+
+def _probe_km(ds: xr.Dataset) -> float:
+    return float(ds.attrs.get("param.output.probe_distance", 5000.0)) / 1e3
+
+
+def _log_mission_function(ds: xr.Dataset) -> np.ndarray:
+    m = np.asarray(ds["mission_function"].values, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(m > 0, np.log10(np.where(m > 0, m, 1.0)), np.nan)
+
+
+def _var(name: str, scale: float = 1.0) -> Callable[[xr.Dataset], np.ndarray]:
+    def get(ds: xr.Dataset) -> np.ndarray:
+        return np.asarray(ds[name].values, dtype=float) * scale
+
+    return get
+
+
+def phase_of(ds: xr.Dataset) -> str:
+    """``"deployment"``, ``"retrieval"`` or ``"stationkeeping"`` from the run's length history."""
+    length = np.asarray(ds["length"].values, dtype=float)
+    target = ds.attrs.get("param.control.target_length")
+    start = float(length[0])
+    end = float(target) if target is not None else float(length[-1])
+    if end > start * 1.001:
+        return "deployment"
+    if end < start * 0.999:
+        return "retrieval"
+    return "stationkeeping"
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One plotted quantity: ``values(ds)`` against time in hours.
+
+    ``title`` and ``ylabel`` may contain ``{probe}`` (the probe distance in km).
+    """
+
+    key: str
+    title: str
+    ylabel: str
+    values: Callable[[xr.Dataset], np.ndarray]
+
+    def labels(self, ds: xr.Dataset) -> tuple[str, str]:
+        probe = f"{_probe_km(ds):g}"
+        return self.title.format(probe=probe), self.ylabel.format(probe=probe)
+
+
+#: The paper's panels a-g of Figs. 4 and 5 (Sec. V), in order.
+PAPER_PANELS: tuple[Panel, ...] = (
+    Panel("a", "length $l$", "$l$ [km]", _var("length", 1e-3)),
+    Panel("b", "libration angle $\\Theta$", "$\\Theta$ [deg]", _var("libration", 180.0 / np.pi)),
+    Panel(
+        "c",
+        "$u-u_e$ at the subsatellite",
+        "$u-u_e$ [m]",
+        _var("elastic_u_subsatellite"),
+    ),
+    Panel(
+        "d",
+        "transverse displacement $v$ at {probe} km from the subsatellite",
+        "$v$ [m]",
+        _var("elastic_v_probe"),
+    ),
+    Panel("e", "drum torque $T_r$", "$T_r$ [N m]", _var("torque")),
+    Panel("f", "logarithmic mission function $\\log_{{10}} M$", "$\\log_{{10}} M$", _log_mission_function),
+    Panel(
+        "g",
+        "second-order strain term / $\\varepsilon$ at {probe} km",
+        "$\\frac{{1}}{{2}}(\\partial v/\\partial x)^2\\,/\\,\\varepsilon$",
+        _var("strain_ratio_probe"),
+    ),
+)
+
+#: The standard figure set of ``tetherdyn plot`` (any run).
+STANDARD_PANELS: tuple[Panel, ...] = (
+    Panel("length", "deployed length $l$", "$l$ [km]", _var("length", 1e-3)),
+    Panel("length_rate", "reel rate $l'$", "$l'$ [m/s]", _var("length_rate")),
+    Panel("libration", "libration angle $\\Theta$", "$\\Theta$ [deg]", _var("libration", 180.0 / np.pi)),
+    Panel("torque", "drum torque $T_r$", "$T_r$ [N m]", _var("torque")),
+    Panel("mission_function", "mission function", "$\\log_{{10}} M$", _log_mission_function),
+    Panel(
+        "elastic_u_subsatellite",
+        "$u-u_e$ at the subsatellite",
+        "$u-u_e$ [m]",
+        _var("elastic_u_subsatellite"),
+    ),
+    Panel("elastic_v_probe", "$v$ at {probe} km from the subsatellite", "$v$ [m]", _var("elastic_v_probe")),
+    Panel(
+        "strain_ratio_probe",
+        "strain ratio at {probe} km",
+        "$\\frac{{1}}{{2}}(\\partial v/\\partial x)^2\\,/\\,\\varepsilon$",
+        _var("strain_ratio_probe"),
+    ),
+)
+
+
+# --------------------------------------------------------------------------------------
+# drawing helpers
+# --------------------------------------------------------------------------------------
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def _slack_spans(ds: xr.Dataset) -> list[tuple[float, float]]:
+    """(start, end) in hours of the intervals in which the results record slack."""
+    if "slack" not in ds:
+        return []
+    slack = np.asarray(ds["slack"].values) > 0
+    if not slack.any():
+        return []
+    t = _hours(ds)
+    edges = np.diff(np.concatenate(([0], slack.astype(int), [0])))
+    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+    return [(float(t[a]), float(t[min(b + 1, t.size - 1)])) for a, b in zip(starts, ends, strict=True)]
+
+
+def _draw(ax: Axes, ds: xr.Dataset, panel: Panel, title: str, slack: bool = True) -> None:
+    t = _hours(ds)
+    y = panel.values(ds)
+    _, ylabel = panel.labels(ds)
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel("time [h]")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if t.size:
+        ax.set_xlim(float(t[0]), float(t[-1]) if t[-1] > t[0] else float(t[0]) + 1.0)
+    if not np.isfinite(y).any():
+        ax.text(
+            0.5,
+            0.5,
+            "not recorded for this run",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            color="0.4",
+        )
+        return
+    ax.plot(t, y, lw=0.7, color="C0")
+    if panel.key in ("a", "length"):
+        target = ds.attrs.get("param.control.target_length")
+        if target is not None:
+            target = float(target)
+            ax.axhline(target / 1e3, color="0.5", ls="--", lw=0.8, label=f"target {target / 1e3:g} km")
+            length = np.asarray(ds["length"].values, dtype=float)
+            ts = settle_time(np.asarray(ds["time"].values), length, target, 0.002)
+            if np.isfinite(ts):
+                ax.axvline(ts / HOUR, color="C3", ls=":", lw=1.0, label=f"within 0.2 % from {ts / HOUR:.2f} h")
+            ax.legend(loc="best", fontsize=8)
+    if panel.key in ("e", "torque"):
+        ax.axhline(0.0, color="0.5", lw=0.6)
+    if panel.key in ("g", "strain_ratio_probe"):
+        finite = y[np.isfinite(y)]
+        if finite.size and finite.max() > 1.0:
+            ax.axhline(1.0, color="C3", ls="--", lw=0.8, label="ratio = 1 ($\\partial u/\\partial x < 0$)")
+            ax.legend(loc="best", fontsize=8)
+    if slack:
+        spans = _slack_spans(ds)
+        for i, (a, b) in enumerate(spans):
+            ax.axvspan(a, b, color="C3", alpha=0.25, lw=0, label="slack (strain ≤ 0)" if i == 0 else None)
+        if spans:
+            ax.legend(loc="best", fontsize=8)
+
+
+def _run_label(ds: xr.Dataset) -> str:
+    name = str(ds.attrs.get("title", "tetherdyn run")).removeprefix("tetherdyn run: ")
+    dx = ds.attrs.get("dx_m")
+    dt = ds.attrs.get("dt_s")
+    grid = f", dx = {float(dx):g} m, dt = {float(dt):.4g} s" if dx is not None and dt is not None else ""
+    return f"{name}{grid}"
+
+
+# --------------------------------------------------------------------------------------
+# the paper's Figs. 4 and 5
+# --------------------------------------------------------------------------------------
+
+
+def plot_paper_figure(
+    ds: xr.Dataset, figure: int, out_dir: str | Path, phase: str | None = None
+) -> list[Path]:
+    """Figs. ``figure``a-g of the paper from one run: seven panel PNGs and the combined page.
+
+    Writes ``fig{figure}a.png`` ... ``fig{figure}g.png`` and ``fig{figure}.png`` into
+    ``out_dir`` and returns their paths (panels first).  ``phase`` ("deployment",
+    "retrieval") goes into the titles; by default it is read from the run.
+    """
+    out = Path(out_dir)
+    phase = phase or phase_of(ds)
+    paths = []
+    for panel in PAPER_PANELS:
+        title, _ = panel.labels(ds)
+        fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
+        _draw(ax, ds, panel, f"Fig. {figure}{panel.key}  {title} during {phase}")
+        paths.append(_save(fig, out / f"fig{figure}{panel.key}.png"))
+    fig, axes = plt.subplots(4, 2, figsize=(11, 13), constrained_layout=True)
+    for ax, panel in zip(axes.flat, PAPER_PANELS, strict=False):
+        title, _ = panel.labels(ds)
+        _draw(ax, ds, panel, f"Fig. {figure}{panel.key}  {title}")
+    info = axes.flat[-1]
+    info.axis("off")
+    info.text(0.0, 1.0, _caption(ds), va="top", ha="left", fontsize=9, family="monospace")
+    fig.suptitle(f"Fig. {figure}  {phase.capitalize()} ({_run_label(ds)})", fontsize=13)
+    paths.append(_save(fig, out / f"fig{figure}.png"))
+    return paths
+
+
+def _caption(ds: xr.Dataset) -> str:
+    a = ds.attrs
+    lines = [f"run: {_run_label(ds)}"]
+    keys = [
+        ("control law", "param.control.law", "{}"),
+        ("a1, a2, a3", None, None),
+        ("p, k", None, None),
+        ("initial length", "param.initial.length", "{:g} m"),
+        ("initial rate", "param.initial.length_rate", "{:g} m/s"),
+        ("initial libration", "param.initial.libration_deg", "{:g} deg"),
+        ("target length", "param.control.target_length", "{:g} m"),
+        ("duration", "param.run.duration", "{:g} s"),
+        ("strain model", "param.numerics.strain", "{}"),
+        ("Courant number", "courant", "{:.4f}"),
+        ("wall time", "wall_time_s", "{:.1f} s"),
+        ("tetherdyn", "tetherdyn_version", "{}"),
+    ]
+    for label, key, fmt in keys:
+        if label == "a1, a2, a3":
+            vals = [a.get(f"param.control.{k}") for k in ("a1", "a2", "a3")]
+            if all(v is not None for v in vals):
+                lines.append(f"{label:18s} {', '.join(f'{float(v):g}' for v in vals)}")
+            continue
+        if label == "p, k":
+            vals = [a.get(f"param.control.{k}") for k in ("p", "k")]
+            if all(v is not None for v in vals):
+                lines.append(f"{label:18s} {', '.join(f'{float(v):g}' for v in vals)}")
+            continue
+        assert key is not None and fmt is not None
+        if key in a:
+            value = a[key]
+            lines.append(f"{label:18s} {fmt.format(value)}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------
+# Fig. 2
+# --------------------------------------------------------------------------------------
+
+
+def fig2_max_difference(datasets: Sequence[xr.Dataset]) -> float:
+    """Largest pairwise difference of u at the subsatellite relative to max |u|, in %.
+
+    The runs must share their output times (time steps that divide the output interval).
+    """
+    us = [np.asarray(ds["u_subsatellite"].values, dtype=float) for ds in datasets]
+    n = min(u.size for u in us)
+    us = [u[:n] for u in us]
+    scale = max(float(np.max(np.abs(u))) for u in us)
+    worst = max(float(np.max(np.abs(a - b))) for a, b in itertools.combinations(us, 2))
+    return 100.0 * worst / scale
+
+
+def plot_fig2(datasets: Sequence[xr.Dataset], path: str | Path, zoom_s: float = 60.0) -> Path:
+    """Fig. 2: u at the subsatellite in stationkeeping for several time steps.
+
+    Top: the whole run; middle: the first ``zoom_s`` seconds (the three curves lie on
+    top of each other); bottom: each run's difference from the one with the smallest
+    time step, relative to max |u|, in %.
+    """
+    if len(datasets) < 2:
+        raise ValueError("Fig. 2 needs at least two runs")
+    order = sorted(range(len(datasets)), key=lambda i: -float(datasets[i].attrs["dt_s"]))
+    runs = [datasets[i] for i in order]
+    n = min(ds["time"].size for ds in runs)
+    styles = ["-", "--", ":"]
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 9), constrained_layout=True)
+    ref = np.asarray(runs[-1]["u_subsatellite"].values[:n], dtype=float)
+    scale = max(float(np.max(np.abs(ds["u_subsatellite"].values[:n]))) for ds in runs)
+    for i, ds in enumerate(runs):
+        t = np.asarray(ds["time"].values[:n], dtype=float)
+        u = np.asarray(ds["u_subsatellite"].values[:n], dtype=float)
+        label = f"dt = {float(ds.attrs['dt_s']):.4g} s (dt/dx = {float(ds.attrs['courant']):.3f})"
+        axes[0].plot(t / HOUR, u, lw=0.3, ls=styles[i % 3], label=label, color=f"C{i}")
+        zoom = t <= t[0] + zoom_s
+        axes[1].plot(t[zoom], u[zoom], lw=1.2, ls=styles[i % 3], label=label, color=f"C{i}")
+        if i < len(runs) - 1:
+            axes[2].plot(t / HOUR, 100.0 * (u - ref) / scale, lw=0.5, label=f"{label} − finest", color=f"C{i}")
+    worst = fig2_max_difference(runs)
+    length = float(runs[0].attrs.get("param.initial.length", 10e3))
+    axes[0].set_title(
+        f"Fig. 2  Longitudinal elastic displacement u at the subsatellite, stationkeeping at {length / 1e3:g} km",
+        fontsize=10,
+    )
+    axes[0].set_xlabel("time [h]")
+    axes[0].set_ylabel("$u$ at the subsatellite [m]")
+    axes[0].legend(fontsize=8, loc="lower right")
+    axes[1].set_title(f"Fig. 2 (detail)  first {zoom_s:g} s", fontsize=10)
+    axes[1].set_xlabel("time [s]")
+    axes[1].set_ylabel("$u$ at the subsatellite [m]")
+    axes[1].legend(fontsize=8, loc="lower right")
+    axes[2].axhline(0.02, color="C3", ls="--", lw=0.8, label="paper: at most ±0.02 %")
+    axes[2].axhline(-0.02, color="C3", ls="--", lw=0.8)
+    axes[2].set_title(
+        f"Fig. 2 (difference)  largest pairwise difference {worst:.4f} % of max |u|", fontsize=10
+    )
+    axes[2].set_xlabel("time [h]")
+    axes[2].set_ylabel("difference / max |u| [%]")
+    axes[2].legend(fontsize=8, loc="lower left")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------------------
+# any run: the standard set, the tether shape, the summary page
+# --------------------------------------------------------------------------------------
+
+
+def plot_standard_set(ds: xr.Dataset, out_dir: str | Path) -> list[Path]:
+    """The standard figures of a run: one PNG per :data:`STANDARD_PANELS` entry and
+    ``overview.png`` (all of them on one page), slack intervals shaded red."""
+    out = Path(out_dir)
+    name = _run_label(ds).split(",")[0]
+    paths = []
+    for panel in STANDARD_PANELS:
+        title, _ = panel.labels(ds)
+        fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
+        _draw(ax, ds, panel, f"{name}: {title}")
+        paths.append(_save(fig, out / f"{panel.key}.png"))
+    fig, axes = plt.subplots(4, 2, figsize=(11, 13), constrained_layout=True)
+    for ax, panel in zip(axes.flat, STANDARD_PANELS, strict=True):
+        title, _ = panel.labels(ds)
+        _draw(ax, ds, panel, title)
+    spans = _slack_spans(ds)
+    slack = f"; slack in {len(spans)} interval(s), shaded" if spans else "; no slack"
+    fig.suptitle(f"{_run_label(ds)} ({phase_of(ds)}{slack})", fontsize=12)
+    paths.append(_save(fig, out / "overview.png"))
+    return paths
+
+
+def snapshot_index(ds: xr.Dataset, time_s: float) -> int:
+    """Index of the u, v snapshot nearest ``time_s`` (s)."""
+    ts = np.asarray(ds["snapshot_time"].values, dtype=float)
+    if ts.size == 0:
+        raise ValueError("the results file has no snapshots")
+    return int(np.nanargmin(np.abs(ts - time_s)))
+
+
+def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> Path:
+    """The tether shape: ``field`` ("u" or "v") against the distance from the subsatellite,
+    at the snapshot nearest ``time_s`` (s)."""
+    if field not in ("u", "v"):
+        raise ValueError(f"field must be 'u' or 'v', got {field!r}")
+    k = snapshot_index(ds, time_s)
+    t = float(ds["snapshot_time"].values[k])
+    y = np.asarray(ds[field].values[k], dtype=float)
+    s = np.asarray(ds["node_distance"].values, dtype=float) / 1e3
+    ok = np.isfinite(y)
+    length = float(np.interp(t, ds["time"].values, ds["length"].values))
+    fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
+    ax.plot(s[ok], y[ok], lw=1.0, marker="." if ok.sum() <= 60 else None, ms=3)
+    ax.plot([0.0], [y[0]] if ok[0] else [0.0], "o", color="C3", label="subsatellite")
+    ax.axvline(length / 1e3, color="0.5", ls="--", lw=0.8, label=f"reel-out point (l = {length / 1e3:.2f} km)")
+    what = "longitudinal displacement u" if field == "u" else "transverse displacement v"
+    ax.set_title(f"{_run_label(ds).split(',')[0]}: {what} along the tether at t = {t / HOUR:.2f} h", fontsize=10)
+    ax.set_xlabel("unstretched distance from the subsatellite [km]")
+    ax.set_ylabel(f"${field}$ [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)
 
 
 def plot_summary(ds: xr.Dataset, path: str | Path) -> Path:
-    """The standard panel set of a run: length, libration, u - u_e, v at the probe, tension, H_hat."""
-    t_h = ds["time"].values / 3600.0
+    """The one-page summary of a run (``tetherdyn run --plot``): length, libration,
+    u - u_e, v at the probe, reel-out tension, H_hat - H_hat_e."""
+    t_h = _hours(ds)
     panels = [
         ("length", 1e-3, "deployed length l [km]"),
         ("libration", 180.0 / np.pi, "libration Θ [deg]"),
         ("elastic_u_subsatellite", 1.0, "u − u_e at subsatellite [m]"),
-        (
-            "elastic_v_probe",
-            1.0,
-            f"v at {ds.attrs.get('param.output.probe_distance', 5000) / 1e3:g} km from subsatellite [m]",
-        ),
+        ("elastic_v_probe", 1.0, f"v at {_probe_km(ds):g} km from subsatellite [m]"),
         ("tension_reelout", 1.0, "tension at reel-out point [N]"),
         ("modified_hamiltonian", 1.0, "Ĥ − Ĥ_e(l) (dimensionless)"),
     ]
@@ -38,8 +456,4 @@ def plot_summary(ds: xr.Dataset, path: str | Path) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("time [h]")
     fig.suptitle(ds.attrs.get("title", "tetherdyn run"))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
