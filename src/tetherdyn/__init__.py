@@ -11,6 +11,9 @@ __version__ = "0.1.0"
 
 from .errors import ConfigError, SimulationError, TetherdynError
 from .parameters import Scaling, SystemParameters
+from .sweep import (
+    sweep,
+)  # the function; the module's other names: `from tetherdyn.sweep import ...`
 
 __all__ = [
     "ConfigError",
@@ -19,4 +22,5 @@ __all__ = [
     "SystemParameters",
     "TetherdynError",
     "__version__",
+    "sweep",
 ]

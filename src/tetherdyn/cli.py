@@ -137,6 +137,8 @@ def run(
         job = Run(load_scenario(scenario, set_ or []))
         default_out = Path(f"{job.scenario.name}.nc")
     sc = job.scenario
+    for advice in sc.step_warnings():
+        typer.echo(f"warning: {advice}", err=True)
     path = out or default_out
     ckpt = Path(f"{path}.checkpoint")
     received: list[int] = []

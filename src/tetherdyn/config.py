@@ -316,6 +316,17 @@ class Scenario(_Section):
             raise ConfigError(
                 "initial.length_rate", "must be 0 with control.law = 'locked' (the drum is held)"
             )
+        if self.numerics.scheme == "imex" and not self.numerics.unsafe:
+            ct = self.transverse_courant
+            if ct > IMEX_TRANSVERSE_LIMIT:
+                key = "numerics.courant" if self.numerics.courant is not None else "numerics.dt"
+                dt_max = IMEX_TRANSVERSE_LIMIT * dx / self.transverse_wave_speed
+                raise ConfigError(
+                    key,
+                    f"transverse Courant number c_t dt/dx = {ct:.3g} exceeds the limit "
+                    f"{IMEX_TRANSVERSE_LIMIT:g} of the imex scheme (beyond it its Newton iterations "
+                    f"stop converging): dt <= {dt_max:.3g} s for dx = {dx:g} m",
+                )
         courant = self.courant
         limit = STABILITY_LIMITS[self.numerics.scheme]
         if courant > limit and not self.numerics.unsafe:
@@ -348,11 +359,47 @@ class Scenario(_Section):
         """c dt / dx."""
         return self.dt * self.system.wave_speed / self.numerics.dx
 
+    @property
+    def transverse_wave_speed(self) -> float:
+        """sqrt(T / rho_T) with T the largest equilibrium tension along the run (m/s).
+
+        The equilibrium tension at the reel-out point, Eqs. (6)-(7), at the longer of the
+        initial and target lengths.
+        """
+        from .physics.equilibrium import equilibrium_strain
+
+        sysd = self.system.dimensionless()
+        lengths = [self.initial.length, self.control.target_length or 0.0]
+        longest = max(lengths) / self.system.tether_length
+        eps = float(equilibrium_strain(longest, 0.0, sysd))
+        return math.sqrt(max(eps, 0.0) * self.system.axial_stiffness / self.system.linear_density)
+
+    @property
+    def transverse_courant(self) -> float:
+        """c_t dt / dx with c_t = :attr:`transverse_wave_speed`."""
+        return self.transverse_wave_speed * self.dt / self.numerics.dx
+
+    def step_warnings(self) -> list[str]:
+        """Advice on the time step that does not refuse the scenario."""
+        out = []
+        if self.numerics.scheme == "imex" and self.transverse_courant > IMEX_ACCURATE_LIMIT:
+            out.append(
+                f"numerics.dt = {self.dt:.3g} s: transverse Courant number {self.transverse_courant:.2f} "
+                f"> {IMEX_ACCURATE_LIMIT:g}; the imex scheme stays stable but transverse waves lose "
+                f"accuracy (see docs/performance.md, accuracy against dt)"
+            )
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         return self.model_dump(mode="json", exclude_none=True)
 
 
 STABILITY_LIMITS = {"explicit": 1.0, "imex": math.inf}
+#: imex: largest transverse Courant number c_t dt / dx accepted (both paper scenarios run
+#: at 4.1 and diverge at 8.2: the simplified-Newton iterations stop converging), and the
+#: one up to which the paper's headline numbers stay within 2 % of the explicit scheme.
+IMEX_TRANSVERSE_LIMIT = 5.0
+IMEX_ACCURATE_LIMIT = 1.0
 
 SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
 

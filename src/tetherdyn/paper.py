@@ -131,6 +131,7 @@ class PaperReport:
     table: ModeTable
     elongations: dict[float, dict[str, float]]
     fig2_difference_pct: float
+    fig2_difference_by_time: dict[float, float] = field(default_factory=dict)
     wall_time_s: float = 0.0
     setup: dict[str, str] = field(default_factory=dict)
 
@@ -336,7 +337,9 @@ def retrieval_checks(ds: xr.Dataset, deployment: xr.Dataset | None = None) -> li
     lib = np.degrees(np.asarray(ds["libration"].values, dtype=float))
     du = np.asarray(ds["elastic_u_subsatellite"].values, dtype=float)
     t02 = s["settle_time_0.2pct_s"] / HOUR
-    late_lib = float(np.max(np.abs(lib[t >= 10.5 * HOUR]))) if (t >= 10.5 * HOUR).any() else math.nan
+    late_lib = (
+        float(np.max(np.abs(lib[t >= 10.5 * HOUR]))) if (t >= 10.5 * HOUR).any() else math.nan
+    )
     mean_ret = s["reeling_mean_libration_deg"]
     mean_dep = dataset_summary(deployment)["reeling_mean_libration_deg"] if deployment else math.nan
     opposite = bool(np.isfinite(mean_dep) and mean_ret * mean_dep < 0)
@@ -565,11 +568,17 @@ def run_paper(
         log("Fig. 2: stationkeeping at 10 km, three time steps")
     fig2 = []
     for label, sc in fig2_scenarios():
-        ds, info = _run_and_save(sc, out / f"fig2_courant{label}.nc", f"Fig. 2, dt/dx = {label}", log)
+        ds, info = _run_and_save(
+            sc, out / f"fig2_courant{label}.nc", f"Fig. 2, dt/dx = {label}", log
+        )
         fig2.append(ds)
         runs.append(info)
         files.append(out / info.file)
     difference = fig2_max_difference(fig2)
+    by_time = {}
+    for hours in (0.25, 0.5, 1.0):
+        k = int(np.sum(fig2[0]["time"].values <= hours * HOUR + 1e-6))
+        by_time[hours] = fig2_max_difference([ds.isel(time=slice(0, k)) for ds in fig2])
     files.append(plot_fig2(fig2, out / "fig2.png"))
 
     datasets = {}
@@ -623,6 +632,7 @@ def run_paper(
         table=table,
         elongations=elongations,
         fig2_difference_pct=difference,
+        fig2_difference_by_time=by_time,
         setup=_versions(),
     )
     report.wall_time_s = time.perf_counter() - wall0
@@ -755,6 +765,8 @@ def report_markdown(report: PaperReport) -> str:
         "tolerance; 1 %, 0.5 % and 0.1 % are given beside 0.2 %). 'Early' is the first 2 h, "
         "the 'final phase' the last 5 h (t >= 15 h).",
         "",
+        _fig2_note(report),
+        "",
         "## Table 2",
         "",
         format_table2_markdown(report.table),
@@ -772,13 +784,26 @@ def report_markdown(report: PaperReport) -> str:
     for name, caption in _FIGURES:
         lines += [f"![{caption}]({name})", ""]
     lines += [
-        "Single panels: " + ", ".join(f"[{f}{k}]({f}{k}.png)" for f in ("fig4", "fig5") for k in "abcdefg"),
+        "Single panels: "
+        + ", ".join(f"[{f}{k}]({f}{k}.png)" for f in ("fig4", "fig5") for k in "abcdefg"),
         "",
         "## Set-up",
         "",
         *_setup_lines(report),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _fig2_note(report: PaperReport) -> str:
+    growth = ", ".join(
+        f"{v:.4f} % over the first {h:g} h" for h, v in report.fig2_difference_by_time.items()
+    )
+    return (
+        "Fig. 2 (F2): the paper gives neither the initial condition nor the duration. Ours: "
+        "the `stationkeep` scenario's perturbed start (libration 5 deg, v = 10 m sin(pi x/l), "
+        f"u = 1.05 u_e), {FIG2_DURATION / HOUR:.2f} h, u sampled every {FIG2_INTERVAL:g} s. "
+        f"The difference grows with time (phase drift): {growth}."
+    )
 
 
 _FIGURES = (
@@ -789,7 +814,9 @@ _FIGURES = (
 
 
 def _setup_lines(report: PaperReport) -> list[str]:
-    versions = ", ".join(f"{k} {v}" for k, v in report.setup.items() if k not in ("platform", "cpus"))
+    versions = ", ".join(
+        f"{k} {v}" for k, v in report.setup.items() if k not in ("platform", "cpus")
+    )
     lines = [
         f"- Versions: {versions}",
         f"- Machine: {report.setup.get('platform', '?')}, {report.setup.get('cpus', '?')} CPUs",
@@ -826,7 +853,9 @@ def _img(path: Path, alt: str) -> str:
     return f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}</figcaption></figure>'
 
 
-def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[int] = ()) -> str:
+def _html_table(
+    header: Sequence[str], rows: Sequence[Sequence[str]], num: Sequence[int] = ()
+) -> str:
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = []
     for row in rows:
@@ -871,9 +900,14 @@ def report_html(report: PaperReport) -> str:
             if c.id.startswith(prefix)
         ]
         parts.append(f"<h2>{e(title)}</h2>")
-        parts.append(_html_table(["ID", "Where", "Quantity", "Paper", "Band", "Ours", "Result"], rows))
+        parts.append(
+            _html_table(["ID", "Where", "Quantity", "Paper", "Band", "Ours", "Result"], rows)
+        )
     parts.append("<h2>Table 2 in full (frequencies / Ω)</h2>")
-    t2 = [[f"{v:.3f}" if k != "mode" else str(v) for k, v in row.items()] for row in table2_rows(report.table)]
+    t2 = [
+        [f"{v:.3f}" if k != "mode" else str(v) for k, v in row.items()]
+        for row in table2_rows(report.table)
+    ]
     parts.append(_html_table(list(TABLE2_COLUMNS), t2, num=range(len(TABLE2_COLUMNS))))
     parts.append(
         f"<p>Libration (lowest transverse mode): {report.table.libration_mesh:.5f} (mesh), "
@@ -883,7 +917,9 @@ def report_html(report: PaperReport) -> str:
     for name, caption in _FIGURES:
         parts.append(_img(report.out_dir / name, caption))
     parts.append("<h2>Set-up</h2><ul>")
-    versions = ", ".join(f"{k} {v}" for k, v in report.setup.items() if k not in ("platform", "cpus"))
+    versions = ", ".join(
+        f"{k} {v}" for k, v in report.setup.items() if k not in ("platform", "cpus")
+    )
     parts.append(f"<li>Versions: {e(versions)}</li>")
     parts.append(
         f"<li>Machine: {e(report.setup.get('platform', '?'))}, {e(report.setup.get('cpus', '?'))} CPUs</li>"
@@ -908,7 +944,17 @@ def report_html(report: PaperReport) -> str:
     ]
     parts.append(
         _html_table(
-            ["Run", "For", "dx (m)", "dt (s)", "dt/dx", "simulated (h)", "steps", "wall time (s)", "file"],
+            [
+                "Run",
+                "For",
+                "dx (m)",
+                "dt (s)",
+                "dt/dx",
+                "simulated (h)",
+                "steps",
+                "wall time (s)",
+                "file",
+            ],
             run_rows,
             num=(2, 3, 4, 5, 6, 7),
         )

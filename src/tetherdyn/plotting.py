@@ -102,8 +102,10 @@ class Panel:
     values: Callable[[xr.Dataset], np.ndarray]
 
     def labels(self, ds: xr.Dataset) -> tuple[str, str]:
+        """(title, y-axis label) with the probe distance filled in; the title capitalised."""
         probe = f"{_probe_km(ds):g}"
-        return self.title.format(probe=probe), self.ylabel.format(probe=probe)
+        title = self.title.format(probe=probe)
+        return title[:1].upper() + title[1:], self.ylabel.format(probe=probe)
 
 
 #: The paper's panels a-g of Figs. 4 and 5 (Sec. V), in order.
@@ -123,7 +125,12 @@ PAPER_PANELS: tuple[Panel, ...] = (
         _var("elastic_v_probe"),
     ),
     Panel("e", "drum torque $T_r$", "$T_r$ [N m]", _var("torque")),
-    Panel("f", "logarithmic mission function $\\log_{{10}} M$", "$\\log_{{10}} M$", _log_mission_function),
+    Panel(
+        "f",
+        "logarithmic mission function $\\log_{{10}} M$",
+        "$\\log_{{10}} M$",
+        _log_mission_function,
+    ),
     Panel(
         "g",
         "second-order strain term / $\\varepsilon$ at {probe} km",
@@ -136,7 +143,12 @@ PAPER_PANELS: tuple[Panel, ...] = (
 STANDARD_PANELS: tuple[Panel, ...] = (
     Panel("length", "deployed length $l$", "$l$ [km]", _var("length", 1e-3)),
     Panel("length_rate", "reel rate $l'$", "$l'$ [m/s]", _var("length_rate")),
-    Panel("libration", "libration angle $\\Theta$", "$\\Theta$ [deg]", _var("libration", 180.0 / np.pi)),
+    Panel(
+        "libration",
+        "libration angle $\\Theta$",
+        "$\\Theta$ [deg]",
+        _var("libration", 180.0 / np.pi),
+    ),
     Panel("torque", "drum torque $T_r$", "$T_r$ [N m]", _var("torque")),
     Panel("mission_function", "mission function", "$\\log_{{10}} M$", _log_mission_function),
     Panel(
@@ -145,7 +157,12 @@ STANDARD_PANELS: tuple[Panel, ...] = (
         "$u-u_e$ [m]",
         _var("elastic_u_subsatellite"),
     ),
-    Panel("elastic_v_probe", "$v$ at {probe} km from the subsatellite", "$v$ [m]", _var("elastic_v_probe")),
+    Panel(
+        "elastic_v_probe",
+        "$v$ at {probe} km from the subsatellite",
+        "$v$ [m]",
+        _var("elastic_v_probe"),
+    ),
     Panel(
         "strain_ratio_probe",
         "strain ratio at {probe} km",
@@ -178,7 +195,9 @@ def _slack_spans(ds: xr.Dataset) -> list[tuple[float, float]]:
     t = _hours(ds)
     edges = np.diff(np.concatenate(([0], slack.astype(int), [0])))
     starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
-    return [(float(t[a]), float(t[min(b + 1, t.size - 1)])) for a, b in zip(starts, ends, strict=True)]
+    return [
+        (float(t[a]), float(t[min(b + 1, t.size - 1)])) for a, b in zip(starts, ends, strict=True)
+    ]
 
 
 def _draw(ax: Axes, ds: xr.Dataset, panel: Panel, title: str, slack: bool = True) -> None:
@@ -207,23 +226,35 @@ def _draw(ax: Axes, ds: xr.Dataset, panel: Panel, title: str, slack: bool = True
         target = ds.attrs.get("param.control.target_length")
         if target is not None:
             target = float(target)
-            ax.axhline(target / 1e3, color="0.5", ls="--", lw=0.8, label=f"target {target / 1e3:g} km")
+            ax.axhline(
+                target / 1e3, color="0.5", ls="--", lw=0.8, label=f"target {target / 1e3:g} km"
+            )
             length = np.asarray(ds["length"].values, dtype=float)
             ts = settle_time(np.asarray(ds["time"].values), length, target, 0.002)
             if np.isfinite(ts):
-                ax.axvline(ts / HOUR, color="C3", ls=":", lw=1.0, label=f"within 0.2 % from {ts / HOUR:.2f} h")
+                ax.axvline(
+                    ts / HOUR,
+                    color="C3",
+                    ls=":",
+                    lw=1.0,
+                    label=f"within 0.2 % from {ts / HOUR:.2f} h",
+                )
             ax.legend(loc="best", fontsize=8)
     if panel.key in ("e", "torque"):
         ax.axhline(0.0, color="0.5", lw=0.6)
     if panel.key in ("g", "strain_ratio_probe"):
         finite = y[np.isfinite(y)]
         if finite.size and finite.max() > 1.0:
-            ax.axhline(1.0, color="C3", ls="--", lw=0.8, label="ratio = 1 ($\\partial u/\\partial x < 0$)")
+            ax.axhline(
+                1.0, color="C3", ls="--", lw=0.8, label="ratio = 1 ($\\partial u/\\partial x < 0$)"
+            )
             ax.legend(loc="best", fontsize=8)
     if slack:
         spans = _slack_spans(ds)
         for i, (a, b) in enumerate(spans):
-            ax.axvspan(a, b, color="C3", alpha=0.25, lw=0, label="slack (strain ≤ 0)" if i == 0 else None)
+            ax.axvspan(
+                a, b, color="C3", alpha=0.25, lw=0, label="slack (strain ≤ 0)" if i == 0 else None
+            )
         if spans:
             ax.legend(loc="best", fontsize=8)
 
@@ -232,7 +263,11 @@ def _run_label(ds: xr.Dataset) -> str:
     name = str(ds.attrs.get("title", "tetherdyn run")).removeprefix("tetherdyn run: ")
     dx = ds.attrs.get("dx_m")
     dt = ds.attrs.get("dt_s")
-    grid = f", dx = {float(dx):g} m, dt = {float(dt):.4g} s" if dx is not None and dt is not None else ""
+    grid = (
+        f", dx = {float(dx):g} m, dt = {float(dt):.4g} s"
+        if dx is not None and dt is not None
+        else ""
+    )
     return f"{name}{grid}"
 
 
@@ -336,18 +371,24 @@ def plot_fig2(datasets: Sequence[xr.Dataset], path: str | Path, zoom_s: float = 
     runs = [datasets[i] for i in order]
     n = min(ds["time"].size for ds in runs)
     styles = ["-", "--", ":"]
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 9), constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 9.5), constrained_layout=True)
     ref = np.asarray(runs[-1]["u_subsatellite"].values[:n], dtype=float)
     scale = max(float(np.max(np.abs(ds["u_subsatellite"].values[:n]))) for ds in runs)
     for i, ds in enumerate(runs):
         t = np.asarray(ds["time"].values[:n], dtype=float)
         u = np.asarray(ds["u_subsatellite"].values[:n], dtype=float)
-        label = f"dt = {float(ds.attrs['dt_s']):.4g} s (dt/dx = {float(ds.attrs['courant']):.3f})"
+        label = f"dt = {float(ds.attrs['dt_s']):.4g} s (dt/dx = {float(ds.attrs['courant']):.4f})"
         axes[0].plot(t / HOUR, u, lw=0.3, ls=styles[i % 3], label=label, color=f"C{i}")
         zoom = t <= t[0] + zoom_s
         axes[1].plot(t[zoom], u[zoom], lw=1.2, ls=styles[i % 3], label=label, color=f"C{i}")
         if i < len(runs) - 1:
-            axes[2].plot(t / HOUR, 100.0 * (u - ref) / scale, lw=0.5, label=f"{label} − finest", color=f"C{i}")
+            axes[2].plot(
+                t / HOUR,
+                100.0 * (u - ref) / scale,
+                lw=0.5,
+                label=f"dt = {float(ds.attrs['dt_s']):.4g} s minus dt = {float(runs[-1].attrs['dt_s']):.4g} s",
+                color=f"C{i}",
+            )
     worst = fig2_max_difference(runs)
     length = float(runs[0].attrs.get("param.initial.length", 10e3))
     axes[0].set_title(
@@ -356,19 +397,22 @@ def plot_fig2(datasets: Sequence[xr.Dataset], path: str | Path, zoom_s: float = 
     )
     axes[0].set_xlabel("time [h]")
     axes[0].set_ylabel("$u$ at the subsatellite [m]")
-    axes[0].legend(fontsize=8, loc="lower right")
-    axes[1].set_title(f"Fig. 2 (detail)  first {zoom_s:g} s", fontsize=10)
+    axes[1].set_title(
+        f"Fig. 2 (detail)  the first {zoom_s:g} s: the three curves coincide", fontsize=10
+    )
     axes[1].set_xlabel("time [s]")
     axes[1].set_ylabel("$u$ at the subsatellite [m]")
-    axes[1].legend(fontsize=8, loc="lower right")
-    axes[2].axhline(0.02, color="C3", ls="--", lw=0.8, label="paper: at most ±0.02 %")
+    axes[2].axhline(0.02, color="C3", ls="--", lw=0.8, label="paper: at most 0.02 %")
     axes[2].axhline(-0.02, color="C3", ls="--", lw=0.8)
     axes[2].set_title(
         f"Fig. 2 (difference)  largest pairwise difference {worst:.4f} % of max |u|", fontsize=10
     )
     axes[2].set_xlabel("time [h]")
     axes[2].set_ylabel("difference / max |u| [%]")
-    axes[2].legend(fontsize=8, loc="lower left")
+    for ax in axes:
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.45 * (hi - lo))  # room for the legend above the curves
+        ax.legend(fontsize=7.5, loc="upper center", ncol=2 if ax is axes[2] else 1, framealpha=0.9)
     for ax in axes:
         ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -423,9 +467,18 @@ def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> P
     fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
     ax.plot(s[ok], y[ok], lw=1.0, marker="." if ok.sum() <= 60 else None, ms=3)
     ax.plot([0.0], [y[0]] if ok[0] else [0.0], "o", color="C3", label="subsatellite")
-    ax.axvline(length / 1e3, color="0.5", ls="--", lw=0.8, label=f"reel-out point (l = {length / 1e3:.2f} km)")
+    ax.axvline(
+        length / 1e3,
+        color="0.5",
+        ls="--",
+        lw=0.8,
+        label=f"reel-out point (l = {length / 1e3:.2f} km)",
+    )
     what = "longitudinal displacement u" if field == "u" else "transverse displacement v"
-    ax.set_title(f"{_run_label(ds).split(',')[0]}: {what} along the tether at t = {t / HOUR:.2f} h", fontsize=10)
+    ax.set_title(
+        f"{_run_label(ds).split(',')[0]}: {what} along the tether at t = {t / HOUR:.2f} h",
+        fontsize=10,
+    )
     ax.set_xlabel("unstretched distance from the subsatellite [km]")
     ax.set_ylabel(f"${field}$ [m]")
     ax.grid(alpha=0.3)

@@ -45,15 +45,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from . import __version__
-from .config import Scenario, apply_overrides, build_scenario, read_toml, valid_keys
 from .errors import ConfigError, TetherdynError
 
+# numpy, the scenario layer, Dask and xarray are imported where used: `import tetherdyn`
+# (which exports :func:`sweep`) stays light.
 if TYPE_CHECKING:
+    import numpy as np
     import xarray as xr
     from distributed import Client
+
+    from .config import Scenario
 
 MODES = ("grid", "zip", "monte_carlo")
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "sd")}
@@ -159,12 +161,16 @@ def _is_axis_table(v: dict[str, Any]) -> bool:
 
 
 def _check_scenario_key(key: str, where: str) -> None:
+    from .config import valid_keys
+
     keys = [k for k in valid_keys() if k != "name"]
     if key not in keys:
         raise ConfigError(f"{where}{key}", f"unknown scenario key{_suggest(key, keys)}")
 
 
 def _parse_axis(key: str, value: Any, mode: str) -> Axis:
+    import numpy as np
+
     where = f"sweep.axes.{key}"
     _check_scenario_key(key, "sweep.axes.")
     if isinstance(value, list):
@@ -375,6 +381,8 @@ def case_key(scenario: Scenario) -> str:
 
 
 def _axis_rng(seed: int, key: str) -> np.random.Generator:
+    import numpy as np
+
     # one stream per axis, so adding an axis leaves the others' samples unchanged
     return np.random.default_rng(
         np.random.SeedSequence(seed, spawn_key=(zlib.crc32(key.encode()),))
@@ -413,6 +421,8 @@ def build_cases(spec: SweepSpec) -> list[Case]:
 
     Raises :class:`ConfigError` for the first refused case, naming the case and the key.
     """
+    from .config import apply_overrides, build_scenario, read_toml
+
     try:
         base = read_toml(spec.base)
     except ConfigError as exc:
@@ -441,7 +451,7 @@ def run_case(data: dict[str, Any], run_file: str | None = None) -> dict[str, Any
     Never raises: any failure comes back as ``status = "error"`` with the message, so one
     bad case cannot stop a campaign.  ``run_file``: also save the full results there.
     """
-    from .results import save
+    from .config import build_scenario
     from .simulate import simulate
 
     t0 = time.perf_counter()
@@ -462,6 +472,8 @@ def run_case(data: dict[str, Any], run_file: str | None = None) -> dict[str, Any
         except Exception as exc:  # a run that stopped at once may have too few samples
             out["message"] = _one_line(f"{result.message}; no metrics: {type(exc).__name__}: {exc}")
         if run_file:
+            from .results import save
+
             save(result, run_file)
             out["run_file"] = run_file
     except Exception as exc:
@@ -840,6 +852,8 @@ def _metric_long_name(name: str) -> str:
 
 def _field_info(key: str) -> tuple[str, str]:
     """(units, description) of a scenario key."""
+    from .config import Scenario
+
     sec, name = key.split(".", 1)
     model = Scenario.model_fields[sec].annotation
     info = model.model_fields[name]  # type: ignore[union-attr]
@@ -853,6 +867,8 @@ def _lookup(data: dict[str, Any], key: str) -> Any:
 
 
 def _coordinate(values: list[Any]) -> np.ndarray:
+    import numpy as np
+
     if all(_is_number(v) for v in values):
         return np.asarray(values, dtype=float)
     if all(isinstance(v, str) for v in values):
@@ -864,6 +880,7 @@ def dataset(
     spec: SweepSpec, cases: list[Case], records: Mapping[str, Mapping[str, Any]]
 ) -> xr.Dataset:
     """The per-case table as a Dataset (axes as dimensions for grid, else ``case``)."""
+    import numpy as np
     import xarray as xr
 
     names: list[str] = []
@@ -964,6 +981,8 @@ def dataset(
 
 def table_rows(ds: xr.Dataset) -> tuple[list[str], list[list[Any]]]:
     """The Dataset as a flat table, one row per case in campaign order."""
+    import numpy as np
+
     axes = json.loads(ds.attrs["axes"])
     per_case = ds if "case" in ds.dims else ds.stack(_cell=axes)
     order = np.argsort(per_case["case"].values, kind="stable")
@@ -978,6 +997,8 @@ def table_rows(ds: xr.Dataset) -> tuple[list[str], list[list[Any]]]:
 
 
 def _cell(v: Any) -> Any:
+    import numpy as np
+
     if isinstance(v, (np.floating, float)):
         return repr(float(v))
     if isinstance(v, np.integer):
