@@ -11,6 +11,7 @@ measured here is listed in docs/validation_issue3.md.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -30,10 +31,12 @@ _CACHE: dict[tuple[str, float], Result] = {}
 
 
 def _run(name: str, dx: float = 250.0) -> Result:
-    """The built-in scenario, at dx (the paper's Courant number) unless dx = 250 m."""
+    """The built-in scenario (snapshots every 60 s), at dx with the paper's Courant number."""
     key = (name, dx)
     if key not in _CACHE:
-        overrides = [] if dx == 250.0 else [f"numerics.dx={dx}", f"numerics.courant={COURANT}"]
+        overrides = ["output.snapshot_interval=60"]
+        if dx != 250.0:
+            overrides += [f"numerics.dx={dx}", f"numerics.courant={COURANT}"]
         result = simulate(load_scenario(name, overrides))
         _CACHE[key] = result
     return _CACHE[key]
@@ -73,6 +76,21 @@ def _holding_torque(r: Result, length: float) -> float:
     """r_D T_e(l, x = 0): the drum torque that holds the static equilibrium (Eqs. 6-7, 2a)."""
     p = r.scenario.system
     return p.drum_radius * float(equilibrium_tension_n(p, length, 0.0))
+
+
+def _probe_strain_ratio(r: Result, distance: float = 5000.0) -> np.ndarray:
+    """(1/2)(dv/ds)^2 / eps of the segment at ``distance`` from the subsatellite, from the
+    snapshots (u, v at the nodes; eps = du/ds + (1/2)(dv/ds)^2 as the kernel forms it).
+
+    Not the series ``strain_ratio_probe``: while l changes it divides by the strain of the
+    discrete equilibrium, not of the state (see tests/test_strain_models.py).
+    """
+    dx = r.scenario.numerics.dx
+    j = round(distance / dx)
+    u, v = r.snapshot_u, r.snapshot_v
+    dus = (u[:, j] - u[:, j + 1]) / dx
+    dvs = (v[:, j] - v[:, j + 1]) / dx
+    return 0.5 * dvs**2 / (dus + 0.5 * dvs**2)
 
 
 def _mission_function_decreasing(m: np.ndarray) -> tuple[float, float]:
@@ -167,11 +185,14 @@ def test_settle_times_depend_on_the_tolerance():
     for name, target in (("deploy", 100e3), ("retrieve", 10e3)):
         r = _run(name)
         times = [
-            settle_time(r.time, r.series["length"], target, tol) for tol in (0.01, 0.005, 0.002, 0.001)
+            settle_time(r.time, r.series["length"], target, tol)
+            for tol in (0.01, 0.005, 0.002, 0.001)
         ]
         assert all(np.isfinite(times)), times
-        assert all(a < b for a, b in zip(times, times[1:], strict=False)), (name, times)
-    dep = [settle_time(_run("deploy").time, _run("deploy")["length"], 100e3, t) for t in (0.01, 0.001)]
+        assert all(a < b for a, b in itertools.pairwise(times)), (name, times)
+    dep = [
+        settle_time(_run("deploy").time, _run("deploy")["length"], 100e3, t) for t in (0.01, 0.001)
+    ]
     assert dep[1] - dep[0] >= 3 * HOUR
 
 
@@ -221,8 +242,9 @@ def test_deploy_steady_torque_about_300_N_m(deploy):
 
 
 def test_deploy_strain_ratio_at_5_km_is_not_negligible(deploy):
-    """Fig. 4g: (1/2)(dv/ds)^2 / eps at 5 km is not negligible (measured max 0.21), < 1."""
-    ratio = deploy.summary()["strain_ratio_probe_max"]
+    """Fig. 4g: (1/2)(dv/ds)^2 / eps at 5 km is not negligible (measured max 0.195 at 0.37 h,
+    from the snapshots), and stays below 1 (du/ds > 0 at the probe)."""
+    ratio = np.nanmax(_probe_strain_ratio(deploy))
     assert 0.05 <= ratio < 1.0, ratio
     assert deploy.summary()["slack"] == 0.0
 
@@ -260,7 +282,7 @@ def test_coriolis_deflection_opposes_the_reel_rate(name):
     Theta'' + 2 (l'/l)(Theta' + Omega) + 3 Omega^2 sin Theta cos Theta = 0).  Measured:
     deployment -2.81 deg at 2 h, -0.58 at 5 h (Theta_c -2.61, -0.53); retrieval +1.81 at
     2 h, +3.60 at 5 h, +4.55 at 6 h (Theta_c +1.76, +3.42, +4.34); largest deviation from
-    Theta_c 9.7 % (deploy) and 11.5 % (retrieve; 25 % at 1.5 h, where the 15 deg start has
+    Theta_c 10.2 % (deploy) and 11.5 % (retrieve; 25 % at 1.5 h, where the 15 deg start has
     not yet been averaged out).  ``reeling_mean_libration_deg``: deploy -1.89, retrieve
     +2.65 deg.
     """
@@ -313,9 +335,11 @@ def test_retrieve_torque_never_negative(retrieve):
 
 
 def test_retrieve_strain_ratio_exceeds_one(retrieve):
-    """Fig. 5g: (1/2)(dv/ds)^2 / eps > 1 at 5 km at some time (measured max 1.90, from 5.4 h)."""
-    ratio = retrieve.series["strain_ratio_probe"]
+    """Fig. 5g: (1/2)(dv/ds)^2 / eps > 1 at 5 km at some time (measured max 1.79 at 6.2 h,
+    first at 5.5 h, from the snapshots every 60 s; the series ``strain_ratio_probe`` says 1.90)."""
+    ratio = _probe_strain_ratio(retrieve)
     assert np.nanmax(ratio) > 1.0, np.nanmax(ratio)
+    assert np.all(retrieve.series["strain_min"] > 0)  # eps > 0: du/ds < 0 there
 
 
 # --------------------------------------------------------------------------------------

@@ -358,4 +358,3 @@ def test_time_error_at_the_paper_step_is_small_against_the_space_error(name):
         e_time = _rms(coarse.series[key] - ref.series[key])
         e_space = _rms(r250.series[key] - r125.series[key])
         assert e_time <= 0.05 * e_space, (key, e_time, e_space)
-

@@ -9,8 +9,12 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import ConfigError, SimulationError, TetherdynError
-from .parameters import Scaling, SystemParameters
+from ._cache import configure as _configure_numba_cache
+
+_configure_numba_cache()
+
+from .errors import ConfigError, SimulationError, TetherdynError  # noqa: E402
+from .parameters import Scaling, SystemParameters  # noqa: E402
 from .sweep import (
     sweep,
 )  # the function; the module's other names: `from tetherdyn.sweep import ...`

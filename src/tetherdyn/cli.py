@@ -194,16 +194,31 @@ def run(
 
 
 class _Bar:
+    """tqdm bar in simulated hours: done, simulated-to-wall rate, time left (after 2 s only)."""
+
     def __init__(self, total: float) -> None:
+        import time
+
         from tqdm import tqdm
 
+        self._time = time.perf_counter
+        self.t0 = self._time()
         self.bar = tqdm(
-            total=round(total / 3600, 3), unit="h sim", file=sys.stderr, dynamic_ncols=True
+            total=round(total / 3600, 3),
+            unit="h",
+            desc="simulated",
+            file=sys.stderr,
+            dynamic_ncols=True,
+            delay=2.0,
+            bar_format="{desc} {n:.2f}/{total:.2f} h |{bar}|{postfix} [{elapsed}<{remaining}]",
         )
         self.last = 0.0
 
     def update(self, t: float, total: float) -> None:
         h = round(t / 3600, 3)
+        wall = self._time() - self.t0
+        if wall > 0:
+            self.bar.set_postfix_str(f"{t / wall:,.0f}x real time", refresh=False)
         self.bar.update(h - self.last)
         self.last = h
 
@@ -238,6 +253,209 @@ def _summary(result: Any, path: Path) -> None:
     typer.echo(f"peak |v| at probe            {m['peak_abs_v_probe_m']:.3f} m")
     typer.echo(f"slack                        {'yes' if m['slack'] else 'no'}")
     typer.echo(f"wall time                    {result.attrs['wall_time_s']:.2f} s")
+
+
+@app.command("sweep")
+def sweep_command(
+    file: Annotated[Path, typer.Argument(help="Sweep file (TOML): base, [set], [sweep], [output]")],
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder (default: the sweep file's name)")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="Address of a running Dask scheduler, e.g. tcp://host:8786"),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, help="Workers of the local cluster (default: one per core)"),
+    ] = None,
+    max_cases: Annotated[
+        int | None, typer.Option(min=0, help="Compute at most this many new cases, then stop")
+    ] = None,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="Recompute recorded cases that did not complete")
+    ] = False,
+    plot: Annotated[bool, typer.Option("--plot", help="Also draw the maps / histograms")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress")] = False,
+) -> None:
+    """Run a parameter sweep or Monte Carlo campaign on Dask (resumable).
+
+    Every case is validated before any runs.  Finished cases are recorded in
+    OUT/cases.jsonl as they finish: re-running the same command skips them.  Writes
+    OUT/sweep.nc (xarray Dataset) and OUT/sweep.csv.  Ctrl-C / SIGTERM stops (exit
+    130 / 143) with the finished cases kept.
+    """
+    import signal
+
+    from .sweep import RECORDS_FILE, SweepError, load_records, read_sweep
+    from .sweep import sweep as run_sweep
+
+    spec = read_sweep(file)
+    folder = out or Path(file.stem)
+
+    received: list[int] = []
+
+    def _on_term(signum: int, _frame: object) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, _on_term)
+    try:
+        ds = run_sweep(
+            spec,
+            folder,
+            scheduler=scheduler,
+            workers=workers,
+            progress=False if quiet else None,
+            max_cases=max_cases,
+            retry_failed=retry_failed,
+        )
+    except KeyboardInterrupt:
+        code = 128 + (received[0] if received else signal.SIGINT)
+        n = len(load_records(folder / RECORDS_FILE))
+        typer.echo(
+            f"tetherdyn: sweep interrupted: {n} finished case(s) recorded in "
+            f"{folder / RECORDS_FILE}; re-run the same command to resume",
+            err=True,
+        )
+        raise typer.Exit(code) from None
+    except SweepError as exc:
+        _fail(str(exc), 3)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    a = ds.attrs
+    typer.echo(
+        f"sweep: {a['cases']} cases ({a['computed']} computed, {a['resumed']} already recorded), "
+        f"{a['failed']} failed, {a['pending']} pending"
+    )
+    if a["computed"]:
+        typer.echo(
+            f"rate:  {a['cases_per_minute']:.1f} cases/min ({a['compute_time_s']:.1f} s computing, "
+            f"{a['call_wall_time_s']:.1f} s in all)"
+        )
+    typer.echo(f"results: {folder / 'sweep.nc'}, {folder / 'sweep.csv'}")
+    if a["failed"]:
+        _report_failed(ds)
+    if plot:
+        from .plotting_sweep import plot_sweep
+
+        for path in plot_sweep(folder):
+            typer.echo(f"figure:  {path}")
+
+
+def _report_failed(ds: Any, limit: int = 5) -> None:
+    from .sweep import table_rows
+
+    cols, rows = table_rows(ds)
+    i_status, i_msg = cols.index("status"), cols.index("message")
+    bad = [r for r in rows if r[i_status] not in ("completed", "pending")]
+    for r in bad[:limit]:
+        typer.echo(f"warning: case {r[0]}: {r[i_status]}: {r[i_msg]}", err=True)
+    if len(bad) > limit:
+        typer.echo(f"warning: ... and {len(bad) - limit} more (see the status column)", err=True)
+
+
+@app.command("plot-sweep")
+def plot_sweep_command(
+    folder: Annotated[Path, typer.Argument(help="A sweep's output folder (or its sweep.nc)")],
+    out: Annotated[
+        Path | None, typer.Option(help="Folder for the PNG files (default: the sweep folder)")
+    ] = None,
+    metric: Annotated[
+        list[str] | None, typer.Option("--metric", help="Metric to draw (repeatable)")
+    ] = None,
+    axis: Annotated[
+        list[str] | None, typer.Option("--axis", help="Grid axis of the maps (one or two)")
+    ] = None,
+) -> None:
+    """Draw a sweep's metric maps (grid, zip) or histograms (monte_carlo) as PNG files."""
+    from .plotting_sweep import plot_sweep
+
+    for path in plot_sweep(folder, out, metrics=metric or None, axes=axis or None):
+        typer.echo(f"figure:  {path}")
+
+
+@app.command("paper")
+def paper_command(
+    out: Annotated[Path, typer.Option(help="Output folder")] = Path("out/paper"),
+    quick: Annotated[
+        bool,
+        typer.Option("--quick", help="Coarse grid (dx = 1000 m), about a minute; marked QUICK"),
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines")] = False,
+) -> None:
+    """Reproduce the paper: Fig. 2, Figs. 4a-4g and 5a-5g, Table 2, report.md and report.html."""
+    from .paper import run_paper
+
+    report = run_paper(out, quick=quick, log=None if quiet else typer.echo)
+    for c in report.missed:
+        typer.echo(f"miss: {c.id} {c.quantity}: ours {c.ours}, band {c.band}")
+    typer.echo(
+        f"{report.passed}/{len(report.checks)} paper numbers within their bands"
+        f"{' (QUICK)' if quick else ''}; report: {out / 'report.html'}"
+    )
+
+
+def _open_results(path: Path) -> Any:
+    from .results import open_results
+
+    return open_results(path)
+
+
+@app.command("plot")
+def plot_command(
+    results: Annotated[Path, typer.Argument(help="A tetherdyn results file (.nc)")],
+    out: Annotated[
+        Path | None, typer.Option(help="Folder for the PNG files (default: <results>_plots)")
+    ] = None,
+    field: Annotated[
+        str | None, typer.Option(help="Tether shape instead: u or v along the tether")
+    ] = None,
+    time: Annotated[
+        str | None, typer.Option(help="Time of the shape (s, min, h; default: the end)")
+    ] = None,
+) -> None:
+    """The standard figures of a run, or (--field/--time) the tether shape at one time."""
+    from .plotting import plot_shape, plot_standard_set
+    from .units import parse_time
+
+    ds = _open_results(results)
+    folder = out or results.with_name(f"{results.stem}_plots")
+    if field is None and time is None:
+        for path in plot_standard_set(ds, folder):
+            typer.echo(f"figure:  {path}")
+        return
+    field = field or "v"
+    if field not in ("u", "v"):
+        raise ConfigError("--field", f"{field!r} is not a tether field (use u or v)")
+    if time is None:
+        t = float(ds["snapshot_time"].values[-1])
+    else:
+        try:
+            t = float(parse_time(time))  # type: ignore[arg-type]
+        except ValueError as exc:
+            raise ConfigError("--time", str(exc)) from None
+    path = plot_shape(ds, field, t, folder / f"{field}_at_{t / 3600:.2f}h.png")
+    typer.echo(f"figure:  {path}")
+
+
+@app.command("animate")
+def animate_command(
+    results: Annotated[Path, typer.Argument(help="A tetherdyn results file (.nc)")],
+    out: Annotated[Path, typer.Option(help="Animation file: .gif (Pillow) or .mp4 (ffmpeg)")],
+    exaggeration: Annotated[
+        float | None,
+        typer.Option(help="Factor on the transverse deflection v (default: automatic)"),
+    ] = None,
+    fps: Annotated[float, typer.Option(help="Frames per second")] = 8.0,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
+) -> None:
+    """Animate a run: the tether in the orbital frame, one frame per u, v snapshot."""
+    from .animate import animate
+
+    ds = _open_results(results)
+    path = animate(ds, out, exaggeration=exaggeration, fps=fps, progress=False if quiet else None)
+    typer.echo(f"animation: {path}")
 
 
 def main() -> None:

@@ -295,10 +295,12 @@ class Scenario(_Section):
                 "initial.length",
                 f"{self.initial.length:g} m is outside the allowed range [2 dx, tether_length) = [{2 * dx:g}, {L:g}) m",
             )
-        if self.output.probe_distance >= self.initial.length:
+        shortest = min(self.initial.length, self.control.target_length or math.inf)
+        if self.output.probe_distance >= shortest:
             raise ConfigError(
                 "output.probe_distance",
-                f"{self.output.probe_distance:g} m must be less than the deployed length {self.initial.length:g} m",
+                f"{self.output.probe_distance:g} m must be less than the deployed length "
+                f"({shortest:g} m: the initial or target length, whichever is shorter)",
             )
         ctl = self.control
         if ctl.law == "mission_function":

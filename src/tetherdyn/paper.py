@@ -712,6 +712,14 @@ def write_table2(table: ModeTable, out_dir: Path) -> list[Path]:
     return [csv_path, md_path]
 
 
+SETTLE_NOTE = (
+    "Settle times: the length stays within the tolerance of the target from then on "
+    "(ERRATA pitfall: the paper's 'accomplished after approximately N h' depends on the "
+    "tolerance; 1 %, 0.5 % and 0.1 % are given beside 0.2 %). 'Early' is the first 2 h, "
+    "the 'final phase' the last 5 h (t >= 15 h)."
+)
+
+
 def _mark(c: Check) -> str:
     return "pass" if c.passed else "MISS"
 
@@ -755,15 +763,11 @@ def report_markdown(report: PaperReport) -> str:
     ]
     for c in report.checks:
         mark = "pass" if c.passed else "**MISS**"
-        lines.append(
-            f"| {c.id} | {c.where} | {c.quantity} | {c.paper} | {c.band} | {c.ours} | {mark} |"
-        )
+        cells = [c.id, c.where, c.quantity, c.paper, c.band, c.ours]
+        lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + f" | {mark} |")
     lines += [
         "",
-        "Settle times: the length stays within the tolerance of the target from then on "
-        "(ERRATA pitfall: the paper's 'accomplished after approximately N h' depends on the "
-        "tolerance; 1 %, 0.5 % and 0.1 % are given beside 0.2 %). 'Early' is the first 2 h, "
-        "the 'final phase' the last 5 h (t >= 15 h).",
+        SETTLE_NOTE,
         "",
         _fig2_note(report),
         "",
@@ -903,6 +907,10 @@ def report_html(report: PaperReport) -> str:
         parts.append(
             _html_table(["ID", "Where", "Quantity", "Paper", "Band", "Ours", "Result"], rows)
         )
+        if prefix == "F":
+            parts.append(f"<p>{e(_fig2_note(report))}</p>")
+        if prefix == "R":
+            parts.append(f"<p>{e(SETTLE_NOTE)}</p>")
     parts.append("<h2>Table 2 in full (frequencies / Ω)</h2>")
     t2 = [
         [f"{v:.3f}" if k != "mode" else str(v) for k, v in row.items()]
@@ -988,7 +996,7 @@ def _format_default(info: FieldInfo) -> str:
     if value is None:
         return "none"
     if isinstance(value, bool):
-        return "true" if value else "false"
+        return "`true`" if value else "`false`"
     if isinstance(value, str):
         return f'`"{value}"`'
     if isinstance(value, tuple | list):
@@ -1023,18 +1031,32 @@ def _unit(info: FieldInfo) -> str:
     return "" if unit in ("", "1") else str(unit)
 
 
+def _first_sentence(text: str) -> str:
+    """Up to the first full stop outside parentheses (``"Initial state (Eqs. 20-21)"``)."""
+    depth = 0
+    for i, ch in enumerate(text):
+        depth += (ch == "(") - (ch == ")")
+        if ch == "." and depth == 0 and (i + 1 == len(text) or text[i + 1] == " "):
+            return text[:i]
+    return text
+
+
+_SECTION_TITLES = {"run": "Length of the run", "output": "What is recorded, and how often"}
+
+
 def scenario_reference_markdown() -> str:
     """Every scenario key with its default, unit, allowed values and meaning (Markdown),
     generated from the pydantic models of :class:`tetherdyn.config.Scenario`."""
     lines = [
         "Every key of a scenario file (TOML), by section. SI units; lengths accept `m`/`km` "
         'suffixes and times `s`/`min`/`h` in strings (`length = "10km"`). Unset keys take the '
-        "default shown.",
+        "default shown. The top-level key `name` (text) names the run; it defaults to the "
+        "file's stem.",
         "",
     ]
     for name, model in _section_models():
-        doc = (model.__doc__ or "").strip().splitlines()
-        title = doc[0].rstrip(".") if doc else name
+        doc = " ".join((model.__doc__ or "").split())
+        title = _first_sentence(doc) if doc else _SECTION_TITLES.get(name, name)
         lines += [
             f"### `[{name}]`: {title}",
             "",

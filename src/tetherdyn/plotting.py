@@ -43,6 +43,7 @@ __all__ = [
     "phase_of",
     "plot_fig2",
     "plot_paper_figure",
+    "plot_paper_panel",
     "plot_shape",
     "plot_standard_set",
     "plot_summary",
@@ -63,15 +64,22 @@ def _probe_km(ds: xr.Dataset) -> float:
     return float(ds.attrs.get("param.output.probe_distance", 5000.0)) / 1e3
 
 
+def _values(ds: xr.Dataset, name: str) -> np.ndarray:
+    """A time series as floats; all NaN if the file does not record it (e.g. M of a locked run)."""
+    if name not in ds:
+        return np.full(ds["time"].size, np.nan)
+    return np.asarray(ds[name].values, dtype=float)
+
+
 def _log_mission_function(ds: xr.Dataset) -> np.ndarray:
-    m = np.asarray(ds["mission_function"].values, dtype=float)
+    m = _values(ds, "mission_function")
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(m > 0, np.log10(np.where(m > 0, m, 1.0)), np.nan)
 
 
 def _var(name: str, scale: float = 1.0) -> Callable[[xr.Dataset], np.ndarray]:
     def get(ds: xr.Dataset) -> np.ndarray:
-        return np.asarray(ds[name].values, dtype=float) * scale
+        return _values(ds, name) * scale
 
     return get
 
@@ -276,6 +284,20 @@ def _run_label(ds: xr.Dataset) -> str:
 # --------------------------------------------------------------------------------------
 
 
+def plot_paper_panel(
+    ds: xr.Dataset, figure: int, letter: str, path: str | Path, phase: str | None = None
+) -> Path:
+    """One panel (``letter`` in ``"abcdefg"``) of the paper's Fig. ``figure`` as a PNG."""
+    panels = {p.key: p for p in PAPER_PANELS}
+    if letter not in panels:
+        raise ValueError(f"panel must be one of {', '.join(panels)}, got {letter!r}")
+    panel = panels[letter]
+    title, _ = panel.labels(ds)
+    fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
+    _draw(ax, ds, panel, f"Fig. {figure}{letter}  {title} during {phase or phase_of(ds)}")
+    return _save(fig, path)
+
+
 def plot_paper_figure(
     ds: xr.Dataset, figure: int, out_dir: str | Path, phase: str | None = None
 ) -> list[Path]:
@@ -287,12 +309,10 @@ def plot_paper_figure(
     """
     out = Path(out_dir)
     phase = phase or phase_of(ds)
-    paths = []
-    for panel in PAPER_PANELS:
-        title, _ = panel.labels(ds)
-        fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
-        _draw(ax, ds, panel, f"Fig. {figure}{panel.key}  {title} during {phase}")
-        paths.append(_save(fig, out / f"fig{figure}{panel.key}.png"))
+    paths = [
+        plot_paper_panel(ds, figure, panel.key, out / f"fig{figure}{panel.key}.png", phase)
+        for panel in PAPER_PANELS
+    ]
     fig, axes = plt.subplots(4, 2, figsize=(11, 13), constrained_layout=True)
     for ax, panel in zip(axes.flat, PAPER_PANELS, strict=False):
         title, _ = panel.labels(ds)
@@ -465,14 +485,19 @@ def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> P
     ok = np.isfinite(y)
     length = float(np.interp(t, ds["time"].values, ds["length"].values))
     fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
-    ax.plot(s[ok], y[ok], lw=1.0, marker="." if ok.sum() <= 60 else None, ms=3)
+    # the curve ends at the reel-out point, where u = v = 0 (boundary condition 3a)
+    xs = np.append(s[ok], length / 1e3)
+    ys = np.append(y[ok], 0.0)
+    ax.plot(
+        xs, ys, lw=1.0, marker="." if ok.sum() <= 60 else None, ms=3, label="tether (mesh nodes)"
+    )
     ax.plot([0.0], [y[0]] if ok[0] else [0.0], "o", color="C3", label="subsatellite")
-    ax.axvline(
-        length / 1e3,
-        color="0.5",
-        ls="--",
-        lw=0.8,
-        label=f"reel-out point (l = {length / 1e3:.2f} km)",
+    ax.plot(
+        [length / 1e3],
+        [0.0],
+        "s",
+        color="0.2",
+        label=f"reel-out point O (l = {length / 1e3:.2f} km)",
     )
     what = "longitudinal displacement u" if field == "u" else "transverse displacement v"
     ax.set_title(

@@ -271,8 +271,17 @@ class _Recorder:
             pos = np.zeros_like(pb.state.pos)
             pos[: m + 1, 0] = q
             d = np.zeros(T.D_SIZE)
+            # own buffers: the work arrays hold the current state's strains
             T.diagnostics(
-                pos, np.zeros_like(pos), m, length, 0.0, pb.prm, self.work.force, self.work.eps, d
+                pos,
+                np.zeros_like(pos),
+                m,
+                length,
+                0.0,
+                pb.prm,
+                np.zeros_like(pos),
+                np.zeros(pos.shape[0]),
+                d,
             )
             self._eq = (d[T.D_HAT_H], q)
             self._eq_key = key
@@ -312,6 +321,8 @@ class _Recorder:
             else np.maximum(eps[: m + 1], 0.0)
         )
         t_sub = n[0] + 0.5 * (n[0] - n[1]) if m >= 1 else n[0]
+        if pb.scenario.numerics.compression == "none":
+            t_sub = max(t_sub, 0.0)  # the extrapolation must not invent compression
         t_reel = n[m]
         s["tension_reelout"][k] = t_reel * tension_unit
         s["tension_subsatellite"][k] = t_sub * tension_unit
@@ -512,6 +523,8 @@ class Run:
             "snap_v": rec.snap_v[:ks],
             "driver": np.array([self.done, self.k_out, rec.k, rec.ks], dtype=np.int64),
             "recorder": np.array([rec.last_time, rec.last_torque_integral, self.wall_time()]),
+            "jac": rec.work.jac,
+            "jstate": rec.work.jstate,
             "first_slack": np.array(
                 rec.first_slack if rec.first_slack is not None else [np.nan, np.nan]
             ),
@@ -571,6 +584,8 @@ class Run:
         st.vel[...] = data["vel"]
         st.scalars[...] = data["scalars"]
         st.integers[...] = data["integers"]
+        rec.work.jac[...] = data["jac"]
+        rec.work.jstate[...] = data["jstate"]
         run.done, run.k_out, rec.k, rec.ks = (int(x) for x in data["driver"])
         rec.last_time, rec.last_torque_integral, run.wall_before = (
             float(x) for x in data["recorder"]

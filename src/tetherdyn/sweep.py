@@ -762,10 +762,11 @@ def _compute(
     if run_dir is not None:
         run_dir.mkdir(parents=True, exist_ok=True)
     recorder = _Recorder(folder / RECORDS_FILE if folder is not None else None)
-    bar = _Progress(campaign.resumed + len(todo), campaign.resumed, progress)
+    bar: _Progress | None = None
     lost: list[str] = []
     try:
         with connect(scheduler, workers, client) as c:
+            bar = _Progress(campaign.resumed + len(todo), campaign.resumed, progress)
             if not c.scheduler_info().get("workers") and bar.enabled:
                 print("sweep: the scheduler has no workers yet; waiting", file=sys.stderr)
             by_key = {case.key: case for case in todo}
@@ -819,7 +820,8 @@ def _compute(
                 if on_case is not None:
                     on_case(case, rec)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         recorder.close()
     if lost:
         raise SweepError(
@@ -941,22 +943,22 @@ def dataset(
     coords: dict[str, Any] = {}
     for j, axis in enumerate(spec.axes):
         units, desc = _field_info(axis.key)
-        attrs = {"units": units, "long_name": desc}
+        coord_attrs = {"units": units, "long_name": desc}
         if spec.mode == "grid":
             firsts: dict[int, Case] = {}
             for case in cases:
                 firsts.setdefault(case.index[j], case)
             vals = [_lookup(firsts[i].data, axis.key) for i in range(shape[j])]
-            coords[axis.key] = ((axis.key,), _coordinate(vals), attrs)
+            coords[axis.key] = ((axis.key,), _coordinate(vals), coord_attrs)
         else:
             vals = [_lookup(c.data, axis.key) for c in cases]
-            coords[axis.key] = (("case",), _coordinate(vals), attrs)
+            coords[axis.key] = (("case",), _coordinate(vals), coord_attrs)
     if spec.mode == "grid":
         data_vars["case"] = (dims, number, {"long_name": "case number (row of sweep.csv)"})
     else:
         coords["case"] = ("case", np.arange(len(cases)), {"long_name": "case number"})
     done = status[status != PENDING]
-    attrs = {
+    attrs: dict[str, Any] = {
         "title": f"tetherdyn sweep: {spec.name}",
         "format": FORMAT_NAME,
         "format_version": FORMAT_VERSION,

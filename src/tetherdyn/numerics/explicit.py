@@ -90,8 +90,10 @@ def _fill_inverse_masses(m, length, prm, inv_mass):
 
 
 @njit(cache=True)
-def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc):
+def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
     """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
+
+    ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
 
     Stops early, setting ``integers[I_STATUS]``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
@@ -188,6 +190,8 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
                 torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
                 y = rate_half + half * l_acc
             rate = y
+            # l'' at the final rate: what a fresh call would compute from this state
+            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
@@ -219,4 +223,18 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
     """Advance with the reel locked (stationkeeping: l fixed, l' = 0)."""
     ctrl = np.zeros(reel.C_SIZE)
     ctrl[reel.C_TORQUE_LIMIT] = np.inf
-    return advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc)
+    return advance(
+        pos,
+        vel,
+        scalars,
+        integers,
+        prm,
+        ctrl,
+        dt,
+        n_steps,
+        force,
+        eps,
+        acc,
+        np.zeros((4, 1, 4)),
+        np.zeros(6),
+    )

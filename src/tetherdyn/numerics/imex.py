@@ -71,8 +71,8 @@ NEWTON_ITERATIONS = 2
 #: The Jacobian is rebuilt every REFACTOR_EVERY steps, when a node is deployed or wound,
 #: and at the start of each call; in between the simplified-Newton iterations reuse it.
 REFACTOR_EVERY = 4
-#: No NaN/inf assumptions (the kernels detect them); contraction and reassociation allowed.
-FASTMATH = {"contract", "arcp", "nsz", "reassoc"}
+# No fastmath: with contraction or reassociation the machine code (and the last bits of
+# the results) depended on the order in which numba compiled and cached the kernels.
 
 
 @njit(cache=True, inline="always")
@@ -98,7 +98,7 @@ def _reel_derivatives(ctrl, length, rate, q_l, prm):
     return f0, (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True)
 def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, plast):
     """Block LU of A = M (1 - q4 G + Omega dt J) + q4 K, eliminating from node 0 to m.
 
@@ -172,7 +172,7 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
     return cth, sth
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True)
 def _refresh_last(
     pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast
 ):
@@ -201,7 +201,7 @@ def _refresh_last(
     dinv[m, 3] = d00 * rdet
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True)
 def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
     """Solve A dr = rhs with the stored factorization; the reel bordered at node m.
 
@@ -244,9 +244,14 @@ def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
     return d_len
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc):
-    """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit)."""
+@njit(cache=True)
+def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
+    """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
+
+    ``jac`` (4, n, 4): segment tangents, block inverses and the two substitution products
+    of the last factorization; ``jstate``: [node count it was built for, steps since,
+    the last block's Schur term (4)]; ``jstate[0] = -1`` forces a rebuild.
+    """
     n_nodes = pos.shape[0]
     dx = prm[P_DX]
     omega = prm[P_OMEGA]
@@ -262,13 +267,16 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     q4 = 0.25 * dt * dt
     g3 = 3.0 * omega * omega
     od = omega * dt
-    kc = np.empty((n_nodes, 4))
-    dinv = np.empty((n_nodes, 4))
-    fw = np.empty((n_nodes, 4))
-    bw = np.empty((n_nodes, 4))
-    plast = np.zeros(4)
-    fact_m = -1
-    since = 0
+    # the Jacobian factorization persists across calls (and checkpoints), so the
+    # solution does not depend on where the run is cut into output intervals
+    kc = jac[0]
+    dinv = jac[1]
+    fw = jac[2]
+    bw = jac[3]
+    plast = jstate[2:6]
+    fact_m = int(jstate[0])
+    since = int(jstate[1])
+    mass_m = -1  # node count the local mass array was filled for
     bp = np.empty((n_nodes, 2))
     dr = np.empty((n_nodes, 2))
     rhs0 = np.empty((n_nodes, 2))
@@ -293,9 +301,10 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
 
     for _ in range(n_steps):
         h = length - m * dx
-        if m != fact_m:
+        if m != mass_m:
             for j in range(m + 1):
                 masses[j] = node_mass(j, m, h, dx, ms)
+            mass_m = m
         else:
             masses[m] = node_mass(m, m, h, dx, ms)  # the reel-out segment's half follows h
         if m != fact_m or since >= REFACTOR_EVERY:
@@ -424,6 +433,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
             integers[I_STATUS] = STATUS_NONFINITE
             break
+    jstate[0] = fact_m
+    jstate[1] = since
     integers[I_M] = m
     scalars[S_LENGTH] = length
     scalars[S_RATE] = rate

@@ -25,11 +25,15 @@ class Workspace:
     force: np.ndarray
     eps: np.ndarray
     acc: np.ndarray
+    jac: np.ndarray  # implicit schemes: the persistent Jacobian factorization
+    jstate: np.ndarray
 
     @classmethod
     def for_state(cls, state: State) -> Workspace:
         n = state.pos.shape[0]
-        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)))
+        jstate = np.zeros(6)
+        jstate[0] = -1.0
+        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((4, n, 4)), jstate)
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,8 @@ class Scheme:
                 work.force,
                 work.eps,
                 work.acc,
+                work.jac,
+                work.jstate,
             )
         )
 

@@ -130,7 +130,7 @@ def elastic_forces(
     return elastic_forces_into(pos, m, h, dx, model, compression, force, eps_out, scratch)
 
 
-@njit(cache=True, fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True)
 def elastic_forces_into(pos, m, h, dx, model, compression, force, eps_out, scratch):
     """:func:`elastic_forces` with caller-provided ``scratch`` of shape (>= m + 2, 4).
 

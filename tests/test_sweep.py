@@ -1,0 +1,497 @@
+"""Sweeps and Monte Carlo campaigns on dask.distributed (issue 7).
+
+Every campaign here uses coarse meshes and short runs (dx = 2000 m, 30 min simulated), so
+a case takes milliseconds and the time goes into the clusters.  Metrics must be the very
+same floats as running the case alone with ``simulate()`` in this process.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import tetherdyn
+from tetherdyn.config import load_scenario
+from tetherdyn.errors import ConfigError
+from tetherdyn.plotting_sweep import plot_sweep
+from tetherdyn.results import open_results
+from tetherdyn.simulate import simulate
+from tetherdyn.sweep import (
+    RECORDS_FILE,
+    build_cases,
+    case_values,
+    load_records,
+    open_sweep,
+    read_sweep,
+    run_case,
+    sweep,
+)
+
+BIN = Path(sys.executable).parent
+EXE = BIN / "tetherdyn"
+COARSE = {"numerics.dx": 2000, "numerics.courant": 0.9, "run.duration": 1800}
+A2 = [0.001, 0.008]  # a2 = 0.008 with k = 0.5 diverges (strain limit) within 3 min
+K = [0.5, 1.0, 1.5]
+
+GRID_TOML = """\
+base = "deploy"
+[set]
+"numerics.dx" = 2000
+"numerics.courant" = 0.9
+"run.duration" = 1800
+[sweep]
+mode = "grid"
+[sweep.axes]
+"control.a2" = [0.001, 0.008]
+"control.k" = { start = 0.5, stop = 1.5, num = 3 }
+"""
+
+
+def grid_spec(keep_runs: bool = False, k: list[float] | None = None) -> dict:
+    return {
+        "base": "deploy",
+        "set": dict(COARSE),
+        "sweep": {"mode": "grid", "axes": {"control.a2": A2, "control.k": k or K}},
+        "output": {"keep_runs": keep_runs},
+    }
+
+
+MC_SPEC = {
+    "base": "stationkeep",
+    "set": {"numerics.dx": 2000, "run.duration": 1800},
+    "sweep": {
+        "mode": "monte_carlo",
+        "samples": 20,
+        "seed": 7,
+        "axes": {
+            "initial.libration_deg": {"distribution": "normal", "mean": 5.0, "sd": 2.0},
+            "initial.u_factor": {"distribution": "uniform", "low": 1.0, "high": 1.1},
+            "initial.v_amplitude": [0.0, 10.0],
+        },
+    },
+}
+
+_ALONE: dict[str, dict[str, float]] = {}
+
+
+def alone(base: str, overrides: dict) -> tuple[str, dict[str, float]]:
+    """Status and metrics of the case run on its own, in this process (cached)."""
+    key = json.dumps([base, overrides], sort_keys=True)
+    if key not in _ALONE:
+        r = simulate(load_scenario(base, overrides))
+        _ALONE[key] = {"status": r.status, **r.summary()}  # type: ignore[dict-item]
+    out = dict(_ALONE[key])
+    return str(out.pop("status")), out  # type: ignore[return-value]
+
+
+def same(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def check_grid(ds: xr.Dataset) -> None:
+    """Every cell of the 2 x 3 grid equals the case run alone (exactly)."""
+    assert ds["status"].dims == ("control.a2", "control.k")
+    assert list(ds["control.a2"].values) == A2 and list(ds["control.k"].values) == K
+    for a2 in A2:
+        for k in K:
+            status, expected = alone("deploy", {**COARSE, "control.a2": a2, "control.k": k})
+            cell = ds.sel({"control.a2": a2, "control.k": k})
+            assert str(cell["status"].values) == status
+            for name, value in expected.items():
+                got = float(cell[name].values)
+                assert same(got, value), (a2, k, name, got, value)
+            assert float(cell["wall_time_s"].values) > 0
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+        ) as cluster,
+        Client(cluster) as c,
+    ):
+        yield c
+
+
+def cli(*args: str, cwd: Path, timeout: float = 180) -> subprocess.CompletedProcess:
+    env = {**os.environ, "COLUMNS": "120"}
+    return subprocess.run(
+        [str(EXE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
+    )
+
+
+# ----------------------------------------------------------------------------- local cluster
+
+
+def test_grid_on_local_cluster_matches_single_runs(client, tmp_path):
+    out = tmp_path / "grid"
+    ds = sweep(grid_spec(keep_runs=True), out, client=client, progress=False)
+    check_grid(ds)
+    # a case that diverges is recorded with its status and message; the others still ran
+    bad = ds.sel({"control.a2": 0.008, "control.k": 0.5})
+    assert str(bad["status"].values) == "diverged"
+    assert "strain" in str(bad["message"].values)
+    assert ds.attrs["failed"] == 1 and ds.attrs["completed"] == 5 and ds.attrs["computed"] == 6
+    # units on every metric and axis
+    assert ds["control.a2"].attrs["units"] == "1"
+    assert ds["peak_libration_deg"].attrs["units"] == "deg"
+    assert ds["torque_max_Nm"].attrs["units"] == "N m"
+    assert ds["settle_time_1pct_s"].attrs["units"] == "s"
+    assert ds["peak_abs_v_probe_m"].attrs["units"] == "m"
+    # the files: netCDF (same values), CSV (same table), one record per case, the runs
+    back = open_sweep(out)
+    for name in ds.data_vars:
+        np.testing.assert_array_equal(back[name].values, ds[name].values)
+    rows = (out / "sweep.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    assert len(rows) == 7 and header[:3] == ["case", "control.a2", "control.k"]
+    first = dict(zip(header, rows[1].split(","), strict=True))
+    assert float(first["control.a2"]) == 0.001 and float(first["control.k"]) == 0.5
+    _, expected = alone("deploy", {**COARSE, "control.a2": 0.001, "control.k": 0.5})
+    assert all(same(float(first[m]), v) for m, v in expected.items())
+    assert len((out / RECORDS_FILE).read_text().splitlines()) == 6
+    runs = sorted((out / "runs").glob("*.nc"))
+    assert len(runs) == 6
+    run = open_results(str(ds.sel({"control.a2": 0.001, "control.k": 1.5})["run_file"].values))
+    assert run.attrs["param.control.k"] == 1.5 and run.attrs["param.numerics.dx"] == 2000
+    # maps: PNG files
+    (png,) = plot_sweep(out)
+    assert png.name == "map.png" and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_monte_carlo_on_local_cluster_matches_single_runs(client, tmp_path):
+    ds = sweep(MC_SPEC, tmp_path / "mc", client=client, progress=False)
+    assert ds.sizes == {"case": 20}
+    lib = ds["initial.libration_deg"].values
+    u = ds["initial.u_factor"].values
+    v = ds["initial.v_amplitude"].values
+    assert ds["initial.libration_deg"].attrs["units"] == "deg"
+    assert np.all((u >= 1.0) & (u < 1.1)) and set(v) == {0.0, 10.0}
+    assert 3.0 < lib.mean() < 7.0 and lib.std() > 0.5
+    for i in range(20):
+        status, expected = alone(
+            "stationkeep",
+            {
+                "numerics.dx": 2000,
+                "run.duration": 1800,
+                "initial.libration_deg": float(lib[i]),
+                "initial.u_factor": float(u[i]),
+                "initial.v_amplitude": float(v[i]),
+            },
+        )
+        assert str(ds["status"].values[i]) == status == "completed"
+        for name, value in expected.items():
+            assert same(float(ds[name].values[i]), value), (i, name)
+    # the same seed gives the same campaign; histograms and scatter plots
+    again = [vals for _, vals in case_values(read_sweep(MC_SPEC))]
+    assert [c["initial.libration_deg"] for c in again] == list(lib)
+    paths = plot_sweep(tmp_path / "mc")
+    assert [p.name for p in paths] == ["hist.png", "scatter.png"]
+
+
+def test_interrupted_sweep_resumes_without_recomputing(client, tmp_path):
+    out = tmp_path / "resume"
+    seen: list[int] = []
+    first = sweep(grid_spec(), out, client=client, progress=False, max_cases=4)
+    assert first.attrs["computed"] == 4 and first.attrs["pending"] == 2
+    lines = (out / RECORDS_FILE).read_text().splitlines()
+    assert len(lines) == 4
+    run1 = {json.loads(x)["key"]: json.loads(x)["run_id"] for x in lines}
+    ds = sweep(
+        grid_spec(), out, client=client, progress=False, on_case=lambda c, r: seen.append(c.number)
+    )
+    assert ds.attrs["computed"] == 2 and ds.attrs["resumed"] == 4 and ds.attrs["pending"] == 0
+    assert sorted(seen) == [4, 5]  # only the cases that were not recorded
+    records = [json.loads(x) for x in (out / RECORDS_FILE).read_text().splitlines()]
+    assert len(records) == 6 and len({r["key"] for r in records}) == 6
+    assert {r["key"]: r["run_id"] for r in records[:4]} == run1
+    check_grid(ds)
+    # a third run computes nothing; widening an axis computes only the new cells
+    assert sweep(grid_spec(), out, client=client, progress=False).attrs["computed"] == 0
+    wider = sweep(grid_spec(k=[*K, 3.0]), out, client=client, progress=False)
+    assert wider.attrs["computed"] == 2 and wider.attrs["resumed"] == 6
+
+
+def test_zip_mode_has_a_case_dimension(client):
+    spec = {
+        "base": "deploy",
+        "set": dict(COARSE),
+        "sweep": {"mode": "zip", "axes": {"control.a2": [0.001, 0.002], "control.k": [2.0, 1.0]}},
+    }
+    ds = sweep(spec, client=client, progress=False)
+    assert ds.sizes == {"case": 2}
+    assert list(ds["control.k"].values) == [2.0, 1.0]
+    _, expected = alone("deploy", {**COARSE, "control.a2": 0.002, "control.k": 1.0})
+    assert same(float(ds["peak_libration_deg"].values[1]), expected["peak_libration_deg"])
+
+
+def test_a_lost_worker_is_replaced_and_its_case_rerun(client, tmp_path):
+    """SIGKILL the worker running a case: Dask reruns the case elsewhere, same floats."""
+    spec = {
+        "base": "deploy",
+        "set": {"numerics.dx": 1000, "numerics.courant": 0.9, "run.duration": 7200},
+        "sweep": {"mode": "grid", "axes": {"control.k": [0.5, 0.75, 1.0, 1.25]}},
+    }
+    pids = client.run(os.getpid)
+    killed: list[int] = []
+
+    def kill_a_busy_worker(case, record):
+        if killed:
+            return
+        for address, keys in client.processing().items():
+            if keys:
+                killed.append(pids[address])
+                os.kill(pids[address], signal.SIGKILL)
+                return
+
+    ds = sweep(spec, tmp_path / "lost", client=client, progress=False, on_case=kill_a_busy_worker)
+    assert killed, "no case was running when the first one finished"
+    assert ds.attrs["completed"] == 4
+    pids_used = {r["pid"] for r in load_records(tmp_path / "lost" / RECORDS_FILE).values()}
+    assert killed[0] not in pids_used  # the killed worker's case was finished by another
+    for k in [0.5, 0.75, 1.0, 1.25]:
+        _, expected = alone("deploy", {**spec["set"], "control.k": k})
+        cell = ds.sel({"control.k": k})
+        assert all(same(float(cell[m].values), v) for m, v in expected.items())
+    client.wait_for_workers(2, timeout=60)  # the nanny restarted it
+
+
+# ----------------------------------------------------------------------------- external cluster
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def test_sweep_through_a_separate_dask_scheduler_and_worker(tmp_path):
+    import psutil
+    from distributed import Client
+
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = str(BIN / "dask")
+    logs = [open(tmp_path / f"{n}.log", "w") for n in ("scheduler", "worker")]
+    scheduler = subprocess.Popen(
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=logs[0],
+        stderr=subprocess.STDOUT,
+    )
+    worker = None
+    try:
+        worker = subprocess.Popen(
+            [dask, "worker", address, "--nthreads", "1", "--nworkers", "2", "--host", "127.0.0.1"],
+            stdout=logs[1],
+            stderr=subprocess.STDOUT,
+        )
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(2, timeout=60)
+        (tmp_path / "grid.toml").write_text(GRID_TOML)
+        p = cli("sweep", "grid.toml", "--scheduler", address, "--out", "ext", "-q", cwd=tmp_path)
+        assert p.returncode == 0, p.stderr
+        assert "6 computed" in p.stdout
+        ds = open_sweep(tmp_path / "ext")
+        check_grid(ds)
+        # the cases ran in the worker's processes, not in the command's own
+        pids = {r["pid"] for r in load_records(tmp_path / "ext" / RECORDS_FILE).values()}
+        workers = {ch.pid for ch in psutil.Process(worker.pid).children(recursive=True)}
+        assert pids and pids <= workers
+        bad = cli("sweep", "grid.toml", "--scheduler", address, "--workers", "2", cwd=tmp_path)
+        assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    finally:
+        if worker is not None:
+            _stop(worker)
+        _stop(scheduler)
+        for f in logs:
+            f.close()
+
+
+# ----------------------------------------------------------------------------- CLI
+
+
+SLOW_TOML = """\
+base = "deploy"
+[set]
+"numerics.dx" = 1000
+"numerics.courant" = 0.9
+[sweep]
+mode = "grid"
+[sweep.axes]
+"control.a2" = [0.001, 0.002]
+"control.k" = [0.5, 1.0, 1.5, 2.0]
+"""
+
+
+def test_cli_sweep_killed_then_rerun_skips_recorded_cases(tmp_path):
+    """SIGTERM a real `tetherdyn sweep` once some cases are recorded, then run it again."""
+    (tmp_path / "slow.toml").write_text(SLOW_TOML)
+    records = tmp_path / "slow" / RECORDS_FILE
+    proc = subprocess.Popen(
+        [str(EXE), "sweep", "slow.toml", "--workers", "2", "-q"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if records.exists() and len(records.read_text().splitlines()) >= 2:
+                break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 143, err
+    assert "re-run the same command to resume" in err
+    done = [json.loads(x) for x in records.read_text().splitlines()]
+    assert 2 <= len(done) < 8
+    p = cli("sweep", "slow.toml", "--workers", "2", "-q", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert f"({8 - len(done)} computed, {len(done)} already recorded)" in p.stdout
+    again = [json.loads(x) for x in records.read_text().splitlines()]
+    assert len(again) == 8 and len({r["key"] for r in again}) == 8
+    assert again[: len(done)] == done  # the recorded cases were left alone
+    ds = open_sweep(tmp_path / "slow")
+    assert ds.attrs["pending"] == 0 and ds.attrs["cases"] == 8
+    plot = cli("plot-sweep", "slow", cwd=tmp_path)
+    assert plot.returncode == 0, plot.stderr
+    assert (tmp_path / "slow" / "map.png").exists()
+
+
+BAD_FILES = {
+    "unknown mode": ('[sweep]\nmode = "gird"\n[sweep.axes]\n"control.k" = [1.0]\n', "sweep.mode"),
+    "unknown top key": ('bogus = 1\n[sweep]\n[sweep.axes]\n"control.k" = [1.0]\n', "bogus"),
+    "unknown sweep key": (
+        '[sweep]\nmodes = "grid"\n[sweep.axes]\n"control.k" = [1.0]\n',
+        "sweep.modes",
+    ),
+    "unknown axis key": ('[sweep]\n[sweep.axes]\n"control.kk" = [1.0]\n', "sweep.axes.control.kk"),
+    "unknown set key": (
+        '[set]\n"run.durations" = 5\n[sweep]\n[sweep.axes]\n"control.k" = [1.0]\n',
+        "set.run.durations",
+    ),
+    "unknown output key": (
+        '[output]\ninterval = 5\n[sweep]\n[sweep.axes]\n"control.k" = [1.0]\n',
+        "output.interval",
+    ),
+    "empty axes": ("[sweep]\n[sweep.axes]\n", "sweep.axes"),
+    "no axes": ('[sweep]\nmode = "grid"\n', "sweep.axes"),
+    "empty list": ('[sweep]\n[sweep.axes]\n"control.k" = []\n', "sweep.axes.control.k"),
+    "distribution in grid": (
+        '[sweep]\n[sweep.axes]\n"control.k" = { distribution = "uniform", low = 0.5, high = 2 }\n',
+        "sweep.axes.control.k",
+    ),
+    "unknown distribution": (
+        '[sweep]\nmode = "monte_carlo"\nsamples = 3\n[sweep.axes]\n"control.k" = { distribution = "beta" }\n',
+        "sweep.axes.control.k.distribution",
+    ),
+    "no samples": (
+        '[sweep]\nmode = "monte_carlo"\n[sweep.axes]\n"control.k" = { distribution = "normal", mean = 1, sd = 0.1 }\n',
+        "sweep.samples",
+    ),
+    "zip lengths": (
+        '[sweep]\nmode = "zip"\n[sweep.axes]\n"control.k" = [1.0, 2.0]\n"control.a2" = [0.001]\n',
+        "sweep.axes",
+    ),
+    "bad range": (
+        '[sweep]\n[sweep.axes]\n"control.k" = { start = 1, stop = 2, num = 0 }\n',
+        "sweep.axes.control.k.num",
+    ),
+    "refused case": ('[sweep]\n[sweep.axes]\n"control.k" = [1.0, -2.0]\n', "control.k"),
+    "bad toml": ("[sweep\n", "sweep"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_FILES))
+def test_bad_sweep_files_are_refused_with_the_key(name, tmp_path):
+    body, key = BAD_FILES[name]
+    path = tmp_path / "bad.toml"
+    path.write_text(('base = "deploy"\n' if "bad toml" not in name else "") + body)
+    with pytest.raises(ConfigError) as info:
+        build_cases(read_sweep(path))
+    assert info.value.key == key, str(info.value)
+    if name == "refused case":
+        assert "case 1: control.k=-2" in str(info.value)
+
+
+@pytest.mark.parametrize("name", ["unknown mode", "unknown axis key", "empty axes", "refused case"])
+def test_cli_bad_sweep_file_is_one_line_exit_2(name, tmp_path):
+    body, key = BAD_FILES[name]
+    (tmp_path / "bad.toml").write_text('base = "deploy"\n' + body)
+    p = cli("sweep", "bad.toml", cwd=tmp_path, timeout=60)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"tetherdyn: error: {key}"), p.stderr
+    assert not (tmp_path / "bad").exists()  # nothing ran, nothing was written
+
+
+# ----------------------------------------------------------------------------- units
+
+
+def test_run_case_never_raises():
+    out = run_case({"control": {"k": -1.0}})
+    assert out["status"] == "error" and "k" in out["message"] and out["metrics"] == {}
+
+
+def test_monte_carlo_samples_are_seeded_per_axis():
+    spec = read_sweep(MC_SPEC)
+    a = case_values(spec)
+    assert a == case_values(read_sweep(MC_SPEC))
+    other = json.loads(json.dumps(MC_SPEC))
+    other["sweep"]["seed"] = 8
+    assert case_values(read_sweep(other)) != a
+    # adding an axis leaves the samples of the others as they were
+    other = json.loads(json.dumps(MC_SPEC))
+    other["sweep"]["axes"]["control.k"] = {"distribution": "uniform", "low": 0.5, "high": 2.0}
+    b = case_values(read_sweep(other))
+    assert [v["initial.libration_deg"] for _, v in b] == [v["initial.libration_deg"] for _, v in a]
+
+
+def test_unquoted_dotted_keys_and_ranges(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        'base = "deploy"\n[set]\nrun.duration = "30min"\n[sweep]\n[sweep.axes]\n'
+        "control.k = { start = 1, stop = 2, num = 3 }\ncontrol.a2 = [0.001]\n"
+    )
+    spec = read_sweep(path)
+    assert spec.overrides == {"run.duration": "30min"}
+    cases = build_cases(spec)
+    assert [c.values["control.k"] for c in cases] == [1.0, 1.5, 2.0]
+    assert cases[0].scenario.run.duration == 1800.0
+
+
+def test_package_exports_sweep():
+    assert tetherdyn.sweep is sweep and "sweep" in tetherdyn.__all__
