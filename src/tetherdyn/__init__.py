@@ -15,9 +15,16 @@ _configure_numba_cache()
 
 from .errors import ConfigError, SimulationError, TetherdynError  # noqa: E402
 from .parameters import Scaling, SystemParameters  # noqa: E402
-from .sweep import (
-    sweep,
-)  # the function; the module's other names: `from tetherdyn.sweep import ...`
+
+
+def __getattr__(name: str):
+    """``tetherdyn.sweep``: the campaign function, imported on first use (it loads dask)."""
+    if name == "sweep":
+        from .sweep import sweep
+
+        return sweep
+    raise AttributeError(f"module 'tetherdyn' has no attribute {name!r}")
+
 
 __all__ = [
     "ConfigError",

@@ -42,7 +42,7 @@ def configure() -> str | None:
         if "numba" in sys.modules:
             from numba.core import config
 
-            config.CACHE_DIR = str(path)
+            config.CACHE_DIR = str(path)  # type: ignore[attr-defined]
     except Exception:  # pragma: no cover - best effort
         pass
     return str(path)
