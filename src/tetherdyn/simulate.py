@@ -254,6 +254,21 @@ class _Recorder:
             )
         if abs(s["libration"][k]) > 0.5 * math.pi:
             return f"libration {math.degrees(s['libration'][k]):.1f} deg beyond 90 deg"
+        if self.pb.scheme.name == "explicit" and not num.unsafe:
+            # large slopes raise the longitudinal wave speed: the largest eigenvalue of the
+            # segment Hessian [[1, t], [t, eps + t^2]] is about 1 + t^2 (docs/model.md 4.6)
+            m = int(s["deployed_nodes"][k]) - 1
+            t = np.abs(np.diff(self.v[: m + 1])) / self.pb.dx
+            slope = float(np.max(t)) if t.size else 0.0
+            eps = float(s["strain_max"][k])
+            lam = 0.5 * (1 + eps + slope**2 + math.sqrt((1 - eps - slope**2) ** 2 + 4 * slope**2))
+            effective = self.pb.scenario.courant * math.sqrt(lam)
+            if effective > 1.0:
+                return (
+                    f"explicit stability limit exceeded: transverse slope dv/ds = {slope:.3g} "
+                    f"raises the wave speed, effective Courant number {effective:.5f} > 1 "
+                    f'(use a smaller numerics.courant or numerics.scheme = "imex")'
+                )
         u_max = np.nanmax(np.abs(self.u)) * self.pb.scaling.length
         v_max = np.nanmax(np.abs(self.v)) * self.pb.scaling.length
         if max(u_max, v_max) > L:
