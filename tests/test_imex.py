@@ -86,7 +86,7 @@ def test_imex_energy_conserved_and_second_order():
 
 def test_imex_step_beyond_its_limit_is_refused():
     with pytest.raises(ConfigError, match="transverse Courant number") as info:
-        load_scenario("deploy", ['numerics.scheme="imex"', "numerics.dt=8", "output.interval=60"])
+        load_scenario("deploy", ['numerics.scheme="imex"', "numerics.dt=4", "output.interval=60"])
     assert info.value.key == "numerics.dt"
     sc = load_scenario("deploy", ['numerics.scheme="imex"', "numerics.dt=2"])
     assert sc.step_warnings() and "accuracy" in sc.step_warnings()[0]

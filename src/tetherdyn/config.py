@@ -397,10 +397,10 @@ class Scenario(_Section):
 
 
 STABILITY_LIMITS = {"explicit": 1.0, "imex": math.inf}
-#: imex: largest transverse Courant number c_t dt / dx accepted (both paper scenarios run
-#: at 4.1 and diverge at 8.2: the simplified-Newton iterations stop converging), and the
+#: imex: largest transverse Courant number c_t dt / dx accepted (the paper's retrieval runs
+#: at 2.0 and diverges at 4.1: the simplified-Newton iterations stop converging), and the
 #: one up to which the paper's headline numbers stay within 2 % of the explicit scheme.
-IMEX_TRANSVERSE_LIMIT = 5.0
+IMEX_TRANSVERSE_LIMIT = 3.0
 IMEX_ACCURATE_LIMIT = 1.0
 
 SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
