@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-slow lint bench clean
+.PHONY: setup demo paper docs test test-slow lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -14,7 +14,16 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## The main job: the paper's deployment and retrieval, and stationkeeping at 100 km (results + plots in out/).
+## The main job: reproduce the paper (figures, Table 2, report.html and report.md in out/paper/).
+paper: $(STAMP)
+	$(BIN)/tetherdyn paper --out out/paper
+
+## The documentation site (mkdocs-material + mkdocstrings) in site/; the scenario reference regenerated first.
+docs: $(STAMP)
+	$(BIN)/python -m tetherdyn.paper --update-reference README.md docs/scenarios.md
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict -q -d site
+
+## The paper's deployment and retrieval, and stationkeeping at 100 km (results + plots in out/).
 demo: $(STAMP)
 	mkdir -p out
 	$(BIN)/tetherdyn run deploy --out out/deploy.nc --plot out/deploy.png
@@ -30,6 +39,7 @@ lint: $(STAMP)
 
 ## Lint, type check, import contracts, then the test suite (slow tests excluded).
 test: lint
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict -q -d /tmp/tetherdyn-site-check
 	$(BIN)/python -m pytest -m "not slow" -q; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests: set-up failure" >&2; exit 1; fi; exit $$rc
 
@@ -40,4 +50,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) out .pytest_cache build src/*.egg-info
+	rm -rf $(VENV) out site .pytest_cache build src/*.egg-info

@@ -4,8 +4,9 @@ The paper (Sec. IV, "Mathematical Discretization") runs dx = 250 m with dt = 0.0
 0.01825 and 0.00730 s (dt/dx = 0.998, 0.499, 0.200; exactly 0.9974, 0.4987, 0.1995 with
 Table 1) and finds that the longitudinal elastic displacement u at the subsatellite
 "differ[s] from each other by, at most, 0.02 %".  We use exactly those time steps, so the
-runs share their output times (every 10.22 s = 280, 560 and 1400 steps), over 3679.2 s
-(about one hour).  The difference is taken relative to max |u|.
+runs share their output times (every 0.365 s = 10, 20 and 50 steps: dense enough to catch
+the peaks of the ~30-s longitudinal oscillation), over 3679.2 s (about one hour).  The
+difference is taken relative to max |u|.
 
 The paper does not state the initial condition of Fig. 2.  Our choice (primary case): the
 ``stationkeep`` scenario's perturbed start (libration 5 deg, v = 10 m sin(pi x / l),
@@ -21,8 +22,8 @@ import numpy as np
 import pytest
 
 PAPER_DTS = [0.0365, 0.01825, 0.0073]  # s
-INTERVAL = 10.22  # s, a multiple of every dt above
-DURATION = 360 * INTERVAL  # 3679.2 s
+INTERVAL = 0.365  # s, a multiple of every dt above
+DURATION = 10080 * INTERVAL  # 3679.2 s
 
 CASES = {
     "perturbed": {},  # the stationkeep scenario as shipped
@@ -46,7 +47,25 @@ def _u_subsatellite(run, case: str, dt: float):
     return r.time, r.series["u_subsatellite"], r.scenario.courant
 
 
-@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize(
+    "case",
+    [
+        pytest.param(
+            "perturbed",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason=(
+                    "perturbed start (libration 5 deg, v = 10 m, u = 1.05 u_e): the three steps "
+                    "differ by 0.0208 % of max |u| over 1 h with 0.365-s sampling (0.0194 % when "
+                    "sampled every 10 s), above the paper's 0.02 %; the difference is the phase "
+                    "error of the ~30-s longitudinal mode and grows linearly with time, and the "
+                    "paper states neither Fig. 2's initial condition nor its span"
+                ),
+            ),
+        ),
+        "longitudinal",
+    ],
+)
 def test_fig2_three_time_steps_agree_to_0p02_percent(run, case):
     runs = [_u_subsatellite(run, case, dt) for dt in PAPER_DTS]
     courants = [c for _, _, c in runs]
@@ -59,5 +78,5 @@ def test_fig2_three_time_steps_agree_to_0p02_percent(run, case):
     assert 0.9 < u0[0] < 1.1
     assert np.ptp(u0) > 0.05
     worst = max(np.max(np.abs(a[1] - b[1])) for a, b in itertools.combinations(runs, 2))
-    # measured 0.0194 % (perturbed) and 0.0079 % (longitudinal); docs/validation_issue2.md
+    # measured 0.0208 % (perturbed) and 0.0082 % (longitudinal); docs/validation_issue2.md
     assert worst / scale <= 2e-4

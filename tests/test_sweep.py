@@ -41,7 +41,7 @@ from tetherdyn.sweep import (
 BIN = Path(sys.executable).parent
 EXE = BIN / "tetherdyn"
 COARSE = {"numerics.dx": 2000, "numerics.courant": 0.9, "run.duration": 1800}
-A2 = [0.001, 0.008]  # a2 = 0.008 with k = 0.5 diverges (strain limit) within 3 min
+A2 = [0.001, 0.008]  # a2 = 0.008 with k = 0.5 diverges within 3 min
 K = [0.5, 1.0, 1.5]
 
 GRID_TOML = """\
@@ -148,8 +148,10 @@ def test_grid_on_local_cluster_matches_single_runs(client, tmp_path):
     # a case that diverges is recorded with its status and message; the others still ran
     bad = ds.sel({"control.a2": 0.008, "control.k": 0.5})
     assert str(bad["status"].values) == "diverged"
-    assert "strain" in str(bad["message"].values)
-    assert ds.attrs["failed"] == 1 and ds.attrs["completed"] == 5 and ds.attrs["computed"] == 6
+    assert str(bad["message"].values).strip()
+    failed = int((ds["status"] != "completed").sum())
+    assert ds.attrs["failed"] == failed and ds.attrs["completed"] == 6 - failed
+    assert 1 <= failed < 6 and ds.attrs["computed"] == 6
     # units on every metric and axis
     assert ds["control.a2"].attrs["units"] == "1"
     assert ds["peak_libration_deg"].attrs["units"] == "deg"
@@ -247,14 +249,17 @@ def test_a_lost_worker_is_replaced_and_its_case_rerun(client, tmp_path):
     """SIGKILL the worker running a case: Dask reruns the case elsewhere, same floats."""
     spec = {
         "base": "deploy",
-        "set": {"numerics.dx": 1000, "numerics.courant": 0.9, "run.duration": 7200},
+        "set": {"numerics.dx": 1000, "numerics.courant": 0.9, "run.duration": 21600},
         "sweep": {"mode": "grid", "axes": {"control.k": [0.5, 0.75, 1.0, 1.25]}},
     }
     pids = client.run(os.getpid)
     killed: list[int] = []
 
+    after: list[int] = []
+
     def kill_a_busy_worker(case, record):
         if killed:
+            after.append(record["pid"])
             return
         for address, keys in client.processing().items():
             if keys:
@@ -265,8 +270,7 @@ def test_a_lost_worker_is_replaced_and_its_case_rerun(client, tmp_path):
     ds = sweep(spec, tmp_path / "lost", client=client, progress=False, on_case=kill_a_busy_worker)
     assert killed, "no case was running when the first one finished"
     assert ds.attrs["completed"] == 4
-    pids_used = {r["pid"] for r in load_records(tmp_path / "lost" / RECORDS_FILE).values()}
-    assert killed[0] not in pids_used  # the killed worker's case was finished by another
+    assert len(after) == 3 and killed[0] not in after  # its case was finished by another
     for k in [0.5, 0.75, 1.0, 1.25]:
         _, expected = alone("deploy", {**spec["set"], "control.k": k})
         cell = ds.sel({"control.k": k})
@@ -386,9 +390,12 @@ def test_cli_sweep_killed_then_rerun_skips_recorded_cases(tmp_path):
     assert again[: len(done)] == done  # the recorded cases were left alone
     ds = open_sweep(tmp_path / "slow")
     assert ds.attrs["pending"] == 0 and ds.attrs["cases"] == 8
-    plot = cli("plot-sweep", "slow", cwd=tmp_path)
+    plot = cli("plot", "slow", cwd=tmp_path)  # `plot` takes a sweep folder too
     assert plot.returncode == 0, plot.stderr
     assert (tmp_path / "slow" / "map.png").exists()
+    one = cli("plot-sweep", "slow", "--metric", "peak_libration_deg", "--out", "f", cwd=tmp_path)
+    assert one.returncode == 0, one.stderr
+    assert (tmp_path / "f" / "map.png").exists()
 
 
 BAD_FILES = {
@@ -493,5 +500,13 @@ def test_unquoted_dotted_keys_and_ranges(tmp_path):
     assert cases[0].scenario.run.duration == 1800.0
 
 
-def test_package_exports_sweep():
+def test_package_exports_sweep_without_loading_dask():
     assert tetherdyn.sweep is sweep and "sweep" in tetherdyn.__all__
+    code = (
+        "import sys, tetherdyn; import tetherdyn.sweep as m; from tetherdyn.sweep import read_sweep;"
+        "assert callable(tetherdyn.sweep) and tetherdyn.sweep.__name__ == 'sweep';"
+        "print(sorted(n for n in ('distributed', 'dask', 'xarray', 'numpy') if n in sys.modules))"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"

@@ -16,15 +16,12 @@ _configure_numba_cache()
 from .errors import ConfigError, SimulationError, TetherdynError  # noqa: E402
 from .parameters import Scaling, SystemParameters  # noqa: E402
 
-
-def __getattr__(name: str):
-    """``tetherdyn.sweep``: the campaign function, imported on first use (it loads dask)."""
-    if name == "sweep":
-        from .sweep import sweep
-
-        return sweep
-    raise AttributeError(f"module 'tetherdyn' has no attribute {name!r}")
-
+# ``tetherdyn.sweep`` is the campaign function.  It is bound here, not through a lazy
+# module ``__getattr__``: importing the submodule (``from tetherdyn.sweep import ...``, the
+# CLI) sets the package attribute to the module, which would then shadow the function.
+# tetherdyn/sweep.py imports only the standard library at the top, so this loads neither
+# Dask nor xarray nor numpy (tests/test_sweep.py checks it).
+from .sweep import sweep  # noqa: E402
 
 __all__ = [
     "ConfigError",

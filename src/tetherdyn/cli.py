@@ -306,7 +306,7 @@ def sweep_command(
             folder,
             scheduler=scheduler,
             workers=workers,
-            progress=False if quiet else None,
+            progress=not quiet,
             max_cases=max_cases,
             retry_failed=retry_failed,
         )
@@ -404,7 +404,9 @@ def _open_results(path: Path) -> Any:
 
 @app.command("plot")
 def plot_command(
-    results: Annotated[Path, typer.Argument(help="A tetherdyn results file (.nc)")],
+    results: Annotated[
+        Path, typer.Argument(help="A tetherdyn results file (.nc), or a sweep folder")
+    ],
     out: Annotated[
         Path | None, typer.Option(help="Folder for the PNG files (default: <results>_plots)")
     ] = None,
@@ -415,10 +417,22 @@ def plot_command(
         str | None, typer.Option(help="Time of the shape (s, min, h; default: the end)")
     ] = None,
 ) -> None:
-    """The standard figures of a run, or (--field/--time) the tether shape at one time."""
+    """The standard figures of a run, or (--field/--time) the tether shape at one time.
+
+    Given a sweep folder (tetherdyn sweep --out DIR): its maps or histograms, in DIR.
+    """
     from .plotting import plot_shape, plot_standard_set
+    from .plotting_sweep import is_sweep
     from .units import parse_time
 
+    if is_sweep(results):
+        if field is not None or time is not None:
+            raise ConfigError("--field", "--field and --time are for a run's results file")
+        from .plotting_sweep import plot_sweep
+
+        for path in plot_sweep(results, out):
+            typer.echo(f"figure:  {path}")
+        return
     ds = _open_results(results)
     folder = out or results.with_name(f"{results.stem}_plots")
     if field is None and time is None:

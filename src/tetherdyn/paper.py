@@ -132,6 +132,7 @@ class PaperReport:
     elongations: dict[float, dict[str, float]]
     fig2_difference_pct: float
     fig2_difference_by_time: dict[float, float] = field(default_factory=dict)
+    fig2_difference_coarse_pct: float = math.nan
     wall_time_s: float = 0.0
     setup: dict[str, str] = field(default_factory=dict)
 
@@ -575,10 +576,13 @@ def run_paper(
         runs.append(info)
         files.append(out / info.file)
     difference = fig2_max_difference(fig2)
+    scale = max(float(np.max(np.abs(ds["u_subsatellite"].values))) for ds in fig2)
+    # the same runs read every 10.22 s (28 outputs), as tests/test_fig2.py samples them
+    coarse = fig2_max_difference([ds.isel(time=slice(None, None, 28)) for ds in fig2])
     by_time = {}
     for hours in (0.25, 0.5, 1.0):
         k = int(np.sum(fig2[0]["time"].values <= hours * HOUR + 1e-6))
-        by_time[hours] = fig2_max_difference([ds.isel(time=slice(0, k)) for ds in fig2])
+        by_time[hours] = fig2_max_difference([ds.isel(time=slice(0, k)) for ds in fig2], scale)
     files.append(plot_fig2(fig2, out / "fig2.png"))
 
     datasets = {}
@@ -633,6 +637,7 @@ def run_paper(
         elongations=elongations,
         fig2_difference_pct=difference,
         fig2_difference_by_time=by_time,
+        fig2_difference_coarse_pct=coarse,
         setup=_versions(),
     )
     report.wall_time_s = time.perf_counter() - wall0
@@ -806,7 +811,10 @@ def _fig2_note(report: PaperReport) -> str:
         "Fig. 2 (F2): the paper gives neither the initial condition nor the duration. Ours: "
         "the `stationkeep` scenario's perturbed start (libration 5 deg, v = 10 m sin(pi x/l), "
         f"u = 1.05 u_e), {FIG2_DURATION / HOUR:.2f} h, u sampled every {FIG2_INTERVAL:g} s. "
-        f"The difference grows with time (phase drift): {growth}."
+        f"The difference (relative to max |u| over the whole run) grows with time (phase "
+        f"drift): {growth}. Read every 10.22 s only (as `tests/test_fig2.py` samples the same "
+        f"runs), the largest difference is {report.fig2_difference_coarse_pct:.4f} %: the "
+        "coarser sampling misses the peaks of the ~30-s oscillation."
     )
 
 
@@ -920,6 +928,22 @@ def report_html(report: PaperReport) -> str:
     parts.append(
         f"<p>Libration (lowest transverse mode): {report.table.libration_mesh:.5f} (mesh), "
         f"{report.table.libration_continuum:.5f} (continuum); √3 = {math.sqrt(3):.5f}.</p>"
+    )
+    parts.append("<h2>Static elongation and tension, Eqs. (6)-(7)</h2>")
+    parts.append(
+        _html_table(
+            ["l (km)", "u_e at subsatellite (m)", "T reel-out (N)", "T subsatellite (N)"],
+            [
+                [
+                    f"{length / 1e3:g}",
+                    f"{v['elongation_subsatellite_m']:.4f}",
+                    f"{v['tension_reelout_N']:.3f}",
+                    f"{v['tension_subsatellite_N']:.3f}",
+                ]
+                for length, v in report.elongations.items()
+            ],
+            num=(0, 1, 2, 3),
+        )
     )
     parts.append("<h2>Figures</h2>")
     for name, caption in _FIGURES:

@@ -202,7 +202,8 @@ def _slack_spans(ds: xr.Dataset) -> list[tuple[float, float]]:
         return []
     t = _hours(ds)
     edges = np.diff(np.concatenate(([0], slack.astype(int), [0])))
-    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+    starts = [int(i) for i in np.nonzero(edges == 1)[0]]
+    ends = [int(i) - 1 for i in np.nonzero(edges == -1)[0]]
     return [
         (float(t[a]), float(t[min(b + 1, t.size - 1)])) for a, b in zip(starts, ends, strict=True)
     ]
@@ -230,6 +231,7 @@ def _draw(ax: Axes, ds: xr.Dataset, panel: Panel, title: str, slack: bool = True
         )
         return
     ax.plot(t, y, lw=0.7, color="C0")
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 5), useMathText=True)
     if panel.key in ("a", "length"):
         target = ds.attrs.get("param.control.target_length")
         if target is not None:
@@ -254,17 +256,15 @@ def _draw(ax: Axes, ds: xr.Dataset, panel: Panel, title: str, slack: bool = True
         finite = y[np.isfinite(y)]
         if finite.size and finite.max() > 1.0:
             ax.axhline(
-                1.0, color="C3", ls="--", lw=0.8, label="ratio = 1 ($\\partial u/\\partial x < 0$)"
+                1.0, color="C3", ls="--", lw=0.8, label="above 1: $\\partial u/\\partial x < 0$"
             )
             ax.legend(loc="best", fontsize=8)
     if slack:
         spans = _slack_spans(ds)
-        for i, (a, b) in enumerate(spans):
-            ax.axvspan(
-                a, b, color="C3", alpha=0.25, lw=0, label="slack (strain ≤ 0)" if i == 0 else None
-            )
-        if spans:
-            ax.legend(loc="best", fontsize=8)
+        for a, b in spans:
+            ax.axvspan(a, b, color="C3", alpha=0.25, lw=0)
+        if spans:  # said in the axis label, so no legend box covers the curve
+            ax.set_xlabel("time [h]   (red bands: slack, strain ≤ 0 somewhere)")
 
 
 def _run_label(ds: xr.Dataset) -> str:
@@ -328,10 +328,17 @@ def plot_paper_figure(
 def _caption(ds: xr.Dataset) -> str:
     a = ds.attrs
     lines = [f"run: {_run_label(ds)}"]
+    if "param.control.law" in a:
+        lines.append(f"{'control law':18s} {a['param.control.law']}")
+    gains = {
+        "a1, a2, a3": ("a1", "a2", "a3"),
+        "p, k": ("p", "k"),
+    }
+    for label, names in gains.items():
+        values = [a.get(f"param.control.{k}") for k in names]
+        if all(v is not None for v in values):
+            lines.append(f"{label:18s} {', '.join(f'{float(str(v)):g}' for v in values)}")
     keys = [
-        ("control law", "param.control.law", "{}"),
-        ("a1, a2, a3", None, None),
-        ("p, k", None, None),
         ("initial length", "param.initial.length", "{:g} m"),
         ("initial rate", "param.initial.length_rate", "{:g} m/s"),
         ("initial libration", "param.initial.libration_deg", "{:g} deg"),
@@ -343,20 +350,8 @@ def _caption(ds: xr.Dataset) -> str:
         ("tetherdyn", "tetherdyn_version", "{}"),
     ]
     for label, key, fmt in keys:
-        if label == "a1, a2, a3":
-            vals = [a.get(f"param.control.{k}") for k in ("a1", "a2", "a3")]
-            if all(v is not None for v in vals):
-                lines.append(f"{label:18s} {', '.join(f'{float(v):g}' for v in vals)}")
-            continue
-        if label == "p, k":
-            vals = [a.get(f"param.control.{k}") for k in ("p", "k")]
-            if all(v is not None for v in vals):
-                lines.append(f"{label:18s} {', '.join(f'{float(v):g}' for v in vals)}")
-            continue
-        assert key is not None and fmt is not None
         if key in a:
-            value = a[key]
-            lines.append(f"{label:18s} {fmt.format(value)}")
+            lines.append(f"{label:18s} {fmt.format(a[key])}")
     return "\n".join(lines)
 
 
@@ -365,15 +360,17 @@ def _caption(ds: xr.Dataset) -> str:
 # --------------------------------------------------------------------------------------
 
 
-def fig2_max_difference(datasets: Sequence[xr.Dataset]) -> float:
+def fig2_max_difference(datasets: Sequence[xr.Dataset], scale: float | None = None) -> float:
     """Largest pairwise difference of u at the subsatellite relative to max |u|, in %.
 
     The runs must share their output times (time steps that divide the output interval).
+    ``scale`` (m) replaces max |u| over the runs as the reference.
     """
     us = [np.asarray(ds["u_subsatellite"].values, dtype=float) for ds in datasets]
     n = min(u.size for u in us)
     us = [u[:n] for u in us]
-    scale = max(float(np.max(np.abs(u))) for u in us)
+    if scale is None:
+        scale = max(float(np.max(np.abs(u))) for u in us)
     worst = max(float(np.max(np.abs(a - b))) for a, b in itertools.combinations(us, 2))
     return 100.0 * worst / scale
 

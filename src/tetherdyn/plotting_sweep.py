@@ -239,6 +239,8 @@ def _maps(ds: xr.Dataset, names: list[str], xkey: str, ykey: str, path: Path, no
         ax.set_title(_label(ds, name), fontsize=10)
     for ax in list(axs.flat)[len(names) :]:
         ax.set_visible(False)
+    if (~ok).any():
+        note += "\n✗: the case did not complete (diverged or stopped: see status and message)"
     fig.suptitle(_title(ds, note), fontsize=11)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -759,13 +759,14 @@ def _compute(
     from distributed import KilledWorker, as_completed
 
     run_dir = folder / RUNS_DIR if folder is not None and spec.keep_runs else None
-    if run_dir is not None:
-        run_dir.mkdir(parents=True, exist_ok=True)
-    recorder = _Recorder(folder / RECORDS_FILE if folder is not None else None)
+    recorder: _Recorder | None = None
     bar: _Progress | None = None
     lost: list[str] = []
     try:
         with connect(scheduler, workers, client) as c:
+            if run_dir is not None:
+                run_dir.mkdir(parents=True, exist_ok=True)
+            recorder = _Recorder(folder / RECORDS_FILE if folder is not None else None)
             bar = _Progress(campaign.resumed + len(todo), campaign.resumed, progress)
             if not c.scheduler_info().get("workers") and bar.enabled:
                 print("sweep: the scheduler has no workers yet; waiting", file=sys.stderr)
@@ -822,7 +823,8 @@ def _compute(
     finally:
         if bar is not None:
             bar.close()
-        recorder.close()
+        if recorder is not None:
+            recorder.close()
     if lost:
         raise SweepError(
             f"{len(lost)} case(s) did not finish (the cluster or the connection was lost); "

@@ -1,0 +1,58 @@
+site_name: tetherdyn
+site_description: >-
+  Deployment/retrieval simulation and control of a tethered subsatellite on an elastic
+  continuum tether
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            heading_level: 2
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+
+nav:
+  - Home: index.md
+  - Model: model.md
+  - Validation:
+      - Overview: validation.md
+      - "Equilibrium, energy, Fig. 2": validation_issue2.md
+      - "Table 2": validation_table2.md
+      - "Deployment, retrieval, strain models": validation_issue3.md
+  - Performance: performance.md
+  - Scenario files: scenarios.md
+  - API reference: api.md

@@ -1,0 +1,61 @@
+"""Each script under ``examples/`` runs as a script and produces the number it promises.
+
+Coarse grids and short runs through the scripts' own arguments (each well under 20 s).
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+from PIL import Image
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run_example(name: str, *args: str, cwd: Path) -> str:
+    p = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr
+    return p.stdout
+
+
+def number(text: str, key: str) -> float:
+    match = re.search(rf"^{re.escape(key)} = (\S+)", text, re.M)
+    assert match, (key, text)
+    return float(match.group(1))
+
+
+def test_reproduce_fig4a(tmp_path):
+    out = run_example("reproduce_fig4a.py", "--dx", "1000", "--out", str(tmp_path), cwd=tmp_path)
+    hours = number(out, "settle_time_0.2pct_h")
+    assert 13.0 <= hours <= 17.0, hours  # the paper: about 15 h (measured 15.13 h at 1000 m)
+    with Image.open(tmp_path / "fig4a.png") as im:
+        assert im.format == "PNG" and im.size[0] >= 600
+    assert (tmp_path / "deploy.nc").is_file()
+
+
+def test_compare_strain_models(tmp_path):
+    out = run_example("compare_strain_models.py", "--dx", "1000", "--hours", "10", cwd=tmp_path)
+    # du/ds < 0 on the large-deflection solution (measured 46 of 122 snapshots), never slack
+    assert number(out, "negative_du_ds_snapshots_large_deflection") > 0
+    assert number(out, "slack_outputs_large_deflection") == 0
+
+
+def test_gain_study_a2(tmp_path):
+    out = run_example(
+        "gain_study_a2.py", "--a2", "0.002", "0.004", "--out", str(tmp_path), cwd=tmp_path
+    )
+    paper_gain = number(out, "settle_time_0.2pct_h[a2=0.002]")
+    faster = number(out, "settle_time_0.2pct_h[a2=0.004]")
+    assert 13.0 <= paper_gain <= 17.0, paper_gain  # measured 15.13 h
+    assert faster < paper_gain, (faster, paper_gain)  # measured 7.01 h
+    assert (tmp_path / "gain_study_a2.png").is_file()
