@@ -6,14 +6,13 @@ and checked on read (format name and version).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from . import __version__
+from .atomic import atomic_write
 from .config import scenario_to_toml
 from .errors import ConfigError
 from .simulate import SERIES, Result
@@ -82,32 +81,6 @@ def to_dataset(result: Result) -> xr.Dataset:
     attrs.update({f"param.{k}": v for k, v in _flatten(result.scenario.to_dict()).items()})
     attrs.update({k: v for k, v in result.attrs.items() if v is not None})
     return xr.Dataset(data_vars, coords=coords, attrs=attrs)
-
-
-def default_file_mode() -> int:
-    """0o666 less the process umask: what a plain ``open(path, "w")`` would give."""
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
-def atomic_write(path: str | Path, write) -> Path:
-    """Call ``write(tmp_path)`` and rename the finished file onto ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    os.chmod(tmp, default_file_mode())
-    try:
-        write(tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:

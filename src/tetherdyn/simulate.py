@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -21,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
+from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import LAWS, ControlLaw
 from .errors import ConfigError
@@ -550,23 +549,13 @@ class Run:
 
     def save_checkpoint(self, path: str | Path) -> Path:
         """Write the checkpoint atomically (temporary file in the same folder, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **self.checkpoint_arrays())  # type: ignore[arg-type]
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        arrays = self.checkpoint_arrays()
+
+        def write(tmp: str) -> None:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **arrays)  # type: ignore[arg-type]
+
+        return atomic_write(path, write)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path) -> Run:

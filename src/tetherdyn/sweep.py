@@ -594,6 +594,19 @@ class _Progress:
 # ----------------------------------------------------------------------------- running
 
 
+#: Dask settings of the local cluster's workers.  The statistical profiler (every 10 ms),
+#: the event-loop tick (20 ms) and the monitors (100 / 500 ms) each take the GIL from the
+#: running case; together they slow a case by 10-20 %.  (A cluster of your own, passed as
+#: ``client=`` or ``--scheduler``, keeps its own settings: set them in its configuration,
+#: e.g. ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False`` for its workers.)
+LOCAL_WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+
+
 def default_workers() -> int:
     """One worker per available core."""
     try:
@@ -627,10 +640,13 @@ def connect(
         with c:
             yield c
         return
+    import dask
+
     n = workers or default_workers()
     if n < 1:
         raise ConfigError("--workers", f"must be >= 1 (got {n})")
     with (
+        dask.config.set(LOCAL_WORKER_CONFIG),
         LocalCluster(
             n_workers=n,
             threads_per_worker=1,

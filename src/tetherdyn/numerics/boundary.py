@@ -18,7 +18,22 @@ from numba import njit
 
 from ..physics import reel
 from ..physics.tether import P_DCOSA, P_MD, P_MS, P_OMEGA, P_RD
-from .mesh import ACTIVATION_HYSTERESIS
+from .mesh import (
+    ACTIVATION_HYSTERESIS,
+    I_M,
+    I_NODE_STEPS,
+    I_STATUS,
+    I_STEP,
+    S_DISSIPATION,
+    S_INFLOW,
+    S_LENGTH,
+    S_RATE,
+    S_REEL_WORK,
+    S_TIME,
+    S_TORQUE,
+    S_TORQUE_INTEGRAL,
+    STATUS_NONFINITE,
+)
 
 
 def activation_thresholds(dx: float) -> tuple[float, float]:
@@ -71,3 +86,42 @@ def holding_torque(length, q_l, prm):
     """Torque that holds a kinematic reel (l'' = 0), from Eq. (2a)."""
     grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
     return prm[P_RD] * (q_l - grav)
+
+
+@njit(cache=True)
+def prescribed_length(ctrl, length, dt):
+    """Length after one step of the kinematic reel: l' = rate until the stop length, exactly."""
+    target = ctrl[reel.C_TARGET]
+    new_length = length + dt * ctrl[reel.C_RATE]
+    if ctrl[reel.C_RATE] > 0.0:
+        return min(new_length, max(target, length))
+    return max(new_length, min(target, length))
+
+
+@njit(cache=True)
+def end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot):
+    """Trapezoidal running integrals and counters of one step (layout ``S_*``, ``I_*``)."""
+    half = 0.5 * dt
+    scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
+    scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
+    scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
+    scalars[S_INFLOW] += half * (
+        rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
+    )
+    integers[I_STEP] += 1
+    integers[I_NODE_STEPS] += m + 1
+    scalars[S_TIME] += dt
+
+
+@njit(cache=True)
+def finish(pos, scalars, integers, m, length, rate):
+    """Store the reel state and flag a non-finite node position; True when no fault."""
+    integers[I_M] = m
+    scalars[S_LENGTH] = length
+    scalars[S_RATE] = rate
+    if integers[I_STATUS] == 0:
+        for j in range(m + 1):
+            if not (math.isfinite(pos[j, 0]) and math.isfinite(pos[j, 1])):
+                integers[I_STATUS] = STATUS_NONFINITE
+                break
+    return integers[I_STATUS] == 0

@@ -33,7 +33,10 @@ from ..physics.tether import (
 from .boundary import (
     activation_thresholds,
     deploy_node,
+    end_of_step,
+    finish,
     holding_torque,
+    prescribed_length,
     reel_acceleration,
     wind_node,
 )
@@ -41,18 +44,11 @@ from .mesh import (
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
     I_M,
-    I_NODE_STEPS,
     I_SATURATED,
     I_STATUS,
-    I_STEP,
-    S_DISSIPATION,
-    S_INFLOW,
     S_LENGTH,
     S_RATE,
-    S_REEL_WORK,
-    S_TIME,
     S_TORQUE,
-    S_TORQUE_INTEGRAL,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -139,13 +135,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
         if law == reel.PRESCRIBED_RATE:
-            # l' = rate until the stop length is reached (exactly), then 0
-            target = ctrl[reel.C_TARGET]
-            new_length = length + dt * ctrl[reel.C_RATE]
-            if ctrl[reel.C_RATE] > 0.0:
-                new_length = min(new_length, max(target, length))
-            else:
-                new_length = max(new_length, min(target, length))
+            new_length = prescribed_length(ctrl, length, dt)
             rate_half = (new_length - length) / dt
         elif law == reel.LOCKED:
             rate_half = 0.0
@@ -195,27 +185,11 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
-        scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
-        scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
-        scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
-        scalars[S_INFLOW] += half * (
-            rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
-        )
-        integers[I_STEP] += 1
-        integers[I_NODE_STEPS] += m + 1
-        scalars[S_TIME] += dt
+        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
         if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
             integers[I_STATUS] = STATUS_NONFINITE
             break
-    integers[I_M] = m
-    scalars[S_LENGTH] = length
-    scalars[S_RATE] = rate
-    if integers[I_STATUS] == 0:
-        for j in range(m + 1):
-            if not (np.isfinite(pos[j, 0]) and np.isfinite(pos[j, 1])):
-                integers[I_STATUS] = STATUS_NONFINITE
-                break
-    return integers[I_STATUS] == 0
+    return finish(pos, scalars, integers, m, length, rate)
 
 
 @njit(cache=True)

@@ -19,8 +19,6 @@ substitutions.  The trapezoidal rule is A-stable: the step is limited by accurac
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -40,7 +38,10 @@ from ..physics.tether import (
 from .boundary import (
     activation_thresholds,
     deploy_node,
+    end_of_step,
+    finish,
     holding_torque,
+    prescribed_length,
     reel_acceleration,
     wind_node,
 )
@@ -48,18 +49,11 @@ from .mesh import (
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
     I_M,
-    I_NODE_STEPS,
     I_SATURATED,
     I_STATUS,
-    I_STEP,
-    S_DISSIPATION,
-    S_INFLOW,
     S_LENGTH,
     S_RATE,
-    S_REEL_WORK,
-    S_TIME,
     S_TORQUE,
-    S_TORQUE_INTEGRAL,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -340,13 +334,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         if law == reel.LOCKED:
             d_len = 0.0
         elif law == reel.PRESCRIBED_RATE:
-            target = ctrl[reel.C_TARGET]
-            new_length = length + dt * ctrl[reel.C_RATE]
-            if ctrl[reel.C_RATE] > 0.0:
-                new_length = min(new_length, max(target, length))
-            else:
-                new_length = max(new_length, min(target, length))
-            d_len = new_length - length
+            d_len = prescribed_length(ctrl, length, dt) - length
         else:
             l_acc, f_l, f_r, f_q = _reel_derivatives(ctrl, length, rate, q_l, prm)
             alpha = 1.0 - q4 * (f_l + f_q * dq_h) - 0.5 * dt * f_r
@@ -420,27 +408,10 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
-        half = 0.5 * dt
-        scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
-        scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
-        scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
-        scalars[S_INFLOW] += half * (
-            rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
-        )
-        integers[I_STEP] += 1
-        integers[I_NODE_STEPS] += m + 1
-        scalars[S_TIME] += dt
+        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
         if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
             integers[I_STATUS] = STATUS_NONFINITE
             break
     jstate[0] = fact_m
     jstate[1] = since
-    integers[I_M] = m
-    scalars[S_LENGTH] = length
-    scalars[S_RATE] = rate
-    if integers[I_STATUS] == 0:
-        for j in range(m + 1):
-            if not (math.isfinite(pos[j, 0]) and math.isfinite(pos[j, 1])):
-                integers[I_STATUS] = STATUS_NONFINITE
-                break
-    return integers[I_STATUS] == 0
+    return finish(pos, scalars, integers, m, length, rate)
