@@ -1,0 +1,63 @@
+"""The progress bar (issue 4): on a terminal for runs longer than ~2 s, never in a pipe or
+with --quiet."""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import pty
+import struct
+import subprocess
+import sys
+import termios
+from pathlib import Path
+
+TETHERDYN = str(Path(sys.executable).with_name("tetherdyn"))
+# about 3-4 s of wall time: long enough for the bar's 2-s delay
+LONG_RUN = ["run", "deploy", "--set", "run.duration=12h"]
+
+
+def _run_on_terminal(args, tmp_path):
+    """Run with stderr on a pseudo-terminal (120 columns); return what the terminal saw."""
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 40, 120, 0, 0))
+    proc = subprocess.Popen(
+        [TETHERDYN, *args, "--out", str(tmp_path / "r.nc")],
+        stdout=subprocess.DEVNULL,
+        stderr=slave,
+    )
+    os.close(slave)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        seen += chunk
+    proc.wait(timeout=120)
+    os.close(master)
+    assert proc.returncode == 0
+    return seen.decode(errors="replace")
+
+
+def test_progress_bar_on_a_terminal(tmp_path):
+    seen = _run_on_terminal(LONG_RUN, tmp_path)
+    assert "simulated" in seen and "real time" in seen and " h |" in seen
+
+
+def test_no_progress_bar_with_quiet_on_a_terminal(tmp_path):
+    seen = _run_on_terminal([*LONG_RUN, "--quiet"], tmp_path)
+    assert "real time" not in seen and "simulated" not in seen
+
+
+def test_no_progress_bar_in_a_pipe(tmp_path):
+    proc = subprocess.run(
+        [TETHERDYN, *LONG_RUN, "--out", str(tmp_path / "r.nc")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "real time" not in proc.stderr and "\r" not in proc.stderr
+    assert "simulated" not in proc.stderr
