@@ -253,9 +253,14 @@ class _Recorder:
             )
         if abs(s["libration"][k]) > 0.5 * math.pi:
             return f"libration {math.degrees(s['libration'][k]):.1f} deg beyond 90 deg"
-        if self.pb.scheme.name == "explicit" and not num.unsafe:
+        if (
+            self.pb.scheme.name == "explicit"
+            and num.strain == "large_deflection"
+            and not num.unsafe
+        ):
             # large slopes raise the longitudinal wave speed: the largest eigenvalue of the
-            # segment Hessian [[1, t], [t, eps + t^2]] is about 1 + t^2 (docs/model.md 4.6)
+            # segment Hessian [[1, t], [t, eps + t^2]] is about 1 + t^2 (docs/model.md 4.6);
+            # the linear model's tangent [[1, 0], [t, N]] keeps the axial wave speed 1
             m = int(s["deployed_nodes"][k]) - 1
             t = np.abs(np.diff(self.v[: m + 1])) / self.pb.dx
             slope = float(np.max(t)) if t.size else 0.0
