@@ -28,6 +28,7 @@ from tetherdyn.plotting_sweep import plot_sweep
 from tetherdyn.results import open_results
 from tetherdyn.simulate import simulate
 from tetherdyn.sweep import (
+    LOCAL_WORKER_CONFIG,
     RECORDS_FILE,
     build_cases,
     case_values,
@@ -116,9 +117,11 @@ def check_grid(ds: xr.Dataset) -> None:
 
 @pytest.fixture(scope="module")
 def client():
+    import dask
     from distributed import Client, LocalCluster
 
     with (
+        dask.config.set(LOCAL_WORKER_CONFIG),
         LocalCluster(
             n_workers=2,
             threads_per_worker=1,
@@ -471,6 +474,17 @@ def test_cli_bad_sweep_file_is_one_line_exit_2(name, tmp_path):
 def test_run_case_never_raises():
     out = run_case({"control": {"k": -1.0}})
     assert out["status"] == "error" and "k" in out["message"] and out["metrics"] == {}
+
+
+def test_a_line_cut_by_a_killed_writer_is_skipped(tmp_path):
+    from tetherdyn.sweep import _Recorder
+
+    path = tmp_path / RECORDS_FILE
+    path.write_text('{"key": "a", "status": "completed"}\n{"key": "b", "stat')
+    rec = _Recorder(path)
+    rec.write({"key": "c", "status": "completed"})
+    rec.close()
+    assert sorted(load_records(path)) == ["a", "c"]
 
 
 def test_monte_carlo_samples_are_seeded_per_axis():

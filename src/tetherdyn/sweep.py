@@ -701,12 +701,15 @@ def sweep(
     (default one per core), or ``client`` if given.  ``progress``: ``None`` shows a bar on a
     terminal.  ``max_cases``: compute at most this many new cases, then stop (the rest
     stays ``pending``; a re-run continues).  ``retry_failed``: recompute recorded cases
-    that did not complete.  ``retries``: Dask retries of a task whose worker was lost.
+    that did not complete.  ``retries``: passed to ``Client.submit`` (a task whose worker
+    dies is rescheduled by the scheduler besides, up to ``distributed.scheduler.allowed-failures``).
     ``on_case(case, record)`` is called as each case finishes.
 
     Grid campaigns have the axes as dimensions; zip and monte_carlo ones a ``case``
     dimension with the values as coordinates along it.  ``ds.attrs`` has the totals of this
-    call (``computed``, ``resumed``, ``run_id``, ``cases_per_minute``).
+    call (``computed``, ``resumed``, ``run_id``, ``cases_per_minute``, ``compute_time_s``
+    and ``call_wall_time_s``, the whole call but writing the files).  Ctrl-C keeps every
+    finished case (and writes the table so far).
     """
     t0 = time.perf_counter()
     if not isinstance(spec, SweepSpec):
@@ -729,19 +732,24 @@ def sweep(
     if max_cases is not None:
         todo = todo[: max(0, max_cases)]
     if todo:
-        _compute(
-            spec,
-            todo,
-            folder,
-            records,
-            campaign,
-            scheduler,
-            workers,
-            client,
-            progress,
-            retries,
-            on_case,
-        )
+        try:
+            _compute(
+                spec,
+                todo,
+                folder,
+                records,
+                campaign,
+                scheduler,
+                workers,
+                client,
+                progress,
+                retries,
+                on_case,
+            )
+        except (KeyboardInterrupt, SweepError):
+            if folder is not None and records:  # the table so far (the rest "pending")
+                write(dataset(spec, cases, records), folder)
+            raise
     campaign.wall_time_s = time.perf_counter() - t0
     ds = dataset(spec, cases, records)
     campaign.failed = int(ds.attrs["failed"])
