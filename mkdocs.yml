@@ -55,4 +55,5 @@ nav:
       - "Deployment, retrieval, strain models": validation_issue3.md
   - Performance: performance.md
   - Scenario files: scenarios.md
+  - Sweeps on Dask: sweeps.md
   - API reference: api.md

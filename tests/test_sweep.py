@@ -524,3 +524,22 @@ def test_package_exports_sweep_without_loading_dask():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[]"
+
+
+def test_example_gain_study_file_builds_and_its_paper_cell_deploys():
+    """The README's example: 25 validated cases; the paper's gains (a2 = 0.002, k = 1) reach
+    100 km within 1 % in under 20 h with a positive torque and no slack (Figs. 4a, 4f)."""
+    spec = read_sweep(Path(__file__).parents[1] / "examples" / "sweeps" / "deploy_gain_study.toml")
+    cases = build_cases(spec)
+    assert len(cases) == 25
+    (paper,) = [
+        c for c in cases if c.values["control.a2"] == 0.002 and c.values["control.k"] == 1.0
+    ]
+    out = run_case(paper.data)
+    assert out["status"] == "completed", out["message"]
+    m = out["metrics"]
+    assert m["final_length_m"] == pytest.approx(100e3, rel=0.01)
+    assert m["settle_time_1pct_s"] < 20 * 3600
+    assert m["torque_min_Nm"] > 0 and m["slack"] == 0
+    # gravity-gradient tension at the reel, 3 Omega^2 l (m_S + rho_T l / 2) r_D = 307 N m
+    assert 250 < m["torque_steady_Nm"] < 350
