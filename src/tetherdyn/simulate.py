@@ -23,17 +23,13 @@ from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import LAWS, ControlLaw
 from .errors import ConfigError
+from .numerics import record as R
 from .numerics.mesh import (
     I_ACTIVATIONS,
     I_DEACTIVATIONS,
     I_NODE_STEPS,
     I_SATURATED,
     I_STATUS,
-    S_DISSIPATION,
-    S_INFLOW,
-    S_REEL_WORK,
-    S_TORQUE,
-    S_TORQUE_INTEGRAL,
     STATUS_MESSAGES,
     STATUS_NONFINITE,
     State,
@@ -43,7 +39,6 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace, get_scheme
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.equilibrium import discrete_equilibrium
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
 
 #: Time series recorded at every output time: name -> (unit, long name).
@@ -90,6 +85,7 @@ SERIES: dict[str, tuple[str, str]] = {
     ),
     "deployed_nodes": ("1", "number of deployed mesh nodes (subsatellite included)"),
 }
+assert tuple(SERIES) == R.ROWS[1:], "the compiled recorder's rows follow SERIES"
 
 
 @dataclass
@@ -212,13 +208,16 @@ def control_law(sc: Scenario) -> ControlLaw:
 
 
 class _Recorder:
-    """Evaluates and stores the diagnostics at output times (compiled helpers, no per-step work)."""
+    """Evaluates and stores the diagnostics at output times (one compiled call per output,
+    :func:`tetherdyn.numerics.record.record_output`; no per-step work)."""
 
     def __init__(self, pb: Problem) -> None:
         self.pb = pb
         n_out = pb.n_outputs + 1
-        self.time = np.zeros(n_out)
-        self.series = {k: np.full(n_out, np.nan) for k in SERIES}
+        # row 0 the output times, then one row per series (views into one table)
+        self.table = np.full((R.R_SIZE, n_out), np.nan)
+        self.time = self.table[R.R_TIME]
+        self.series = {name: self.table[R.ROWS.index(name)] for name in SERIES}
         n_snap = pb.n_outputs // pb.outputs_per_snapshot + 2  # t = 0, every interval, the end
         n = node_count(pb.dx)
         self.snap_t = np.full(n_snap, np.nan)
@@ -226,33 +225,64 @@ class _Recorder:
         self.snap_v = np.full((n_snap, n), np.nan)
         self.k = 0
         self.ks = 0
-        self.last_time = 0.0
-        self.last_torque_integral = 0.0
+        # the compiled recorder's own state: equilibrium cache, previous output, maxima
+        self.memo = np.zeros(R.M_SIZE)
+        self.memo[R.M_EQ_M] = -1.0
         self.diag = np.zeros(T.D_SIZE)
-        self.u = np.zeros(n)
-        self.v = np.zeros(n)
+        self.uv = np.zeros((2, n))
+        self.u = self.uv[0]
+        self.v = self.uv[1]
+        self.eq_buf = np.zeros((4, n, 2))
         self.work = Workspace.for_state(pb.state)
         self.first_slack: tuple[float, float] | None = None
-        self._eq_key: tuple[int, float] | None = None
-        self._eq: tuple[float, np.ndarray] | None = None
-        probe = pb.scaling.to_dimensionless(pb.scenario.output.probe_distance, "length")
+        sc = pb.scaling
+        probe = sc.to_dimensionless(pb.scenario.output.probe_distance, "length")
         self.probe = probe / pb.dx  # fractional node index
+        self.units = np.zeros(R.U_SIZE)
+        self.units[R.U_LENGTH] = sc.length
+        self.units[R.U_TIME] = sc.unit("time")
+        self.units[R.U_VELOCITY] = sc.unit("velocity")
+        self.units[R.U_RATE] = sc.unit("rate")
+        self.units[R.U_FORCE] = sc.unit("force")
+        self.units[R.U_TORQUE] = sc.unit("torque")
+        self.units[R.U_PROBE] = self.probe
+        law = pb.law
+        self._mission = law.mission_function if hasattr(law, "mission_function") else None
+
+    @property
+    def last_time(self) -> float:
+        return float(self.memo[R.M_LAST_TIME])
+
+    @last_time.setter
+    def last_time(self, value: float) -> None:
+        self.memo[R.M_LAST_TIME] = value
+
+    @property
+    def last_torque_integral(self) -> float:
+        return float(self.memo[R.M_LAST_TORQUE_INTEGRAL])
+
+    @last_torque_integral.setter
+    def last_torque_integral(self, value: float) -> None:
+        self.memo[R.M_LAST_TORQUE_INTEGRAL] = value
 
     def check_bounds(self) -> str:
         """The physical-bounds check of the last recorded state: '' or what broke."""
-        s, k = self.series, self.k - 1
+        tab, k = self.table, self.k - 1
         num = self.pb.scenario.numerics
         L = self.pb.scenario.system.tether_length
-        for name in ("libration", "modified_hamiltonian", "strain_max", "u_subsatellite"):
-            if not math.isfinite(s[name][k]):
-                return f"{name} is not finite"
-        if abs(s["strain_max"][k]) > num.strain_limit or abs(s["strain_min"][k]) > num.strain_limit:
-            worst = max(abs(s["strain_max"][k]), abs(s["strain_min"][k]))
+        for row in (R.R_LIBRATION, R.R_MODIFIED_HAMILTONIAN, R.R_STRAIN_MAX, R.R_U_SUBSATELLITE):
+            if not math.isfinite(tab[row, k]):
+                return f"{R.ROWS[row]} is not finite"
+        eps_max, eps_min = float(tab[R.R_STRAIN_MAX, k]), float(tab[R.R_STRAIN_MIN, k])
+        if abs(eps_max) > num.strain_limit or abs(eps_min) > num.strain_limit:
+            worst = max(abs(eps_max), abs(eps_min))
             return (
                 f"strain {worst:.4g} beyond the limit numerics.strain_limit = {num.strain_limit:g}"
             )
-        if abs(s["libration"][k]) > 0.5 * math.pi:
-            return f"libration {math.degrees(s['libration'][k]):.1f} deg beyond 90 deg"
+        libration = float(tab[R.R_LIBRATION, k])
+        if abs(libration) > 0.5 * math.pi:
+            return f"libration {math.degrees(libration):.1f} deg beyond 90 deg"
+        memo = self.memo
         if (
             self.pb.scheme.name == "explicit"
             and num.strain == "large_deflection"
@@ -261,10 +291,8 @@ class _Recorder:
             # large slopes raise the longitudinal wave speed: the largest eigenvalue of the
             # segment Hessian [[1, t], [t, eps + t^2]] is about 1 + t^2 (docs/model.md 4.6);
             # the linear model's tangent [[1, 0], [t, N]] keeps the axial wave speed 1
-            m = int(s["deployed_nodes"][k]) - 1
-            t = np.abs(np.diff(self.v[: m + 1])) / self.pb.dx
-            slope = float(np.max(t)) if t.size else 0.0
-            eps = float(s["strain_max"][k])
+            slope = float(memo[R.M_SLOPE_MAX])  # interior segments only
+            eps = eps_max
             lam = 0.5 * (1 + eps + slope**2 + math.sqrt((1 - eps - slope**2) ** 2 + 4 * slope**2))
             effective = self.pb.scenario.courant * math.sqrt(lam)
             if effective > 1.0:
@@ -273,113 +301,45 @@ class _Recorder:
                     f"raises the wave speed, effective Courant number {effective:.5f} > 1 "
                     f'(use a smaller numerics.courant or numerics.scheme = "imex")'
                 )
-        u_max = np.nanmax(np.abs(self.u)) * self.pb.scaling.length
-        v_max = np.nanmax(np.abs(self.v)) * self.pb.scaling.length
+        u_max = float(memo[R.M_U_MAX]) * self.pb.scaling.length
+        v_max = float(memo[R.M_V_MAX]) * self.pb.scaling.length
         if max(u_max, v_max) > L:
             return (
                 f"elastic displacement {max(u_max, v_max):.4g} m beyond the tether length {L:g} m"
             )
         return ""
 
-    def equilibrium(self, length: float, m: int) -> tuple[float, np.ndarray]:
-        """(H_hat_e, q_e) of the discrete equilibrium at the current l (cached)."""
-        key = (m, length)
-        if key != self._eq_key or self._eq is None:
-            pb = self.pb
-            q = discrete_equilibrium(length, m, pb.dx, pb.system)
-            pos = np.zeros_like(pb.state.pos)
-            pos[: m + 1, 0] = q
-            d = np.zeros(T.D_SIZE)
-            # own buffers: the work arrays hold the current state's strains
-            T.diagnostics(
-                pos,
-                np.zeros_like(pos),
-                m,
-                length,
-                0.0,
-                pb.prm,
-                np.zeros_like(pos),
-                np.zeros(pos.shape[0]),
-                d,
-            )
-            self._eq = (d[T.D_HAT_H], q)
-            self._eq_key = key
-        return self._eq
-
     def record(self, state: State, snapshot: bool) -> None:
-        pb, d, sc = self.pb, self.diag, self.pb.scaling
-        m, length, rate = state.m, state.length, state.length_rate
-        T.diagnostics(
-            state.pos, state.vel, m, length, rate, pb.prm, self.work.force, self.work.eps, d
-        )
-        T.displacements(state.pos, m, length, pb.dx, self.u, self.v)
-        h_e, q_e = self.equilibrium(length, m)
-        eps = self.work.eps
         k = self.k
-        L = sc.length
-        tension_unit = sc.unit("force")
-        s = self.series
-        self.time[k] = sc.to_si(state.time, "time")
-        s["length"][k] = length * L
-        s["length_rate"][k] = sc.to_si(rate, "velocity")
-        s["libration"][k] = d[T.D_LIBRATION]
-        s["libration_rate"][k] = sc.to_si(d[T.D_LIBRATION_RATE], "rate")
-        s["hamiltonian"][k] = d[T.D_H]
-        s["modified_hamiltonian"][k] = d[T.D_HAT_H]
-        s["equilibrium_hamiltonian"][k] = h_e
-        s["u_subsatellite"][k] = self.u[0] * L
-        s["elastic_u_subsatellite"][k] = (d[T.D_DISTANCE] - q_e[0]) * L
-        # End tensions.  At the subsatellite the segment tensions (at the segment
-        # midpoints) are extrapolated linearly (second order).  At the reel-out point the
-        # reel-out segment's own tension is used: the static tension gradient there is
-        # 3 Omega^2 (d cos(alpha) + x), nearly zero, so the midpoint value is closer to
-        # the point value than a linear extrapolation through the curvature would be.
-        n = (
-            eps[: m + 1]
-            if pb.scenario.numerics.compression == "allowed"
-            else np.maximum(eps[: m + 1], 0.0)
+        d = self.diag
+        h_e, _ = R.record_output(
+            state.pos,
+            state.vel,
+            state.scalars,
+            state.integers,
+            self.pb.prm,
+            self.units,
+            self.work.force,
+            self.work.eps,
+            self.uv,
+            self.eq_buf,
+            d,
+            self.memo,
+            self.table,
+            k,
         )
-        t_sub = n[0] + 0.5 * (n[0] - n[1]) if m >= 1 else n[0]
-        if pb.scenario.numerics.compression == "none":
-            t_sub = max(t_sub, 0.0)  # the extrapolation must not invent compression
-        t_reel = n[m]
-        s["tension_reelout"][k] = t_reel * tension_unit
-        s["tension_subsatellite"][k] = t_sub * tension_unit
-        # probe: linear interpolation in the material coordinate
-        jp = min(self.probe, m)
-        j0 = min(math.floor(jp), max(m - 1, 0))
-        w = jp - j0
-        s["elastic_v_probe"][k] = ((1 - w) * self.v[j0] + w * self.v[min(j0 + 1, m)]) * L
-        seg = min(j0, m)
-        delta = pb.dx if seg < m else length - m * pb.dx
-        v_next = self.v[seg + 1] if seg < m else 0.0
-        slope = (self.v[seg] - v_next) / delta
-        s["strain_ratio_probe"][k] = 0.5 * slope * slope / eps[seg] if eps[seg] != 0 else np.nan
-        s["strain_min"][k] = d[T.D_EPS_MIN]
-        s["strain_max"][k] = d[T.D_EPS_MAX]
-        s["slack"][k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
-        s["torque"][k] = sc.to_si(state.scalars[S_TORQUE], "torque")
-        elapsed = state.time - self.last_time
-        integral = state.scalars[S_TORQUE_INTEGRAL]
-        mean = (
-            (integral - self.last_torque_integral) / elapsed
-            if elapsed > 0
-            else state.scalars[S_TORQUE]
-        )
-        s["torque_mean"][k] = sc.to_si(mean, "torque")
-        self.last_time = state.time
-        self.last_torque_integral = integral
-        law = pb.law
-        if hasattr(law, "mission_function"):
-            s["mission_function"][k] = law.mission_function(length, rate, d[T.D_HAT_H] - h_e)
-        s["mission_dissipation"][k] = state.scalars[S_DISSIPATION]
-        s["reel_work"][k] = state.scalars[S_REEL_WORK]
-        s["energy_inflow"][k] = state.scalars[S_INFLOW]
-        s["deployed_nodes"][k] = m + 1
+        if self._mission is not None:
+            self.table[R.R_MISSION_FUNCTION, k] = self._mission(
+                state.length, state.length_rate, d[T.D_HAT_H] - h_e
+            )
         if self.first_slack is None and d[T.D_EPS_MIN] <= 0.0:
-            self.first_slack = (self.time[k], (int(d[T.D_EPS_MIN_NODE]) + 0.5) * pb.dx * L)
+            self.first_slack = (
+                float(self.time[k]),
+                (int(d[T.D_EPS_MIN_NODE]) + 0.5) * self.pb.dx * self.pb.scaling.length,
+            )
         self.k += 1
         if snapshot:
+            L = self.pb.scaling.length
             self.snap_t[self.ks] = self.time[k]
             self.snap_u[self.ks] = self.u * L
             self.snap_v[self.ks] = self.v * L
