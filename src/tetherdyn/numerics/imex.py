@@ -20,7 +20,9 @@ substitutions.  The trapezoidal rule is A-stable: the step is limited by accurac
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from ..physics import reel
 from ..physics.strain import reel_force_gradient, segment_tangent
@@ -69,6 +71,28 @@ REFACTOR_EVERY = 4
 # the results) depended on the order in which numba compiled and cached the kernels.
 
 
+@intrinsic
+def _fma_intrinsic(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's llvm.fma: the FMA instruction where there is one)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        f64 = ir.DoubleType()
+        fnty = ir.FunctionType(f64, [f64, f64, f64])
+        fn = builder.module.declare_intrinsic("llvm.fma", [f64], fnty)
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def fma(a, b, c):
+    """Fused a * b + c.  Explicit, so the machine code (and the last bits) do not depend
+    on the compiler's choices: the substitutions are latency-bound chains, and a fused
+    multiply-add shortens each link by one rounding step."""
+    return _fma_intrinsic(float(a), float(b), float(c))
+
+
 @njit(cache=True, inline="always")
 def _to_cartesian(c, s, kqq, kqv, kvq, kvv):
     """K = Q k Q^T with Q = [e_x e_y] = [[c, -s], [s, c]]."""
@@ -97,13 +121,17 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
     """Block LU of A = M (1 - q4 G + Omega dt J) + q4 K, eliminating from node 0 to m.
 
     Stores the Cartesian tangent ``kc[j]`` of segment j, the inverse ``dinv[j]`` of the
-    eliminated diagonal block, and the products ``fw[j] = B_j dinv[j]`` and
-    ``bw[j] = dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need.
+    eliminated diagonal block, and the negated products ``fw[j] = -B_j dinv[j]`` and
+    ``bw[j] = -dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need.
+
+    Two passes: the segment tangents and the local diagonal blocks (independent per
+    node), then the elimination, a recurrence through the Schur complement
+    ``P_j = B dinv_j B`` kept short: ``B adj(D) B`` is formed while the determinant's
+    reciprocal is computed.
     """
     cth, sth, _ = axis(pos)
     v_j = 0.0
-    p00 = p01 = p10 = p11 = 0.0
-    for j in range(m + 1):
+    for j in range(m + 1):  # tangents; dinv[j] holds the local diagonal block for now
         if j < m:
             v_n = -pos[j + 1, 0] * sth + pos[j + 1, 1] * cth
             delta = dx
@@ -122,16 +150,27 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
         d10 = mj * od + q4 * k10
         d11 = mj + q4 * k11
         if j > 0:
-            d00 += q4 * kc[j - 1, 0] - p00
-            d01 += q4 * kc[j - 1, 1] - p01
-            d10 += q4 * kc[j - 1, 2] - p10
-            d11 += q4 * kc[j - 1, 3] - p11
+            d00 += q4 * kc[j - 1, 0]
+            d01 += q4 * kc[j - 1, 1]
+            d10 += q4 * kc[j - 1, 2]
+            d11 += q4 * kc[j - 1, 3]
+        dinv[j, 0] = d00
+        dinv[j, 1] = d01
+        dinv[j, 2] = d10
+        dinv[j, 3] = d11
+        v_j = v_n
+    p00 = p01 = p10 = p11 = 0.0
+    for j in range(m + 1):
+        d00 = dinv[j, 0] - p00
+        d01 = dinv[j, 1] - p01
+        d10 = dinv[j, 2] - p10
+        d11 = dinv[j, 3] - p11
         if j == m:
             plast[0] = p00
             plast[1] = p01
             plast[2] = p10
             plast[3] = p11
-        rdet = 1.0 / (d00 * d11 - d01 * d10)
+        rdet = 1.0 / fma(d00, d11, -(d01 * d10))
         i00 = d11 * rdet
         i01 = -d01 * rdet
         i10 = -d10 * rdet
@@ -141,28 +180,27 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
         dinv[j, 2] = i10
         dinv[j, 3] = i11
         if j < m:
-            b00 = -q4 * k00
-            b01 = -q4 * k01
-            b10 = -q4 * k10
-            b11 = -q4 * k11
-            # bw = dinv B, fw = B dinv; the next block gets B dinv B = B bw
-            t00 = i00 * b00 + i01 * b10
-            t01 = i00 * b01 + i01 * b11
-            t10 = i10 * b00 + i11 * b10
-            t11 = i10 * b01 + i11 * b11
-            bw[j, 0] = t00
-            bw[j, 1] = t01
-            bw[j, 2] = t10
-            bw[j, 3] = t11
-            fw[j, 0] = b00 * i00 + b01 * i10
-            fw[j, 1] = b00 * i01 + b01 * i11
-            fw[j, 2] = b10 * i00 + b11 * i10
-            fw[j, 3] = b10 * i01 + b11 * i11
-            p00 = b00 * t00 + b01 * t10
-            p01 = b00 * t01 + b01 * t11
-            p10 = b10 * t00 + b11 * t10
-            p11 = b10 * t01 + b11 * t11
-        v_j = v_n
+            b00 = -q4 * kc[j, 0]
+            b01 = -q4 * kc[j, 1]
+            b10 = -q4 * kc[j, 2]
+            b11 = -q4 * kc[j, 3]
+            # a = adj(D) B, then P = B a / det (the next block's Schur term), bw = a / det
+            a00 = fma(d11, b00, -(d01 * b10))
+            a01 = fma(d11, b01, -(d01 * b11))
+            a10 = fma(d00, b10, -(d10 * b00))
+            a11 = fma(d00, b11, -(d10 * b01))
+            p00 = fma(b00, a00, b01 * a10) * rdet
+            p01 = fma(b00, a01, b01 * a11) * rdet
+            p10 = fma(b10, a00, b11 * a10) * rdet
+            p11 = fma(b10, a01, b11 * a11) * rdet
+            bw[j, 0] = -a00 * rdet
+            bw[j, 1] = -a01 * rdet
+            bw[j, 2] = -a10 * rdet
+            bw[j, 3] = -a11 * rdet
+            fw[j, 0] = -fma(b00, i00, b01 * i10)
+            fw[j, 1] = -fma(b00, i01, b01 * i11)
+            fw[j, 2] = -fma(b10, i00, b11 * i10)
+            fw[j, 3] = -fma(b10, i01, b11 * i11)
     return cth, sth
 
 
@@ -202,21 +240,20 @@ def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
     ``border = (active, qr0, qr1, alpha, reel_rhs, f_q)``: when active, the reel row
     ``alpha dl - q4 f_q (qr . dr_m) = reel_rhs`` and the node-m column ``-q4 fh dl`` are
     included and dl is returned; otherwise dl = reel_rhs is imposed (kinematic reel).
-    On return ``bp`` holds dinv * (eliminated rhs).
+    On return ``bp`` holds dinv * (eliminated rhs).  Both substitutions are recurrences
+    of one 2x2 product per node: two fused multiply-adds deep.
     """
-    pb0 = 0.0
-    pb1 = 0.0
-    for j in range(m + 1):
-        b0 = rhs[j, 0] - pb0
-        b1 = rhs[j, 1] - pb1
-        bp[j, 0] = dinv[j, 0] * b0 + dinv[j, 1] * b1
-        bp[j, 1] = dinv[j, 2] * b0 + dinv[j, 3] * b1
-        if j < m:
-            pb0 = fw[j, 0] * b0 + fw[j, 1] * b1
-            pb1 = fw[j, 2] * b0 + fw[j, 3] * b1
+    b0 = rhs[0, 0]
+    b1 = rhs[0, 1]
+    for j in range(m):
+        bp[j, 0] = fma(dinv[j, 0], b0, dinv[j, 1] * b1)
+        bp[j, 1] = fma(dinv[j, 2], b0, dinv[j, 3] * b1)
+        nb0 = fma(fw[j, 0], b0, fma(fw[j, 1], b1, rhs[j + 1, 0]))
+        b1 = fma(fw[j, 2], b0, fma(fw[j, 3], b1, rhs[j + 1, 1]))
+        b0 = nb0
+    y0 = fma(dinv[m, 0], b0, dinv[m, 1] * b1)
+    y1 = fma(dinv[m, 2], b0, dinv[m, 3] * b1)
     active, qr0, qr1, alpha, reel_rhs, f_q = border
-    y0 = bp[m, 0]
-    y1 = bp[m, 1]
     z0 = q4 * (dinv[m, 0] * fh0 + dinv[m, 1] * fh1)
     z1 = q4 * (dinv[m, 2] * fh0 + dinv[m, 3] * fh1)
     if active:
@@ -230,8 +267,8 @@ def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
     dr[m, 0] = x0
     dr[m, 1] = x1
     for j in range(m - 1, -1, -1):
-        x0n = bp[j, 0] - (bw[j, 0] * x0 + bw[j, 1] * x1)
-        x1 = bp[j, 1] - (bw[j, 2] * x0 + bw[j, 3] * x1)
+        x0n = fma(bw[j, 0], x0, fma(bw[j, 1], x1, bp[j, 0]))
+        x1 = fma(bw[j, 2], x0, fma(bw[j, 3], x1, bp[j, 1]))
         x0 = x0n
         dr[j, 0] = x0
         dr[j, 1] = x1
