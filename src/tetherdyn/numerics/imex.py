@@ -19,13 +19,15 @@ substitutions.  The trapezoidal rule is A-stable: the step is limited by accurac
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
 from ..physics import reel
-from ..physics.strain import reel_force_gradient, segment_tangent
+from ..physics.strain import reel_force, reel_force_gradient, segment_tangent, strain, tension
 from ..physics.tether import (
     P_COMPRESSION,
     P_DCOSA,
@@ -101,6 +103,133 @@ def _to_cartesian(c, s, kqq, kqv, kvq, kvv):
     a10 = s * kqq + c * kvq
     a11 = s * kqv + c * kvv
     return a00 * c - a01 * s, a00 * s + a01 * c, a10 * c - a11 * s, a10 * s + a11 * c
+
+
+MODE_TRIAL = 0
+MODE_COMMIT = 1
+
+
+@njit(cache=True, inline="always")
+def _fused_forces(
+    mode, pos, vel, dr, m, h, dx, model, compression, force, eps_out, masses, rhs0, rhs, k, sc
+):
+    """Elastic forces at ``pos + dr`` (the arithmetic of
+    :func:`tetherdyn.physics.tether.elastic_forces_into`, operation for operation, so the
+    same floats, without the strain energy), fused with what the step does with them.
+
+    ``MODE_TRIAL``: the Newton iterate ``pos + dr``; writes the corrected right-hand side
+    ``rhs`` from ``rhs0`` and the forces at ``pos`` (``force``, unchanged), with
+    ``k = (q4, g3, od)``.  ``MODE_COMMIT``: the step's update: ``pos += dr``,
+    ``vel = k[0] dr - vel`` (trapezoidal velocities), ``force`` and ``eps_out`` at the new
+    state.  Returns the reel force -dE/dl.
+
+    The node arrays are read through flat views and the per-node quantities kept in the
+    rows of ``sc`` (5, >= m + 2), so that the passes are plain loops over contiguous
+    memory that the compiler vectorizes; only the moment sum dE/dTheta stays a scalar
+    recurrence (in the original order).
+    """
+    commit = mode == MODE_COMMIT
+    c0, c1, c2 = k
+    p = pos.reshape(-1)
+    w = vel.reshape(-1)
+    d = dr.reshape(-1)
+    f = force.reshape(-1)
+    q = sc[0]  # projections on the tether frame: q = pos . e_x, v = pos . e_y
+    v = sc[1]
+    n_seg = sc[2]  # segment tension N and N t
+    p_seg = sc[3]
+    tq = sc[4]  # moment terms of the nodes
+    if commit:
+        p[0] += d[0]
+        p[1] += d[1]
+        x = p[0]
+        y = p[1]
+    else:
+        x = p[0] + d[0]
+        y = p[1] + d[1]
+    rho = math.sqrt(x * x + y * y)
+    cth = x / rho
+    sth = y / rho
+    if commit:
+        for i in range(2 * (m + 1)):
+            w[i] = c0 * d[i] - w[i]
+        for j in range(1, m + 1):
+            p[2 * j] += d[2 * j]
+            p[2 * j + 1] += d[2 * j + 1]
+            x = p[2 * j]
+            y = p[2 * j + 1]
+            q[j] = x * cth + y * sth
+            v[j] = -x * sth + y * cth
+    else:
+        for j in range(1, m + 1):
+            x = p[2 * j] + d[2 * j]
+            y = p[2 * j + 1] + d[2 * j + 1]
+            q[j] = x * cth + y * sth
+            v[j] = -x * sth + y * cth
+    q[0] = rho
+    v[0] = 0.0
+    inv = 1.0 / dx
+    for j in range(m):  # interior segments, reference length dx
+        a_s = (q[j] - q[j + 1]) * inv - 1.0
+        t_s = (v[j] - v[j + 1]) * inv
+        e = strain(a_s, t_s, model)
+        n_j = tension(e, compression)
+        n_seg[j] = n_j
+        p_seg[j] = n_j * t_s
+        if commit:
+            eps_out[j] = e
+    # the reel-out segment, reference length h
+    a_s = q[m] / h - 1.0
+    t_o = v[m] / h
+    eps_o = strain(a_s, t_o, model)
+    n_o = tension(eps_o, compression)
+    n_seg[m] = n_o
+    p_seg[m] = n_o * t_o
+    if commit:
+        eps_out[m] = eps_o
+    # node forces: dE/dq_j = N_j - N_{j-1}, dE/dv_j = N_j t_j - N_{j-1} t_{j-1}
+    if commit:
+        for j in range(1, m + 1):
+            g = n_seg[j] - n_seg[j - 1]
+            pt = p_seg[j] - p_seg[j - 1]
+            f[2 * j] = -(g * cth - pt * sth)
+            f[2 * j + 1] = -(g * sth + pt * cth)
+            tq[j] = g * v[j] - pt * q[j]
+    else:
+        # Newton correction with the exact residual at the trial state.  Since
+        # A dr = rhs0 held for the last solve, q4 (K dr - fh dl) = rhs0 - M_loc dr
+        # (M_loc: mass, gravity-gradient and Coriolis terms), so the new
+        # right-hand side needs only local terms.
+        r0 = rhs0.reshape(-1)
+        r = rhs.reshape(-1)
+        for j in range(1, m + 1):
+            g = n_seg[j] - n_seg[j - 1]
+            pt = p_seg[j] - p_seg[j - 1]
+            f0 = -(g * cth - pt * sth)
+            f1 = -(g * sth + pt * cth)
+            tq[j] = g * v[j] - pt * q[j]
+            mj = masses[j]
+            ml0 = mj * ((1.0 - c0 * c1) * d[2 * j] - c2 * d[2 * j + 1])
+            ml1 = mj * (c2 * d[2 * j] + d[2 * j + 1])
+            r[2 * j] = 2.0 * r0[2 * j] - ml0 + c0 * (f0 - f[2 * j])
+            r[2 * j + 1] = 2.0 * r0[2 * j + 1] - ml1 + c0 * (f1 - f[2 * j + 1])
+    torque = 0.0  # dE/dTheta at fixed node positions
+    for j in range(1, m + 1):
+        torque += tq[j]
+    # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
+    g0 = n_seg[0]
+    f0 = -g0 * cth + torque / rho * sth
+    f1 = -g0 * sth - torque / rho * cth
+    if commit:
+        f[0] = f0
+        f[1] = f1
+    else:
+        mj = masses[0]
+        ml0 = mj * ((1.0 - c0 * c1) * d[0] - c2 * d[1])
+        ml1 = mj * (c2 * d[0] + d[1])
+        r[0] = 2.0 * r0[0] - ml0 + c0 * (f0 - f[0])
+        r[1] = 2.0 * r0[1] - ml1 + c0 * (f1 - f[1])
+    return reel_force(eps_o, t_o, model, compression)
 
 
 @njit(cache=True)
@@ -314,9 +443,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     rhs = np.empty((n_nodes, 2))
     masses = np.empty(n_nodes)
     scratch = np.empty((n_nodes + 1, 4))
-    eps_trial = np.empty(n_nodes)
-    trial = np.empty((n_nodes, 2))
-    f_trial = acc  # work array: forces at the trial state
+    sc = np.empty((5, n_nodes + 1))
+    k_trial = (q4, g3, od)
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
@@ -382,23 +510,25 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 reel_rhs = reel_rhs0
                 src = rhs0
             else:
-                # Newton correction with the exact residual at the trial state.  Since
-                # A dr = rhs0 held for the last solve, q4 (K dr - fh dl) = rhs0 - M_loc dr
-                # (M_loc: mass, gravity-gradient and Coriolis terms), so the new
-                # right-hand side needs only local terms.
-                for j in range(m + 1):
-                    trial[j, 0] = pos[j, 0] + dr[j, 0]
-                    trial[j, 1] = pos[j, 1] + dr[j, 1]
                 h1 = length + d_len - m * dx
-                _, _, _, q1 = elastic_forces_into(
-                    trial, m, h1, dx, model, compression, f_trial, eps_trial, scratch
+                q1 = _fused_forces(
+                    MODE_TRIAL,
+                    pos,
+                    vel,
+                    dr,
+                    m,
+                    h1,
+                    dx,
+                    model,
+                    compression,
+                    force,
+                    eps,
+                    masses,
+                    rhs0,
+                    rhs,
+                    k_trial,
+                    sc,
                 )
-                for j in range(m + 1):
-                    mj = masses[j]
-                    ml0 = mj * ((1.0 - q4 * g3) * dr[j, 0] - od * dr[j, 1])
-                    ml1 = mj * (od * dr[j, 0] + dr[j, 1])
-                    rhs[j, 0] = 2.0 * rhs0[j, 0] - ml0 + q4 * (f_trial[j, 0] - force[j, 0])
-                    rhs[j, 1] = 2.0 * rhs0[j, 1] - ml1 + q4 * (f_trial[j, 1] - force[j, 1])
                 src = rhs
                 if not kinematic:
                     rate1 = 2.0 * d_len / dt - rate
@@ -410,34 +540,55 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 reel_rhs = d_len
             border = (not kinematic, qr0, qr1, alpha, reel_rhs, f_q)
             d_len = _solve(m, q4, dinv, fw, bw, src, bp, dr, fh0, fh1, border)
-        # --- update: trapezoidal velocities
+        # --- update: trapezoidal velocities, the moving boundary, the forces
         inv_half = 2.0 / dt
-        for j in range(m + 1):
-            pos[j, 0] += dr[j, 0]
-            pos[j, 1] += dr[j, 1]
-            vel[j, 0] = inv_half * dr[j, 0] - vel[j, 0]
-            vel[j, 1] = inv_half * dr[j, 1] - vel[j, 1]
         length += d_len
         if kinematic:
             rate = d_len / dt
         else:
             rate = inv_half * d_len - rate
-        # --- moving boundary
         h = length - m * dx
-        if h >= h_hi:
-            if m + 1 >= n_nodes:
-                integers[I_STATUS] = STATUS_REELED_OUT
-                break
-            m = deploy_node(pos, vel, m, h, dx, rate)
-            integers[I_ACTIVATIONS] += 1
-        elif h < h_lo:
-            if m <= 1:
-                integers[I_STATUS] = STATUS_REELED_IN
-                break
-            m = wind_node(vel, m, h, dx)
-            integers[I_DEACTIVATIONS] += 1
-        h = length - m * dx
-        _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
+        if h_lo <= h < h_hi:  # no node event: the update fused with the force pass
+            q_l = _fused_forces(
+                MODE_COMMIT,
+                pos,
+                vel,
+                dr,
+                m,
+                h,
+                dx,
+                model,
+                compression,
+                force,
+                eps,
+                masses,
+                rhs0,
+                rhs,
+                (inv_half, 0.0, 0.0),
+                sc,
+            )
+        else:
+            for j in range(m + 1):
+                pos[j, 0] += dr[j, 0]
+                pos[j, 1] += dr[j, 1]
+                vel[j, 0] = inv_half * dr[j, 0] - vel[j, 0]
+                vel[j, 1] = inv_half * dr[j, 1] - vel[j, 1]
+            if h >= h_hi:
+                if m + 1 >= n_nodes:
+                    integers[I_STATUS] = STATUS_REELED_OUT
+                    break
+                m = deploy_node(pos, vel, m, h, dx, rate)
+                integers[I_ACTIVATIONS] += 1
+            else:
+                if m <= 1:
+                    integers[I_STATUS] = STATUS_REELED_IN
+                    break
+                m = wind_node(vel, m, h, dx)
+                integers[I_DEACTIVATIONS] += 1
+            h = length - m * dx
+            _, _, _, q_l = elastic_forces_into(
+                pos, m, h, dx, model, compression, force, eps, scratch
+            )
         if kinematic:
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
