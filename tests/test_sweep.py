@@ -28,10 +28,10 @@ from tetherdyn.plotting_sweep import plot_sweep
 from tetherdyn.results import open_results
 from tetherdyn.simulate import simulate
 from tetherdyn.sweep import (
-    LOCAL_WORKER_CONFIG,
     RECORDS_FILE,
     build_cases,
     case_values,
+    connect,
     load_records,
     open_sweep,
     read_sweep,
@@ -117,20 +117,8 @@ def check_grid(ds: xr.Dataset) -> None:
 
 @pytest.fixture(scope="module")
 def client():
-    import dask
-    from distributed import Client, LocalCluster
-
-    with (
-        dask.config.set(LOCAL_WORKER_CONFIG),
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=40,
-        ) as cluster,
-        Client(cluster) as c,
-    ):
+    """One local cluster of 2 workers for the module, as ``tetherdyn sweep --workers 2`` builds it."""
+    with connect(workers=2) as c:
         yield c
 
 
@@ -340,6 +328,16 @@ def test_sweep_through_a_separate_dask_scheduler_and_worker(tmp_path):
         _stop(scheduler)
         for f in logs:
             f.close()
+
+
+def test_cli_unreachable_scheduler_is_one_line_exit_2(tmp_path):
+    (tmp_path / "grid.toml").write_text(GRID_TOML)
+    address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    p = cli("sweep", "grid.toml", "--scheduler", address, "--out", "x", cwd=tmp_path, timeout=60)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--scheduler" in lines[0] and address in lines[0]
+    assert not (tmp_path / "x" / RECORDS_FILE).exists()
 
 
 # ----------------------------------------------------------------------------- CLI
