@@ -27,13 +27,23 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 from ..physics import reel
-from ..physics.strain import reel_force, reel_force_gradient, segment_tangent, strain, tension
+from ..physics.strain import (
+    LARGE_DEFLECTION,
+    reel_force,
+    reel_force_gradient,
+    segment_tangent,
+    strain,
+    tension,
+    tension_slope,
+)
 from ..physics.tether import (
     P_COMPRESSION,
     P_DCOSA,
     P_DX,
+    P_MD,
     P_MS,
     P_OMEGA,
+    P_RD,
     P_STRAIN,
     axis,
     elastic_forces_into,
@@ -46,7 +56,6 @@ from .boundary import (
     finish,
     holding_torque,
     prescribed_length,
-    reel_acceleration,
     wind_node,
 )
 from .mesh import (
@@ -232,17 +241,32 @@ def _fused_forces(
     return reel_force(eps_o, t_o, model, compression)
 
 
+@njit(cache=True, inline="always")
+def _reel_terms(length, prm):
+    """The l-dependent inputs of the reel law, as :func:`boundary.reel_acceleration` forms them."""
+    mass = reel.reel_mass(length, prm[P_MD])
+    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
+    eps_e = reel.equilibrium_reelout_strain(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_MS])
+    return mass, grav, eps_e + 0.5 * eps_e * eps_e
+
+
 @njit(cache=True)
-def _reel_derivatives(ctrl, length, rate, q_l, prm):
-    """l'' and its partial derivatives in l, l' and the reel force (forward differences)."""
-    _, f0, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+def _reel_derivatives(ctrl, length, rate, q_l, prm, f0, terms):
+    """Partial derivatives of l'' in l, l' and the reel force (forward differences).
+
+    ``f0``: l'' at (l, l', reel force); ``terms``: :func:`_reel_terms` at l (both from the
+    evaluation that ended the previous step, so only the shifted points are evaluated).
+    """
+    rd = prm[P_RD]
+    mass, grav, q_e = terms
     dl = 1e-7
     dr = 1e-9 + 1e-7 * abs(rate)
     dq = 1e-10 + 1e-7 * abs(q_l)
-    _, fl, _ = reel_acceleration(ctrl, length + dl, rate, q_l, prm)
-    _, fr, _ = reel_acceleration(ctrl, length, rate + dr, q_l, prm)
-    _, fq, _ = reel_acceleration(ctrl, length, rate, q_l + dq, prm)
-    return f0, (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
+    mass_l, grav_l, q_e_l = _reel_terms(length + dl, prm)
+    _, fl, _ = reel.reel_command(ctrl, length + dl, rate, q_l, mass_l, grav_l, q_e_l, rd)
+    _, fr, _ = reel.reel_command(ctrl, length, rate + dr, q_l, mass, grav, q_e, rd)
+    _, fq, _ = reel.reel_command(ctrl, length, rate, q_l + dq, mass, grav, q_e, rd)
+    return (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
 
 
 @njit(cache=True)
@@ -253,47 +277,53 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
     eliminated diagonal block, and the negated products ``fw[j] = -B_j dinv[j]`` and
     ``bw[j] = -dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need.
 
-    Two passes: the segment tangents and the local diagonal blocks (independent per
-    node), then the elimination, a recurrence through the Schur complement
+    Two passes: the segment tangents (independent per segment, over flat views so that
+    they vectorize), then the elimination, a recurrence through the Schur complement
     ``P_j = B dinv_j B`` kept short: ``B adj(D) B`` is formed while the determinant's
     reciprocal is computed.
     """
     cth, sth, _ = axis(pos)
+    p = pos.reshape(-1)
+    k = kc.reshape(-1)
+    inv_dx = 1.0 / dx
+    large = model == LARGE_DEFLECTION
     v_j = 0.0
-    for j in range(m + 1):  # tangents; dinv[j] holds the local diagonal block for now
-        if j < m:
-            v_n = -pos[j + 1, 0] * sth + pos[j + 1, 1] * cth
-            delta = dx
-        else:
-            v_n = 0.0
-            delta = h
-        kqq, kqv, kvq, kvv = segment_tangent(eps[j], (v_j - v_n) / delta, delta, model, compression)
+    for j in range(m):  # interior segments, reference length dx (the tangent of strain.py)
+        v_n = -p[2 * j + 2] * sth + p[2 * j + 3] * cth
+        t = (v_j - v_n) * inv_dx
+        e = eps[j]
+        n = tension(e, compression)
+        w2 = tension_slope(e, compression)
+        tl = t if large else 0.0
+        kqq = w2 * inv_dx
+        kqv = w2 * tl * inv_dx
+        kvq = w2 * t * inv_dx
+        kvv = (w2 * t * tl + n) * inv_dx
         k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
-        kc[j, 0] = k00
-        kc[j, 1] = k01
-        kc[j, 2] = k10
-        kc[j, 3] = k11
-        mj = masses[j]
-        d00 = mj * (1.0 - q4 * g3) + q4 * k00
-        d01 = -mj * od + q4 * k01
-        d10 = mj * od + q4 * k10
-        d11 = mj + q4 * k11
-        if j > 0:
-            d00 += q4 * kc[j - 1, 0]
-            d01 += q4 * kc[j - 1, 1]
-            d10 += q4 * kc[j - 1, 2]
-            d11 += q4 * kc[j - 1, 3]
-        dinv[j, 0] = d00
-        dinv[j, 1] = d01
-        dinv[j, 2] = d10
-        dinv[j, 3] = d11
+        k[4 * j] = k00
+        k[4 * j + 1] = k01
+        k[4 * j + 2] = k10
+        k[4 * j + 3] = k11
         v_j = v_n
+    kqq, kqv, kvq, kvv = segment_tangent(eps[m], v_j / h, h, model, compression)
+    k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
+    kc[m, 0] = k00
+    kc[m, 1] = k01
+    kc[m, 2] = k10
+    kc[m, 3] = k11
+    a00_loc = 1.0 - q4 * g3
     p00 = p01 = p10 = p11 = 0.0
+    c00 = c01 = c10 = c11 = 0.0  # q4 kc[j - 1]: the segment towards the subsatellite
     for j in range(m + 1):
-        d00 = dinv[j, 0] - p00
-        d01 = dinv[j, 1] - p01
-        d10 = dinv[j, 2] - p10
-        d11 = dinv[j, 3] - p11
+        mj = masses[j]
+        k00 = q4 * kc[j, 0]
+        k01 = q4 * kc[j, 1]
+        k10 = q4 * kc[j, 2]
+        k11 = q4 * kc[j, 3]
+        d00 = (mj * a00_loc + (k00 + c00)) - p00
+        d01 = (-mj * od + (k01 + c01)) - p01
+        d10 = (mj * od + (k10 + c10)) - p10
+        d11 = (mj + (k11 + c11)) - p11
         if j == m:
             plast[0] = p00
             plast[1] = p01
@@ -309,10 +339,10 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
         dinv[j, 2] = i10
         dinv[j, 3] = i11
         if j < m:
-            b00 = -q4 * kc[j, 0]
-            b01 = -q4 * kc[j, 1]
-            b10 = -q4 * kc[j, 2]
-            b11 = -q4 * kc[j, 3]
+            b00 = -k00
+            b01 = -k01
+            b10 = -k10
+            b11 = -k11
             # a = adj(D) B, then P = B a / det (the next block's Schur term), bw = a / det
             a00 = fma(d11, b00, -(d01 * b10))
             a01 = fma(d11, b01, -(d01 * b11))
@@ -330,6 +360,10 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
             fw[j, 1] = -fma(b00, i01, b01 * i11)
             fw[j, 2] = -fma(b10, i00, b11 * i10)
             fw[j, 3] = -fma(b10, i01, b11 * i11)
+            c00 = k00
+            c01 = k01
+            c10 = k10
+            c11 = k11
     return cth, sth
 
 
@@ -346,16 +380,18 @@ def _refresh_last(
     kc[m, 2] = k10
     kc[m, 3] = k11
     mj = masses[m]
-    d00 = mj * (1.0 - q4 * g3) + q4 * k00
-    d01 = -mj * od + q4 * k01
-    d10 = mj * od + q4 * k10
-    d11 = mj + q4 * k11
+    c00 = c01 = c10 = c11 = 0.0
     if m > 0:
-        d00 += q4 * kc[m - 1, 0] - plast[0]
-        d01 += q4 * kc[m - 1, 1] - plast[1]
-        d10 += q4 * kc[m - 1, 2] - plast[2]
-        d11 += q4 * kc[m - 1, 3] - plast[3]
-    rdet = 1.0 / (d00 * d11 - d01 * d10)
+        c00 = q4 * kc[m - 1, 0]
+        c01 = q4 * kc[m - 1, 1]
+        c10 = q4 * kc[m - 1, 2]
+        c11 = q4 * kc[m - 1, 3]
+    # the expressions of _factorize
+    d00 = (mj * (1.0 - q4 * g3) + (q4 * k00 + c00)) - plast[0]
+    d01 = (-mj * od + (q4 * k01 + c01)) - plast[1]
+    d10 = (mj * od + (q4 * k10 + c10)) - plast[2]
+    d11 = (mj + (q4 * k11 + c11)) - plast[3]
+    rdet = 1.0 / fma(d00, d11, -(d01 * d10))
     dinv[m, 0] = d11 * rdet
     dinv[m, 1] = -d01 * rdet
     dinv[m, 2] = -d10 * rdet
@@ -452,8 +488,10 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     h = length - m * dx
     _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
+    terms = (0.0, 0.0, 0.0)
     if not kinematic:
-        torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+        terms = _reel_terms(length, prm)
+        torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
@@ -486,12 +524,14 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         fh0 = cth * df_q - sth * df_v
         fh1 = sth * df_q + cth * df_v
         # right-hand side of the linearized trapezoidal step
+        p = pos.reshape(-1)
+        w = vel.reshape(-1)
+        f = force.reshape(-1)
+        r0 = rhs0.reshape(-1)
         for j in range(m + 1):
             mj = masses[j]
-            rhs0[j, 0] = dt * mj * vel[j, 0] + 0.5 * dt * dt * (
-                force[j, 0] + mj * g3 * (dca + pos[j, 0])
-            )
-            rhs0[j, 1] = dt * mj * vel[j, 1] + 0.5 * dt * dt * force[j, 1]
+            r0[2 * j] = dt * mj * w[2 * j] + 0.5 * dt * dt * (f[2 * j] + mj * g3 * (dca + p[2 * j]))
+            r0[2 * j + 1] = dt * mj * w[2 * j + 1] + 0.5 * dt * dt * f[2 * j + 1]
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
@@ -501,7 +541,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         elif law == reel.PRESCRIBED_RATE:
             d_len = prescribed_length(ctrl, length, dt) - length
         else:
-            l_acc, f_l, f_r, f_q = _reel_derivatives(ctrl, length, rate, q_l, prm)
+            f_l, f_r, f_q = _reel_derivatives(ctrl, length, rate, q_l, prm, l_acc, terms)
             alpha = 1.0 - q4 * (f_l + f_q * dq_h) - 0.5 * dt * f_r
             reel_rhs0 = dt * rate + 0.5 * dt * dt * l_acc - 0.5 * dt * dt * f_r * rate
             d_len = 0.0
@@ -532,7 +572,10 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 src = rhs
                 if not kinematic:
                     rate1 = 2.0 * d_len / dt - rate
-                    _, acc1, _ = reel_acceleration(ctrl, length + d_len, rate1, q1, prm)
+                    mass1, grav1, q_e1 = _reel_terms(length + d_len, prm)
+                    _, acc1, _ = reel.reel_command(
+                        ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm[P_RD]
+                    )
                     dq_lin = qr0 * dr[m, 0] + qr1 * dr[m, 1] + dq_h * d_len
                     lin = l_acc + f_l * d_len + f_r * (rate1 - rate) + f_q * dq_lin
                     reel_rhs = reel_rhs0 + q4 * (acc1 - lin)
@@ -592,7 +635,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         if kinematic:
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
-            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+            terms = _reel_terms(length, prm)
+            torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
