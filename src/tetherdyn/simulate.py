@@ -349,7 +349,7 @@ class _Recorder:
 ProgressCallback = Callable[[float, float], None]
 
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: the IMEX factorization (jac) holds six arrays
 
 
 class Run:

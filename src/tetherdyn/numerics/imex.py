@@ -270,12 +270,15 @@ def _reel_derivatives(ctrl, length, rate, q_l, prm, f0, terms):
 
 
 @njit(cache=True)
-def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, plast):
+def _factorize(
+    pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, gp, hp, plast
+):
     """Block LU of A = M (1 - q4 G + Omega dt J) + q4 K, eliminating from node 0 to m.
 
     Stores the Cartesian tangent ``kc[j]`` of segment j, the inverse ``dinv[j]`` of the
     eliminated diagonal block, and the negated products ``fw[j] = -B_j dinv[j]`` and
-    ``bw[j] = -dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need.
+    ``bw[j] = -dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need, and their
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``.
 
     Two passes: the segment tangents (independent per segment, over flat views so that
     they vectorize), then the elimination, a recurrence through the Schur complement
@@ -314,6 +317,8 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
     a00_loc = 1.0 - q4 * g3
     p00 = p01 = p10 = p11 = 0.0
     c00 = c01 = c10 = c11 = 0.0  # q4 kc[j - 1]: the segment towards the subsatellite
+    g00 = g01 = g10 = g11 = 0.0  # fw[j - 1] and bw[j - 1]
+    h00 = h01 = h10 = h11 = 0.0
     for j in range(m + 1):
         mj = masses[j]
         k00 = q4 * kc[j, 0]
@@ -352,14 +357,33 @@ def _factorize(pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, d
             p01 = fma(b00, a01, b01 * a11) * rdet
             p10 = fma(b10, a00, b11 * a10) * rdet
             p11 = fma(b10, a01, b11 * a11) * rdet
-            bw[j, 0] = -a00 * rdet
-            bw[j, 1] = -a01 * rdet
-            bw[j, 2] = -a10 * rdet
-            bw[j, 3] = -a11 * rdet
-            fw[j, 0] = -fma(b00, i00, b01 * i10)
-            fw[j, 1] = -fma(b00, i01, b01 * i11)
-            fw[j, 2] = -fma(b10, i00, b11 * i10)
-            fw[j, 3] = -fma(b10, i01, b11 * i11)
+            w00 = -a00 * rdet
+            w01 = -a01 * rdet
+            w10 = -a10 * rdet
+            w11 = -a11 * rdet
+            f00 = -fma(b00, i00, b01 * i10)
+            f01 = -fma(b00, i01, b01 * i11)
+            f10 = -fma(b10, i00, b11 * i10)
+            f11 = -fma(b10, i01, b11 * i11)
+            bw[j, 0] = w00
+            bw[j, 1] = w01
+            bw[j, 2] = w10
+            bw[j, 3] = w11
+            fw[j, 0] = f00
+            fw[j, 1] = f01
+            fw[j, 2] = f10
+            fw[j, 3] = f11
+            if j > 0:  # the two-node products with the previous segment (off the chain)
+                gp[j - 1, 0] = fma(f00, g00, f01 * g10)
+                gp[j - 1, 1] = fma(f00, g01, f01 * g11)
+                gp[j - 1, 2] = fma(f10, g00, f11 * g10)
+                gp[j - 1, 3] = fma(f10, g01, f11 * g11)
+                hp[j - 1, 0] = fma(h00, w00, h01 * w10)
+                hp[j - 1, 1] = fma(h00, w01, h01 * w11)
+                hp[j - 1, 2] = fma(h10, w00, h11 * w10)
+                hp[j - 1, 3] = fma(h10, w01, h11 * w11)
+            g00, g01, g10, g11 = f00, f01, f10, f11
+            h00, h01, h10, h11 = w00, w01, w10, w11
             c00 = k00
             c01 = k01
             c10 = k10
@@ -399,22 +423,57 @@ def _refresh_last(
 
 
 @njit(cache=True)
-def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
+def _solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh0, fh1, border):
     """Solve A dr = rhs with the stored factorization; the reel bordered at node m.
 
     ``border = (active, qr0, qr1, alpha, reel_rhs, f_q)``: when active, the reel row
     ``alpha dl - q4 f_q (qr . dr_m) = reel_rhs`` and the node-m column ``-q4 fh dl`` are
     included and dl is returned; otherwise dl = reel_rhs is imposed (kinematic reel).
-    On return ``bp`` holds dinv * (eliminated rhs).  Both substitutions are recurrences
-    of one 2x2 product per node: two fused multiply-adds deep.
+    On return ``bp`` holds dinv * (eliminated rhs).
+
+    Both substitutions are recurrences through one 2x2 product per node; they advance two
+    nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with ``hp``
+    going back), computing the node in between off the chain, which halves the
+    latency-bound chain.
     """
-    b0 = rhs[0, 0]
-    b1 = rhs[0, 1]
-    for j in range(m):
-        bp[j, 0] = fma(dinv[j, 0], b0, dinv[j, 1] * b1)
-        bp[j, 1] = fma(dinv[j, 2], b0, dinv[j, 3] * b1)
-        nb0 = fma(fw[j, 0], b0, fma(fw[j, 1], b1, rhs[j + 1, 0]))
-        b1 = fma(fw[j, 2], b0, fma(fw[j, 3], b1, rhs[j + 1, 1]))
+    r = rhs.reshape(-1)
+    y = bp.reshape(-1)
+    x = dr.reshape(-1)
+    f = fw.reshape(-1)
+    w = bw.reshape(-1)
+    g = gp.reshape(-1)
+    hh = hp.reshape(-1)
+    di = dinv.reshape(-1)
+    b0 = r[0]
+    b1 = r[1]
+    j = 0
+    while j + 2 <= m:
+        i = 4 * j
+        n = i + 4
+        ra0 = r[2 * j + 2]
+        ra1 = r[2 * j + 3]
+        rb0 = r[2 * j + 4]
+        rb1 = r[2 * j + 5]
+        # node j + 1, off the chain
+        c0 = fma(f[i], b0, fma(f[i + 1], b1, ra0))
+        c1 = fma(f[i + 2], b0, fma(f[i + 3], b1, ra1))
+        y[2 * j] = fma(di[i], b0, di[i + 1] * b1)
+        y[2 * j + 1] = fma(di[i + 2], b0, di[i + 3] * b1)
+        y[2 * j + 2] = fma(di[n], c0, di[n + 1] * c1)
+        y[2 * j + 3] = fma(di[n + 2], c0, di[n + 3] * c1)
+        # node j + 2: the chain
+        s0 = fma(f[n], ra0, fma(f[n + 1], ra1, rb0))
+        s1 = fma(f[n + 2], ra0, fma(f[n + 3], ra1, rb1))
+        nb0 = fma(g[i], b0, fma(g[i + 1], b1, s0))
+        b1 = fma(g[i + 2], b0, fma(g[i + 3], b1, s1))
+        b0 = nb0
+        j += 2
+    if j + 1 <= m:
+        i = 4 * j
+        y[2 * j] = fma(di[i], b0, di[i + 1] * b1)
+        y[2 * j + 1] = fma(di[i + 2], b0, di[i + 3] * b1)
+        nb0 = fma(f[i], b0, fma(f[i + 1], b1, r[2 * j + 2]))
+        b1 = fma(f[i + 2], b0, fma(f[i + 3], b1, r[2 * j + 3]))
         b0 = nb0
     y0 = fma(dinv[m, 0], b0, dinv[m, 1] * b1)
     y1 = fma(dinv[m, 2], b0, dinv[m, 3] * b1)
@@ -429,14 +488,30 @@ def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
         d_len = reel_rhs
     x0 = y0 + z0 * d_len
     x1 = y1 + z1 * d_len
-    dr[m, 0] = x0
-    dr[m, 1] = x1
-    for j in range(m - 1, -1, -1):
-        x0n = fma(bw[j, 0], x0, fma(bw[j, 1], x1, bp[j, 0]))
-        x1 = fma(bw[j, 2], x0, fma(bw[j, 3], x1, bp[j, 1]))
-        x0 = x0n
-        dr[j, 0] = x0
-        dr[j, 1] = x1
+    x[2 * m] = x0
+    x[2 * m + 1] = x1
+    k = m
+    while k >= 2:
+        j = k - 2
+        i = 4 * j
+        n = i + 4
+        ya0 = y[2 * j + 2]
+        ya1 = y[2 * j + 3]
+        # node k - 1, off the chain
+        x[2 * j + 2] = fma(w[n], x0, fma(w[n + 1], x1, ya0))
+        x[2 * j + 3] = fma(w[n + 2], x0, fma(w[n + 3], x1, ya1))
+        # node k - 2: the chain
+        s0 = fma(w[i], ya0, fma(w[i + 1], ya1, y[2 * j]))
+        s1 = fma(w[i + 2], ya0, fma(w[i + 3], ya1, y[2 * j + 1]))
+        nx0 = fma(hh[i], x0, fma(hh[i + 1], x1, s0))
+        x1 = fma(hh[i + 2], x0, fma(hh[i + 3], x1, s1))
+        x0 = nx0
+        x[2 * j] = x0
+        x[2 * j + 1] = x1
+        k = j
+    if k == 1:
+        x[0] = fma(w[0], x0, fma(w[1], x1, y[0]))
+        x[1] = fma(w[2], x0, fma(w[3], x1, y[1]))
     return d_len
 
 
@@ -444,8 +519,8 @@ def _solve(m, q4, dinv, fw, bw, rhs, bp, dr, fh0, fh1, border):
 def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
-    ``jac`` (4, n, 4): segment tangents, block inverses and the two substitution products
-    of the last factorization; ``jstate``: [node count it was built for, steps since,
+    ``jac`` (6, n, 4): segment tangents, block inverses, the two substitution products
+    and their two-node products of the last factorization; ``jstate``: [node count it was built for, steps since,
     the last block's Schur term (4)]; ``jstate[0] = -1`` forces a rebuild.
     """
     n_nodes = pos.shape[0]
@@ -469,6 +544,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     dinv = jac[1]
     fw = jac[2]
     bw = jac[3]
+    gp = jac[4]
+    hp = jac[5]
     plast = jstate[2:6]
     fact_m = int(jstate[0])
     since = int(jstate[1])
@@ -506,7 +583,24 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             masses[m] = node_mass(m, m, h, dx, ms)  # the reel-out segment's half follows h
         if m != fact_m or since >= REFACTOR_EVERY:
             cth, sth = _factorize(
-                pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, plast
+                pos,
+                m,
+                h,
+                dx,
+                eps,
+                model,
+                compression,
+                masses,
+                q4,
+                g3,
+                od,
+                kc,
+                dinv,
+                fw,
+                bw,
+                gp,
+                hp,
+                plast,
             )
             fact_m = m
             since = 0
@@ -582,7 +676,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             if kinematic:
                 reel_rhs = d_len
             border = (not kinematic, qr0, qr1, alpha, reel_rhs, f_q)
-            d_len = _solve(m, q4, dinv, fw, bw, src, bp, dr, fh0, fh1, border)
+            d_len = _solve(m, q4, dinv, fw, bw, gp, hp, src, bp, dr, fh0, fh1, border)
         # --- update: trapezoidal velocities, the moving boundary, the forces
         inv_half = 2.0 / dt
         length += d_len

@@ -33,7 +33,7 @@ class Workspace:
         n = state.pos.shape[0]
         jstate = np.zeros(6)
         jstate[0] = -1.0
-        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((4, n, 4)), jstate)
+        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((6, n, 4)), jstate)
 
 
 @dataclass(frozen=True)
