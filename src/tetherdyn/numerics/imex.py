@@ -123,8 +123,8 @@ def _fused_forces(
     mode, pos, vel, dr, m, h, dx, model, compression, force, eps_out, masses, rhs0, rhs, k, sc
 ):
     """Elastic forces at ``pos + dr`` (the arithmetic of
-    :func:`tetherdyn.physics.tether.elastic_forces_into`, operation for operation, so the
-    same floats, without the strain energy), fused with what the step does with them.
+    :func:`tetherdyn.physics.tether.elastic_forces_into` without the strain energy),
+    fused with what the step does with them.
 
     ``MODE_TRIAL``: the Newton iterate ``pos + dr``; writes the corrected right-hand side
     ``rhs`` from ``rhs0`` and the forces at ``pos`` (``force``, unchanged), with
@@ -134,8 +134,8 @@ def _fused_forces(
 
     The node arrays are read through flat views and the per-node quantities kept in the
     rows of ``sc`` (5, >= m + 2), so that the passes are plain loops over contiguous
-    memory that the compiler vectorizes; only the moment sum dE/dTheta stays a scalar
-    recurrence (in the original order).
+    memory that the compiler vectorizes; the moment sum dE/dTheta is split into four
+    partial sums (so the forces agree with elastic_forces_into to rounding).
     """
     commit = mode == MODE_COMMIT
     c0, c1, c2 = k
@@ -222,9 +222,20 @@ def _fused_forces(
             ml1 = mj * (c2 * d[2 * j] + d[2 * j + 1])
             r[2 * j] = 2.0 * r0[2 * j] - ml0 + c0 * (f0 - f[2 * j])
             r[2 * j + 1] = 2.0 * r0[2 * j + 1] - ml1 + c0 * (f1 - f[2 * j + 1])
-    torque = 0.0  # dE/dTheta at fixed node positions
-    for j in range(1, m + 1):
-        torque += tq[j]
+    # dE/dTheta at fixed node positions: four interleaved partial sums (independent
+    # add chains; a single running sum is the longest chain of the pass)
+    t0 = t1 = t2 = t3 = 0.0
+    j = 1
+    while j + 3 <= m:
+        t0 += tq[j]
+        t1 += tq[j + 1]
+        t2 += tq[j + 2]
+        t3 += tq[j + 3]
+        j += 4
+    while j <= m:
+        t0 += tq[j]
+        j += 1
+    torque = (t0 + t1) + (t2 + t3)
     # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
     g0 = n_seg[0]
     f0 = -g0 * cth + torque / rho * sth
