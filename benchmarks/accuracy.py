@@ -23,7 +23,7 @@ HEADLINE = [
     ("torque_steady_Nm", "steady torque", "abs", 0.5, 1.0, "N m"),
     ("torque_min_60s_mean_Nm", "min 60-s torque", "abs", 0.5, 1.0, "N m"),
 ]
-STEPS = [0.25, 0.5, 1.0, 2.0, 2.9]
+STEPS = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.9]
 
 
 def main() -> None:

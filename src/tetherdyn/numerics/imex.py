@@ -727,7 +727,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                     break
                 m = deploy_node(pos, vel, m, h, dx, rate)
                 integers[I_ACTIVATIONS] += 1
-            else:
+            elif h < h_lo:  # (a NaN h takes neither branch; the finiteness check stops)
                 if m <= 1:
                     integers[I_STATUS] = STATUS_REELED_IN
                     break

@@ -133,9 +133,10 @@ def record_output(
 ):
     """Fill column ``k`` of ``table`` (rows ``R_*``, SI) from the state; see the module doc.
 
-    ``uv`` (2, n): u and v of every node (NaN beyond m); ``eq_buf`` (4, n, 2) and ``eq_q``
-    its first row's x components: equilibrium work space; ``d``: the state's
-    diagnostics (layout ``tether.D_*``).  Returns ``(H_hat_e, q_e[0])``.
+    ``uv`` (2, n): u and v of every node (NaN beyond m); ``eq_buf`` (4, n, 2): work space
+    of the equilibrium (positions, velocities, forces; the last slot its q_e and strains);
+    ``d``: the state's diagnostics (layout ``tether.D_*``); ``memo``: layout ``M_*``.
+    Returns ``(H_hat_e, q_e[0])``.
     """
     m = integers[I_M]
     length = scalars[S_LENGTH]
