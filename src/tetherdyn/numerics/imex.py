@@ -12,9 +12,14 @@ Jacobian leaves out (the rotation of the tether frame with the subsatellite and 
 -dE/dTheta/rho force it carries, both soft) is picked up by the second iteration, whose
 residual is exact; this keeps the scheme second order.
 
-Per step: two force evaluations, one block factorization (2x2 blocks), two
-substitutions.  The trapezoidal rule is A-stable: the step is limited by accuracy
-(transverse waves, libration), not by the acoustic limit.
+Per step: two force evaluations, one block factorization (2x2 blocks, rebuilt every
+``REFACTOR_EVERY`` steps), two substitutions.  The trapezoidal rule is A-stable: the step
+is limited by accuracy (transverse waves, libration), not by the acoustic limit.
+
+Speed (docs/performance.md): the force passes are fused with what the step does with the
+forces and run over flat views of the node arrays, so that they vectorize; the
+substitutions, latency-bound recurrences, use explicit fused multiply-adds and advance two
+nodes per link.  No ``fastmath``: the results must not depend on how numba compiled.
 """
 
 from __future__ import annotations
