@@ -31,20 +31,26 @@ dt).  The residual has two parts (measured, docs/validation_issue3.md):
   such data.  With a C^3 ramp of l' from rest (checked with a kernel copy outside the
   package) v converges at 2.0; changing the deployment rule (tangent instead of chord
   direction, l'(1 + eps), quadratic interpolation as the paper's Eq. 18) leaves 1.75.
-* Time (dx = 250 m fixed, dt halved): order 2 with the reel at rest, but only ~1.2 with
-  the boundary moving (xfail below, numbers in its reason).  Two first-order mechanisms
-  were isolated: (1) the node appears at the first step end after h crosses (2 + eta) dx,
-  so the event time is quantized to the step (both schemes); (2) the explicit scheme
-  deploys the node between the drift and the second half kick, so the kick pair around
-  the event integrates the jump of node m's acceleration (its mass drops from (dx + h)/2
-  to dx) with an O(dt) local error.  With the events placed exactly on steps
-  (l0 = 20000.001 m) v recovers order 2 for imex (2.17; it deploys at the step end) but not
-  for explicit (1.42); a copy of the explicit kernel that deploys after the second half
-  kick gives 1.98 / 1.91 (dx 250 / 500 m).  The libration stays at ~1.25 in every variant
-  (cause not isolated; its time error is 1e-9 rad).  The first-order coefficient scales
-  with dx (libration: 1.6e-6, 0.9e-6, 0.3e-6 deg/s at 500, 250, 125 m), so along the
-  paper's refinement path (dt proportional to dx) the error is O(dt dx) = O(dx^2) and the
-  space-time order is 2; at dt = 0.025 s the time error is <= 2 % of the space error.
+* Time (dx = 250 m fixed, dt halved): order 2 with the reel at rest.  With the boundary
+  moving, two first-order mechanisms were isolated: (1) the node appears at the first step
+  end after h crosses (2 + eta) dx, so the event time is quantized to the step (both
+  schemes); (2) the explicit scheme used to deploy the node between the drift and the
+  second half kick, so the kick pair around the event integrated the jump of node m's
+  acceleration (its mass drops from (dx + h)/2 to dx) with an O(dt) local error.  Together
+  they gave order ~1.2 (v at 5 km 1.21, libration 1.25).  The explicit scheme now deploys
+  after the whole step and gives nodes m and m+1 the velocity they would have gained on the
+  new mesh since the crossing, ``since * (a_new - a_old)``, with ``a_old`` of the new node
+  the exact acceleration of its material point on the old segment
+  (``numerics.explicit._event``): deployment at 10 m/s is order 2.13 in v and 1.85 in u,
+  the libration error at round-off (test below).  Splitting the step at the crossing gives
+  the same errors but diverges at the paper's Courant number (two kick-drift-kick maps of
+  different steps near the stability limit).  Not fixed: imex (still ~1.2, xfail) and
+  winding in the explicit scheme (retrieval 40 km at -10 m/s: v at 5 km first order,
+  errors 1.3e-4 .. 3.3e-5 m for dt = 0.0125 .. 0.003125 s, unchanged by the same velocity
+  correction of node m-1, so another mechanism dominates there: not isolated).  The
+  first-order coefficient scales with dx, so along the paper's refinement path (dt
+  proportional to dx) the error is O(dt dx) = O(dx^2) and the space-time order is 2; at
+  dt = 0.025 s the time error is <= 2 % of the space error.
 """
 
 from __future__ import annotations
@@ -323,23 +329,44 @@ def test_order_in_time_with_the_reel_at_rest(name):
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "time order with the boundary moving is ~1.2, not 2: dx = 250 m, l' = 10 m/s, "
-        "dt = 0.025/2^k s (k = 0..3) against dt/16, RMS over 100 outputs; fitted orders "
-        "explicit: libration 1.25, v(5 km) 1.21, u 1.89; imex: libration 1.28, v 1.16, "
-        "u 1.84 (reel at rest: 2.13 for u and v, both schemes).  Causes: node deployment "
-        "quantized to the step (both), and for explicit the deployment between drift and "
-        "second half kick (O(dt) error on node m's acceleration jump).  The coefficient "
-        "scales with dx, so at fixed Courant the error is O(dx^2) (space-time order 2)."
+#: Schemes whose node events are still taken at the step after the crossing.
+EVENT_AT_STEP = {
+    "imex": (
+        "imex takes a node event at the end of the step in which the reel-out segment "
+        "crosses the threshold: an O(dt) error in node m's velocity per event, so the time "
+        "order with the boundary moving is ~1.2 (dx = 250 m, l' = 10 m/s, dt = 0.025/2^k s, "
+        "k = 0..3, against dt/16, RMS over 100 outputs: v(5 km) 1.16, u 1.84; reel at rest "
+        "2.13).  The coefficient scales with dx, so at fixed Courant the error is O(dx^2) "
+        "(space-time order 2).  The explicit scheme corrects the velocities of the nodes next "
+        "to the event for the time since the crossing (numerics.explicit._event)."
     ),
+}
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=EVENT_AT_STEP[n]))
+        if n in EVENT_AT_STEP
+        else n
+        for n in SCHEME_NAMES
+    ],
 )
-@pytest.mark.parametrize("name", SCHEME_NAMES)
 def test_order_in_time_with_the_boundary_moving(name):
-    orders = _time_orders(name, 10.0, ["libration", "elastic_v_probe"])
+    """l' = 10 m/s, 72 node deployments in 30 min: order 2 in time at fixed dx = 250 m.
+
+    Measured (explicit, events located inside the step): v(5 km) 2.13, u 1.85 (errors
+    9.0e-5 .. 1.0e-6 m and 9.4e-6 .. 2.0e-7 m).  The libration error is at round-off
+    (3.4e-11 .. 5e-12 rad; 3.7e-10 .. 2.8e-11 rad with the events taken at the step's
+    end), so it is bounded instead of fitted.
+    """
+    ref = _time_run(name, TIME_REF, 10.0)
+    orders = _time_orders(name, 10.0, ["elastic_v_probe", "u_subsatellite"])
     for key, order in orders.items():
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
+    for dt in TIME_DT:
+        e_lib = _rms(_time_run(name, dt, 10.0).series["libration"] - ref.series["libration"])
+        assert e_lib < 1e-9, (dt, e_lib)
 
 
 @pytest.mark.parametrize("name", SCHEME_NAMES)

@@ -86,10 +86,183 @@ def _fill_inverse_masses(m, length, prm, inv_mass):
 
 
 @njit(cache=True)
+def _kdk(
+    pos,
+    vel,
+    m,
+    length,
+    rate,
+    l_acc,
+    q_l,
+    dt,
+    prm,
+    ctrl,
+    law,
+    kinematic,
+    inv_mass,
+    force,
+    eps,
+    acc,
+    scratch,
+    scalars,
+    integers,
+    k_gain,
+    inflow_pot,
+):
+    """One kick-drift-kick step of ``dt`` on a fixed mesh; returns (length, l', l'', q_l)."""
+    omega = prm[P_OMEGA]
+    a = omega * dt
+    inv = 1.0 / (1.0 + a * a)
+    half = 0.5 * dt
+    for j in range(m + 1):
+        vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
+        vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
+        vel[j, 0] = vx
+        vel[j, 1] = vy
+        pos[j, 0] += dt * vx
+        pos[j, 1] += dt * vy
+    rate0 = rate
+    q_l0 = q_l
+    torque0 = scalars[S_TORQUE]
+    if law == reel.PRESCRIBED_RATE:
+        new_length = prescribed_length(ctrl, length, dt)
+        rate_half = (new_length - length) / dt
+    elif law == reel.LOCKED:
+        rate_half = 0.0
+        new_length = length
+    else:
+        rate_half = rate + half * l_acc
+        new_length = length + dt * rate_half
+    length = new_length
+    if law != reel.LOCKED:
+        # node m's lumped mass (dx + h)/2 follows the reel
+        inv_mass[m] = 1.0 / node_mass(m, m, length - m * prm[P_DX], prm[P_DX], prm[P_MS])
+    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
+    # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
+    for j in range(m + 1):
+        bx = vel[j, 0] + half * acc[j, 0]
+        by = vel[j, 1] + half * acc[j, 1]
+        vel[j, 0] = (bx + a * by) * inv
+        vel[j, 1] = (by - a * bx) * inv
+    if kinematic:
+        rate = rate_half
+        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+    else:
+        # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
+        y = rate_half + half * l_acc
+        for _it in range(4):
+            torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
+            y = rate_half + half * l_acc
+        rate = y
+        # l'' at the final rate: what a fresh call would compute from this state
+        torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+        scalars[S_TORQUE] = torque
+        if sat:
+            integers[I_SATURATED] += 1
+    end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
+    return length, rate, l_acc, q_l
+
+
+@njit(cache=True)
+def _event(
+    kind,
+    since,
+    pos,
+    vel,
+    m,
+    length,
+    rate,
+    l_acc,
+    prm,
+    ctrl,
+    kinematic,
+    inv_mass,
+    force,
+    eps,
+    acc,
+    scratch,
+    scalars,
+    integers,
+):
+    """Deploy (kind +1) or wind (-1) a node at the end of a step (positions and velocities
+    at the same time level); refresh the masses, accelerations, torque and l''.
+
+    The threshold was crossed ``since`` (dimensionless time) before the step's end.  The
+    nodes whose acceleration jumps at the event (m and m+1 on deploying, m-1 on winding)
+    get the velocity they would have gained on the new mesh meanwhile,
+    ``since * (a_new - a_old)``: without it the event time would be quantized to the
+    step, an O(dt) error in their velocities (their positions are O(dt^2) off either way).
+    ``a_old`` of a deployed node is that of the material point it is made of, on the
+    straight segment O -> m: the interpolation of node m's and the reel-out material's.
+
+    Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
+    and leaves the mesh as it was.
+    """
+    dx = prm[P_DX]
+    omega = prm[P_OMEGA]
+    h = length - m * dx
+    if kind == 1:
+        if m + 1 >= pos.shape[0]:
+            integers[I_STATUS] = STATUS_REELED_OUT
+            return m, l_acc, 0.0
+        frac = (h - dx) / h
+        # the material point of the new node sits at r = frac r_m with frac = 1 - dx/h
+        # (h grows with l), so on the old mesh its acceleration is
+        # frac a_m + 2 frac' v_m + frac'' r_m, frac' = dx l'/h^2, frac'' = dx l''/h^2 - 2 dx l'^2/h^3;
+        # a_m with its Coriolis part, as ``acc`` leaves Coriolis out on both meshes
+        lacc = 0.0 if kinematic else l_acc
+        f1 = dx * rate / (h * h)
+        f2 = dx * lacc / (h * h) - 2.0 * dx * rate * rate / (h * h * h)
+        old_mx = acc[m, 0]
+        old_my = acc[m, 1]
+        cmx = 2.0 * omega * vel[m, 1]
+        cmy = -2.0 * omega * vel[m, 0]
+        tot_x = frac * (old_mx + cmx) + 2.0 * f1 * vel[m, 0] + f2 * pos[m, 0]
+        tot_y = frac * (old_my + cmy) + 2.0 * f1 * vel[m, 1] + f2 * pos[m, 1]
+        m = deploy_node(pos, vel, m, h, dx, rate)
+        integers[I_ACTIVATIONS] += 1
+    else:
+        if m <= 1:
+            integers[I_STATUS] = STATUS_REELED_IN
+            return m, l_acc, 0.0
+        w = 0.5 * h / (dx + 0.5 * h)  # share of node m's momentum in the merged node
+        old_mx = (1.0 - w) * acc[m - 1, 0] + w * acc[m, 0]
+        old_my = (1.0 - w) * acc[m - 1, 1] + w * acc[m, 1]
+        m = wind_node(vel, m, h, dx)
+        integers[I_DEACTIVATIONS] += 1
+    _fill_inverse_masses(m, length, prm, inv_mass)
+    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
+    if kind == 1:
+        vel[m - 1, 0] += since * (acc[m - 1, 0] - old_mx)
+        vel[m - 1, 1] += since * (acc[m - 1, 1] - old_my)
+        # the new node's Coriolis part at its own (interpolated) velocity
+        vx = vel[m, 0]
+        vy = vel[m, 1]
+        vel[m, 0] = vx + since * (acc[m, 0] + 2.0 * omega * vy - tot_x)
+        vel[m, 1] = vy + since * (acc[m, 1] - 2.0 * omega * vx - tot_y)
+    else:
+        vel[m, 0] += since * (acc[m, 0] - old_mx)
+        vel[m, 1] += since * (acc[m, 1] - old_my)
+    if kinematic:
+        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+    else:
+        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        scalars[S_TORQUE] = torque
+    return m, l_acc, q_l
+
+
+@njit(cache=True)
 def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
     """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
 
     ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
+
+    Nodes are deployed or wound after a whole step, with positions and velocities at the
+    same time level, and the velocities of the nodes next to the event are corrected for
+    the time since the threshold was crossed (``_event``): the scheme stays second order
+    in time with the boundary moving.  (Splitting the step at the crossing does the same
+    but is unstable at the paper's Courant number: two kick-drift-kick maps of different
+    steps near the stability limit do not compose to a stable one.)
 
     Stops early, setting ``integers[I_STATUS]``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
@@ -98,9 +271,6 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     dx = prm[P_DX]
     omega = prm[P_OMEGA]
     dca = prm[P_DCOSA]
-    a = omega * dt
-    inv = 1.0 / (1.0 + a * a)
-    half = 0.5 * dt
     law = int(ctrl[reel.C_LAW])
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
     k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
@@ -118,74 +288,65 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
-        torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
     for _ in range(n_steps):
-        # kick (half) and drift
-        for j in range(m + 1):
-            vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
-            vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
-            vel[j, 0] = vx
-            vel[j, 1] = vy
-            pos[j, 0] += dt * vx
-            pos[j, 1] += dt * vy
-        rate0 = rate
-        q_l0 = q_l
-        torque0 = scalars[S_TORQUE]
-        if law == reel.PRESCRIBED_RATE:
-            new_length = prescribed_length(ctrl, length, dt)
-            rate_half = (new_length - length) / dt
-        elif law == reel.LOCKED:
-            rate_half = 0.0
-            new_length = length
-        else:
-            rate_half = rate + half * l_acc
-            new_length = length + dt * rate_half
-        length = new_length
-        # moving boundary: deploy or wind nodes
+        h_start = length - m * dx
+        length, rate, l_acc, q_l = _kdk(
+            pos,
+            vel,
+            m,
+            length,
+            rate,
+            l_acc,
+            q_l,
+            dt,
+            prm,
+            ctrl,
+            law,
+            kinematic,
+            inv_mass,
+            force,
+            eps,
+            acc,
+            scratch,
+            scalars,
+            integers,
+            k_gain,
+            inflow_pot,
+        )
+        # moving boundary: deploy or wind a node, at the step's end
         h = length - m * dx
-        if h >= h_hi:
-            if m + 1 >= n_nodes:
-                integers[I_STATUS] = STATUS_REELED_OUT
+        kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
+        if kind != 0:
+            # time since h crossed the threshold (h is linear in t over a kinematic step,
+            # and its curvature is an O(dt^2) correction to this for a dynamic one)
+            threshold = h_hi if kind == 1 else h_lo
+            since = dt * min(1.0, max(0.0, (h - threshold) / (h - h_start)))
+            m, l_acc, q_l = _event(
+                kind,
+                since,
+                pos,
+                vel,
+                m,
+                length,
+                rate,
+                l_acc,
+                prm,
+                ctrl,
+                kinematic,
+                inv_mass,
+                force,
+                eps,
+                acc,
+                scratch,
+                scalars,
+                integers,
+            )
+            if integers[I_STATUS] != 0:
                 break
-            m = deploy_node(pos, vel, m, h, dx, rate_half)
-            integers[I_ACTIVATIONS] += 1
-            _fill_inverse_masses(m, length, prm, inv_mass)
-        elif h < h_lo:
-            if m <= 1:
-                integers[I_STATUS] = STATUS_REELED_IN
-                break
-            m = wind_node(vel, m, h, dx)
-            integers[I_DEACTIVATIONS] += 1
-            _fill_inverse_masses(m, length, prm, inv_mass)
-        elif law != reel.LOCKED:
-            # node m's lumped mass (dx + h)/2 follows the reel
-            inv_mass[m] = 1.0 / node_mass(m, m, h, dx, prm[P_MS])
-        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-        # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
-        for j in range(m + 1):
-            bx = vel[j, 0] + half * acc[j, 0]
-            by = vel[j, 1] + half * acc[j, 1]
-            vel[j, 0] = (bx + a * by) * inv
-            vel[j, 1] = (by - a * bx) * inv
-        if kinematic:
-            rate = rate_half
-            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
-        else:
-            # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
-            y = rate_half + half * l_acc
-            for _it in range(4):
-                torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
-                y = rate_half + half * l_acc
-            rate = y
-            # l'' at the final rate: what a fresh call would compute from this state
-            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
-            scalars[S_TORQUE] = torque
-            if sat:
-                integers[I_SATURATED] += 1
-        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
         if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
             integers[I_STATUS] = STATUS_NONFINITE
             break
