@@ -228,7 +228,14 @@ def _event(
         w = 0.5 * h / (dx + 0.5 * h)  # share of node m's momentum in the merged node
         old_mx = (1.0 - w) * acc[m - 1, 0] + w * acc[m, 0]
         old_my = (1.0 - w) * acc[m - 1, 1] + w * acc[m, 1]
+        # merged at the crossing, the share would have been that of h = h_lo there
+        h_lo = activation_thresholds(dx)[0]
+        dw = 0.5 * h_lo / (dx + 0.5 * h_lo) - w
+        dvx = dw * (vel[m, 0] - vel[m - 1, 0])
+        dvy = dw * (vel[m, 1] - vel[m - 1, 1])
         m = wind_node(vel, m, h, dx)
+        vel[m, 0] += dvx
+        vel[m, 1] += dvy
         integers[I_DEACTIVATIONS] += 1
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
