@@ -193,7 +193,8 @@ def _event(
     ``since * (a_new - a_old)``: without it the event time would be quantized to the
     step, an O(dt) error in their velocities (their positions are O(dt^2) off either way).
     ``a_old`` of a deployed node is that of the material point it is made of, on the
-    straight segment O -> m: the interpolation of node m's and the reel-out material's.
+    straight segment O -> m (docs/model.md, section 4.10); that of a merged node is the
+    momentum-weighted one, and its momentum share is taken at h = h_lo, where it merged.
 
     Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
     and leaves the mesh as it was.
