@@ -37,20 +37,21 @@ dt).  The residual has two parts (measured, docs/validation_issue3.md):
   schemes); (2) the explicit scheme used to deploy the node between the drift and the
   second half kick, so the kick pair around the event integrated the jump of node m's
   acceleration (its mass drops from (dx + h)/2 to dx) with an O(dt) local error.  Together
-  they gave order ~1.2 (v at 5 km 1.21, libration 1.25).  The explicit scheme now deploys
-  after the whole step and gives nodes m and m+1 the velocity they would have gained on the
-  new mesh since the crossing, ``since * (a_new - a_old)``, with ``a_old`` of the new node
-  the exact acceleration of its material point on the old segment
-  (``numerics.explicit._event``): deployment at 10 m/s is order 2.13 in v and 1.85 in u,
-  the libration error at round-off (test below).  Splitting the step at the crossing gives
-  the same errors but diverges at the paper's Courant number (two kick-drift-kick maps of
-  different steps near the stability limit).  Not fixed: imex (still ~1.2, xfail) and
-  winding in the explicit scheme (retrieval 40 km at -10 m/s: v at 5 km first order,
-  errors 1.3e-4 .. 3.3e-5 m for dt = 0.0125 .. 0.003125 s, unchanged by the same velocity
-  correction of node m-1, so another mechanism dominates there: not isolated).  The
-  first-order coefficient scales with dx, so along the paper's refinement path (dt
-  proportional to dx) the error is O(dt dx) = O(dx^2) and the space-time order is 2; at
-  dt = 0.025 s the time error is <= 2 % of the space error.
+  they gave order ~1.2 (v at 5 km: explicit 1.21, imex 1.16).  Both schemes now apply the
+  event after the whole step and give the nodes next to it the velocity they would have
+  gained on the new mesh since the crossing, ``tau (a_new - a_old)``, with ``a_old`` of a
+  new node the exact acceleration of its material point on the old segment
+  (``numerics.boundary.node_event`` / ``correct_event``): deploying at 10 m/s, v is order
+  2.13 (explicit) and 2.18 (imex), u 1.85 and 1.86.  The explicit libration error is at
+  round-off; the imex one still converges at ~1.3 (1e-9 rad, strict xfail).  Splitting
+  the step at the crossing gives the explicit scheme the same errors but diverges at the
+  paper's Courant number (two kick-drift-kick maps of different steps near the stability
+  limit).  Not fixed: winding (retrieval 40 km at -10 m/s, explicit: v at 5 km first order,
+  errors 1.3e-4 .. 3.3e-5 m for dt = 0.0125 .. 0.003125 s, not changed by the matching
+  correction of the merged node, which brings u to 1.99; mechanism not isolated).  The
+  first-order coefficients scale with dx, so along the paper's refinement path (dt
+  proportional to dx) the error is O(dx^2) and the space-time order is 2; at dt = 0.025 s
+  the time error is <= 2 % of the space error.
 """
 
 from __future__ import annotations
@@ -329,16 +330,28 @@ def test_order_in_time_with_the_reel_at_rest(name):
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
 
 
-#: Schemes whose node events are still taken at the step after the crossing.
-EVENT_AT_STEP = {
+@pytest.mark.parametrize("name", SCHEME_NAMES)
+def test_order_in_time_with_the_boundary_moving(name):
+    """l' = 10 m/s, 72 node deployments in 30 min: order 2 in time at fixed dx = 250 m.
+
+    Measured, events corrected to their crossing time (``boundary.correct_event``):
+    explicit v(5 km) 2.13, u 1.85 (errors 9.0e-5 .. 1.1e-6 m and 9.4e-6 .. 1.8e-7 m);
+    imex v 2.18, u 1.86 (1.7e-4 .. 1.8e-6 m, 1.9e-5 .. 3.9e-7 m).  Events taken at the
+    step's end without the correction: v 1.21 (explicit), 1.16 (imex).
+    """
+    orders = _time_orders(name, 10.0, ["elastic_v_probe", "u_subsatellite"])
+    for key, order in orders.items():
+        assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
+
+
+#: Schemes whose libration time error with the boundary moving is neither at round-off
+#: nor second order.
+LIBRATION_FIRST_ORDER = {
     "imex": (
-        "imex takes a node event at the end of the step in which the reel-out segment "
-        "crosses the threshold: an O(dt) error in node m's velocity per event, so the time "
-        "order with the boundary moving is ~1.2 (dx = 250 m, l' = 10 m/s, dt = 0.025/2^k s, "
-        "k = 0..3, against dt/16, RMS over 100 outputs: v(5 km) 1.16, u 1.84; reel at rest "
-        "2.13).  The coefficient scales with dx, so at fixed Courant the error is O(dx^2) "
-        "(space-time order 2).  The explicit scheme corrects the velocities of the nodes next "
-        "to the event for the time since the crossing (numerics.explicit._event)."
+        "imex: the libration's time error with the boundary moving converges at ~1.3 "
+        "(1.4e-9, 6.6e-10, 2.8e-10, 9.7e-11 rad for dt = 0.025/2^k s against dt/16, "
+        "unchanged by the node-event correction that makes v and u second order; 2.13 with "
+        "the reel at rest); cause not isolated.  Its size is 6e-9 of the libration itself."
     ),
 }
 
@@ -346,27 +359,25 @@ EVENT_AT_STEP = {
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=EVENT_AT_STEP[n]))
-        if n in EVENT_AT_STEP
+        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=LIBRATION_FIRST_ORDER[n]))
+        if n in LIBRATION_FIRST_ORDER
         else n
         for n in SCHEME_NAMES
     ],
 )
-def test_order_in_time_with_the_boundary_moving(name):
-    """l' = 10 m/s, 72 node deployments in 30 min: order 2 in time at fixed dx = 250 m.
-
-    Measured (explicit, events located inside the step): v(5 km) 2.13, u 1.85 (errors
-    9.0e-5 .. 1.0e-6 m and 9.4e-6 .. 2.0e-7 m).  The libration error is at round-off
-    (3.4e-11 .. 5e-12 rad; 3.7e-10 .. 2.8e-11 rad with the events taken at the step's
-    end), so it is bounded instead of fitted.
-    """
+def test_libration_time_error_with_the_boundary_moving(name):
+    """The libration's time error: second order, or at round-off (explicit: 3.4e-11 ..
+    5e-12 rad, against 3.7e-10 .. 2.8e-11 rad with the events taken mid-step)."""
     ref = _time_run(name, TIME_REF, 10.0)
-    orders = _time_orders(name, 10.0, ["elastic_v_probe", "u_subsatellite"])
-    for key, order in orders.items():
-        assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
-    for dt in TIME_DT:
-        e_lib = _rms(_time_run(name, dt, 10.0).series["libration"] - ref.series["libration"])
-        assert e_lib < 1e-9, (dt, e_lib)
+    errors = [
+        _rms(_time_run(name, dt, 10.0).series["libration"] - ref.series["libration"])
+        for dt in TIME_DT
+    ]
+    order = _fit(TIME_DT, errors)
+    assert max(errors) < 1e-9 or abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (
+        errors,
+        order,
+    )
 
 
 @pytest.mark.parametrize("name", SCHEME_NAMES)

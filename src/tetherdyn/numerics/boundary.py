@@ -8,6 +8,11 @@ interpolated between node m and the material at O (moving with the reel along th
 segment): momentum and strain energy are conserved exactly.  Winding node m onto the
 drum hands the mass h/2 of node m to node m-1 with its momentum share; the rest goes
 to the drum (an inelastic loss of second order in the velocity difference).
+
+Both schemes take an event at the end of the step in which h crosses a threshold and
+then correct the velocities next to it for the time since the crossing
+(``node_event``, ``correct_event``), so that the event time is not quantized to the
+step (second order in time with the boundary moving; docs/model.md, section 4.10).
 """
 
 from __future__ import annotations
@@ -67,6 +72,71 @@ def wind_node(vel, m, h, dx):
     vel[m - 1, 0] = (m_keep * vel[m - 1, 0] + m_take * vel[m, 0]) / wsum
     vel[m - 1, 1] = (m_keep * vel[m - 1, 1] + m_take * vel[m, 1]) / wsum
     return m - 1
+
+
+@njit(cache=True)
+def node_event(kind, pos, vel, acc, m, h, dx, rate, l_acc, omega):
+    """Deploy (kind +1) or wind (-1) a node at the end of a step; returns (m, old) where
+    ``old`` holds what ``correct_event`` needs of the old mesh.
+
+    ``acc``: the non-Coriolis accelerations on the old mesh at the step's end; ``l_acc``
+    the reel's l'' (0 for a kinematic reel).  Deploying: node m's acceleration and the
+    full acceleration of the new node's material point on the old straight segment,
+    r = f r_m with f = 1 - dx/h (h grows with l), f a_m + 2 f' v_m + f'' r_m with
+    f' = dx l'/h^2, f'' = dx l''/h^2 - 2 dx l'^2/h^3 (a_m with its Coriolis part).
+    Winding: the merged node's momentum-weighted acceleration, and the velocity change
+    that its momentum share h/2 / (dx + h/2) taken at h = h_lo (where it would have
+    merged) makes.  (docs/model.md, section 4.10)
+    """
+    if kind == 1:
+        frac = (h - dx) / h
+        f1 = dx * rate / (h * h)
+        f2 = dx * l_acc / (h * h) - 2.0 * dx * rate * rate / (h * h * h)
+        tot_x = frac * (acc[m, 0] + 2.0 * omega * vel[m, 1]) + 2.0 * f1 * vel[m, 0] + f2 * pos[m, 0]
+        tot_y = frac * (acc[m, 1] - 2.0 * omega * vel[m, 0]) + 2.0 * f1 * vel[m, 1] + f2 * pos[m, 1]
+        old = (acc[m, 0], acc[m, 1], tot_x, tot_y)
+        return deploy_node(pos, vel, m, h, dx, rate), old
+    w = 0.5 * h / (dx + 0.5 * h)
+    h_lo = activation_thresholds(dx)[0]
+    dw = 0.5 * h_lo / (dx + 0.5 * h_lo) - w
+    old = (
+        (1.0 - w) * acc[m - 1, 0] + w * acc[m, 0],
+        (1.0 - w) * acc[m - 1, 1] + w * acc[m, 1],
+        dw * (vel[m, 0] - vel[m - 1, 0]),
+        dw * (vel[m, 1] - vel[m - 1, 1]),
+    )
+    return wind_node(vel, m, h, dx), old
+
+
+@njit(cache=True)
+def correct_event(kind, tau, vel, acc, m, omega, old):
+    """Make a node event taken at the step's end act as if at its crossing, ``tau`` earlier.
+
+    ``acc``: the non-Coriolis accelerations on the new mesh, ``m`` the new last node.  The
+    nodes whose acceleration jumps at the event (m-1 and m after deploying, m after
+    winding) get the velocity they would have gained on the new mesh meanwhile,
+    ``tau (a_new - a_old)``; without it the event time is quantized to the step, an
+    O(dt) error in their velocities (their positions are O(dt^2) off either way).
+    """
+    a0x, a0y, a1x, a1y = old
+    if kind == 1:
+        vel[m - 1, 0] += tau * (acc[m - 1, 0] - a0x)
+        vel[m - 1, 1] += tau * (acc[m - 1, 1] - a0y)
+        vx = vel[m, 0]
+        vy = vel[m, 1]
+        vel[m, 0] = vx + tau * (acc[m, 0] + 2.0 * omega * vy - a1x)
+        vel[m, 1] = vy + tau * (acc[m, 1] - 2.0 * omega * vx - a1y)
+    else:
+        vel[m, 0] += a1x + tau * (acc[m, 0] - a0x)
+        vel[m, 1] += a1y + tau * (acc[m, 1] - a0y)
+
+
+@njit(cache=True)
+def crossing_time(h_start, h, h_lo, h_hi, dt):
+    """Time from the threshold crossing to the step's end (h linear over a kinematic step;
+    its curvature is an O(dt^2) correction for a dynamic one)."""
+    threshold = h_hi if h >= h_hi else h_lo
+    return dt * min(1.0, max(0.0, (h - threshold) / (h - h_start)))
 
 
 @njit(cache=True)

@@ -32,13 +32,14 @@ from ..physics.tether import (
 )
 from .boundary import (
     activation_thresholds,
-    deploy_node,
+    correct_event,
+    crossing_time,
     end_of_step,
     finish,
     holding_torque,
+    node_event,
     prescribed_length,
     reel_acceleration,
-    wind_node,
 )
 from .mesh import (
     I_ACTIVATIONS,
@@ -166,7 +167,7 @@ def _kdk(
 @njit(cache=True)
 def _event(
     kind,
-    since,
+    tau,
     pos,
     vel,
     m,
@@ -185,72 +186,30 @@ def _event(
     integers,
 ):
     """Deploy (kind +1) or wind (-1) a node at the end of a step (positions and velocities
-    at the same time level); refresh the masses, accelerations, torque and l''.
-
-    The threshold was crossed ``since`` (dimensionless time) before the step's end.  The
-    nodes whose acceleration jumps at the event (m and m+1 on deploying, m-1 on winding)
-    get the velocity they would have gained on the new mesh meanwhile,
-    ``since * (a_new - a_old)``: without it the event time would be quantized to the
-    step, an O(dt) error in their velocities (their positions are O(dt^2) off either way).
-    ``a_old`` of a deployed node is that of the material point it is made of, on the
-    straight segment O -> m (docs/model.md, section 4.10); that of a merged node is the
-    momentum-weighted one, and its momentum share is taken at h = h_lo, where it merged.
+    at one time level), ``tau`` after the threshold was crossed (``boundary.node_event``,
+    ``boundary.correct_event``); refresh the masses, accelerations, torque and l''.
 
     Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
     and leaves the mesh as it was.
     """
     dx = prm[P_DX]
     omega = prm[P_OMEGA]
-    h = length - m * dx
+    if kind == 1 and m + 1 >= pos.shape[0]:
+        integers[I_STATUS] = STATUS_REELED_OUT
+        return m, l_acc, 0.0
+    if kind == -1 and m <= 1:
+        integers[I_STATUS] = STATUS_REELED_IN
+        return m, l_acc, 0.0
+    m, old = node_event(
+        kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, omega
+    )
     if kind == 1:
-        if m + 1 >= pos.shape[0]:
-            integers[I_STATUS] = STATUS_REELED_OUT
-            return m, l_acc, 0.0
-        frac = (h - dx) / h
-        # the material point of the new node sits at r = frac r_m with frac = 1 - dx/h
-        # (h grows with l), so on the old mesh its acceleration is
-        # frac a_m + 2 frac' v_m + frac'' r_m, frac' = dx l'/h^2, frac'' = dx l''/h^2 - 2 dx l'^2/h^3;
-        # a_m with its Coriolis part, as ``acc`` leaves Coriolis out on both meshes
-        lacc = 0.0 if kinematic else l_acc
-        f1 = dx * rate / (h * h)
-        f2 = dx * lacc / (h * h) - 2.0 * dx * rate * rate / (h * h * h)
-        old_mx = acc[m, 0]
-        old_my = acc[m, 1]
-        cmx = 2.0 * omega * vel[m, 1]
-        cmy = -2.0 * omega * vel[m, 0]
-        tot_x = frac * (old_mx + cmx) + 2.0 * f1 * vel[m, 0] + f2 * pos[m, 0]
-        tot_y = frac * (old_my + cmy) + 2.0 * f1 * vel[m, 1] + f2 * pos[m, 1]
-        m = deploy_node(pos, vel, m, h, dx, rate)
         integers[I_ACTIVATIONS] += 1
     else:
-        if m <= 1:
-            integers[I_STATUS] = STATUS_REELED_IN
-            return m, l_acc, 0.0
-        w = 0.5 * h / (dx + 0.5 * h)  # share of node m's momentum in the merged node
-        old_mx = (1.0 - w) * acc[m - 1, 0] + w * acc[m, 0]
-        old_my = (1.0 - w) * acc[m - 1, 1] + w * acc[m, 1]
-        # merged at the crossing, the share would have been that of h = h_lo there
-        h_lo = activation_thresholds(dx)[0]
-        dw = 0.5 * h_lo / (dx + 0.5 * h_lo) - w
-        dvx = dw * (vel[m, 0] - vel[m - 1, 0])
-        dvy = dw * (vel[m, 1] - vel[m - 1, 1])
-        m = wind_node(vel, m, h, dx)
-        vel[m, 0] += dvx
-        vel[m, 1] += dvy
         integers[I_DEACTIVATIONS] += 1
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-    if kind == 1:
-        vel[m - 1, 0] += since * (acc[m - 1, 0] - old_mx)
-        vel[m - 1, 1] += since * (acc[m - 1, 1] - old_my)
-        # the new node's Coriolis part at its own (interpolated) velocity
-        vx = vel[m, 0]
-        vy = vel[m, 1]
-        vel[m, 0] = vx + since * (acc[m, 0] + 2.0 * omega * vy - tot_x)
-        vel[m, 1] = vy + since * (acc[m, 1] - 2.0 * omega * vx - tot_y)
-    else:
-        vel[m, 0] += since * (acc[m, 0] - old_mx)
-        vel[m, 1] += since * (acc[m, 1] - old_my)
+    correct_event(kind, tau, vel, acc, m, omega, old)
     if kinematic:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
     else:
@@ -329,13 +288,10 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         h = length - m * dx
         kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
         if kind != 0:
-            # time since h crossed the threshold (h is linear in t over a kinematic step,
-            # and its curvature is an O(dt^2) correction to this for a dynamic one)
-            threshold = h_hi if kind == 1 else h_lo
-            since = dt * min(1.0, max(0.0, (h - threshold) / (h - h_start)))
+            tau = crossing_time(h_start, h, h_lo, h_hi, dt)
             m, l_acc, q_l = _event(
                 kind,
-                since,
+                tau,
                 pos,
                 vel,
                 m,

@@ -56,12 +56,13 @@ from ..physics.tether import (
 )
 from .boundary import (
     activation_thresholds,
-    deploy_node,
+    correct_event,
+    crossing_time,
     end_of_step,
     finish,
     holding_torque,
+    node_event,
     prescribed_length,
-    wind_node,
 )
 from .mesh import (
     I_ACTIVATIONS,
@@ -532,6 +533,16 @@ def _solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh0, fh1, border):
 
 
 @njit(cache=True)
+def _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, out):
+    """Non-Coriolis accelerations of nodes m-1 and m (elastic + gravity gradient), for
+    ``boundary.node_event`` and ``boundary.correct_event``."""
+    for j in range(max(0, m - 1), m + 1):
+        mj = node_mass(j, m, h, dx, ms)
+        out[j, 0] = force[j, 0] / mj + g3 * (dca + pos[j, 0])
+        out[j, 1] = force[j, 1] / mj
+
+
+@njit(cache=True)
 def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
@@ -573,6 +584,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     masses = np.empty(n_nodes)
     scratch = np.empty((n_nodes + 1, 4))
     sc = np.empty((5, n_nodes + 1))
+    acc_ev = np.zeros((n_nodes, 2))  # accelerations next to a node event
     k_trial = (q4, g3, od)
 
     m = integers[I_M]
@@ -591,6 +603,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
 
     for _ in range(n_steps):
         h = length - m * dx
+        h_start = h
         if m != mass_m:
             for j in range(m + 1):
                 masses[j] = node_mass(j, m, h, dx, ms)
@@ -726,22 +739,32 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 pos[j, 1] += dr[j, 1]
                 vel[j, 0] = inv_half * dr[j, 0] - vel[j, 0]
                 vel[j, 1] = inv_half * dr[j, 1] - vel[j, 1]
-            if h >= h_hi:
-                if m + 1 >= n_nodes:
-                    integers[I_STATUS] = STATUS_REELED_OUT
-                    break
-                m = deploy_node(pos, vel, m, h, dx, rate)
-                integers[I_ACTIVATIONS] += 1
-            elif h < h_lo:  # (a NaN h takes neither branch; the finiteness check stops)
-                if m <= 1:
-                    integers[I_STATUS] = STATUS_REELED_IN
-                    break
-                m = wind_node(vel, m, h, dx)
-                integers[I_DEACTIVATIONS] += 1
+            # (a NaN h takes neither branch; the finiteness check stops)
+            kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
+            if kind == 1 and m + 1 >= n_nodes:
+                integers[I_STATUS] = STATUS_REELED_OUT
+                break
+            if kind == -1 and m <= 1:
+                integers[I_STATUS] = STATUS_REELED_IN
+                break
+            if kind != 0:
+                # the event at the step's end, corrected to its crossing time (as explicit)
+                elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
+                _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
+                tau = crossing_time(h_start, h, h_lo, h_hi, dt)
+                lacc = 0.0 if kinematic else l_acc
+                m, old = node_event(kind, pos, vel, acc_ev, m, h, dx, rate, lacc, omega)
+                if kind == 1:
+                    integers[I_ACTIVATIONS] += 1
+                else:
+                    integers[I_DEACTIVATIONS] += 1
             h = length - m * dx
             _, _, _, q_l = elastic_forces_into(
                 pos, m, h, dx, model, compression, force, eps, scratch
             )
+            if kind != 0:
+                _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
+                correct_event(kind, tau, vel, acc_ev, m, omega, old)
         if kinematic:
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
