@@ -84,6 +84,18 @@ def test_imex_energy_conserved_and_second_order():
     assert 1.7 <= order <= 2.3, (devs, order)
 
 
+@pytest.mark.parametrize("name", ["deploy", "retrieve"])
+@pytest.mark.parametrize("dt", [1.25, 2.9])
+def test_imex_is_stable_up_to_its_step_limit(name, dt):
+    """Every step the scheme accepts (c_t dt/dx <= 3: 2.9 s here) runs the full 20-h paper
+    scenario to the end, node events included.  (An explicit kick of the stiff forces at
+    node events made the retrieval diverge from 1.25 s; imex.py gates it off there.)"""
+    s = _summary(name, "imex", dt)
+    target = 100e3 if name == "deploy" else 10e3
+    assert s["final_length_m"] == pytest.approx(target, rel=0.002)
+    assert s["slack"] == 0
+
+
 def test_imex_step_beyond_its_limit_is_refused():
     with pytest.raises(ConfigError, match="transverse Courant number") as info:
         load_scenario("deploy", ['numerics.scheme="imex"', "numerics.dt=4", "output.interval=60"])

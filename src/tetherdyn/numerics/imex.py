@@ -585,6 +585,11 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     scratch = np.empty((n_nodes + 1, 4))
     sc = np.empty((5, n_nodes + 1))
     acc_ev = np.zeros((n_nodes, 2))  # accelerations next to a node event
+    # The event-time correction is an explicit kick tau (a_new - a_old) with the stiff
+    # elastic accelerations: beyond the acoustic limit (c dt/dx > 1, c = 1 here) it is
+    # unstable (the retrieval diverged at dt >= 1.25 s), so there the event stays at the
+    # step's end (first order in time at fixed dx, below the step's other errors there).
+    event_correction = dt <= dx
     k_trial = (q4, g3, od)
 
     m = integers[I_M]
@@ -747,11 +752,12 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             if kind == -1 and m <= 1:
                 integers[I_STATUS] = STATUS_REELED_IN
                 break
+            tau = 0.0
             if kind != 0:
-                # the event at the step's end, corrected to its crossing time (as explicit)
-                elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
-                _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
-                tau = crossing_time(h_start, h, h_lo, h_hi, dt)
+                if event_correction:  # the event corrected to its crossing time (as explicit)
+                    elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
+                    _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
+                    tau = crossing_time(h_start, h, h_lo, h_hi, dt)
                 lacc = 0.0 if kinematic else l_acc
                 m, old = node_event(kind, pos, vel, acc_ev, m, h, dx, rate, lacc, omega)
                 if kind == 1:
@@ -762,7 +768,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             _, _, _, q_l = elastic_forces_into(
                 pos, m, h, dx, model, compression, force, eps, scratch
             )
-            if kind != 0:
+            if kind != 0 and event_correction:
                 _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
                 correct_event(kind, tau, vel, acc_ev, m, omega, old)
         if kinematic:
