@@ -87,84 +87,6 @@ def _fill_inverse_masses(m, length, prm, inv_mass):
 
 
 @njit(cache=True)
-def _kdk(
-    pos,
-    vel,
-    m,
-    length,
-    rate,
-    l_acc,
-    q_l,
-    dt,
-    prm,
-    ctrl,
-    law,
-    kinematic,
-    inv_mass,
-    force,
-    eps,
-    acc,
-    scratch,
-    scalars,
-    integers,
-    k_gain,
-    inflow_pot,
-):
-    """One kick-drift-kick step of ``dt`` on a fixed mesh; returns (length, l', l'', q_l)."""
-    omega = prm[P_OMEGA]
-    a = omega * dt
-    inv = 1.0 / (1.0 + a * a)
-    half = 0.5 * dt
-    for j in range(m + 1):
-        vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
-        vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
-        vel[j, 0] = vx
-        vel[j, 1] = vy
-        pos[j, 0] += dt * vx
-        pos[j, 1] += dt * vy
-    rate0 = rate
-    q_l0 = q_l
-    torque0 = scalars[S_TORQUE]
-    if law == reel.PRESCRIBED_RATE:
-        new_length = prescribed_length(ctrl, length, dt)
-        rate_half = (new_length - length) / dt
-    elif law == reel.LOCKED:
-        rate_half = 0.0
-        new_length = length
-    else:
-        rate_half = rate + half * l_acc
-        new_length = length + dt * rate_half
-    length = new_length
-    if law != reel.LOCKED:
-        # node m's lumped mass (dx + h)/2 follows the reel
-        inv_mass[m] = 1.0 / node_mass(m, m, length - m * prm[P_DX], prm[P_DX], prm[P_MS])
-    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-    # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
-    for j in range(m + 1):
-        bx = vel[j, 0] + half * acc[j, 0]
-        by = vel[j, 1] + half * acc[j, 1]
-        vel[j, 0] = (bx + a * by) * inv
-        vel[j, 1] = (by - a * bx) * inv
-    if kinematic:
-        rate = rate_half
-        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
-    else:
-        # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
-        y = rate_half + half * l_acc
-        for _it in range(4):
-            torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
-            y = rate_half + half * l_acc
-        rate = y
-        # l'' at the final rate: what a fresh call would compute from this state
-        torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
-        scalars[S_TORQUE] = torque
-        if sat:
-            integers[I_SATURATED] += 1
-    end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
-    return length, rate, l_acc, q_l
-
-
-@njit(cache=True)
 def _event(
     kind,
     tau,
@@ -238,6 +160,9 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     dx = prm[P_DX]
     omega = prm[P_OMEGA]
     dca = prm[P_DCOSA]
+    a = omega * dt
+    inv = 1.0 / (1.0 + a * a)
+    half = 0.5 * dt
     law = int(ctrl[reel.C_LAW])
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
     k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
@@ -261,29 +186,53 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
-        length, rate, l_acc, q_l = _kdk(
-            pos,
-            vel,
-            m,
-            length,
-            rate,
-            l_acc,
-            q_l,
-            dt,
-            prm,
-            ctrl,
-            law,
-            kinematic,
-            inv_mass,
-            force,
-            eps,
-            acc,
-            scratch,
-            scalars,
-            integers,
-            k_gain,
-            inflow_pot,
-        )
+        # kick (half) and drift
+        for j in range(m + 1):
+            vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
+            vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
+            vel[j, 0] = vx
+            vel[j, 1] = vy
+            pos[j, 0] += dt * vx
+            pos[j, 1] += dt * vy
+        rate0 = rate
+        q_l0 = q_l
+        torque0 = scalars[S_TORQUE]
+        if law == reel.PRESCRIBED_RATE:
+            new_length = prescribed_length(ctrl, length, dt)
+            rate_half = (new_length - length) / dt
+        elif law == reel.LOCKED:
+            rate_half = 0.0
+            new_length = length
+        else:
+            rate_half = rate + half * l_acc
+            new_length = length + dt * rate_half
+        length = new_length
+        if law != reel.LOCKED:
+            # node m's lumped mass (dx + h)/2 follows the reel
+            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
+        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
+        # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
+        for j in range(m + 1):
+            bx = vel[j, 0] + half * acc[j, 0]
+            by = vel[j, 1] + half * acc[j, 1]
+            vel[j, 0] = (bx + a * by) * inv
+            vel[j, 1] = (by - a * bx) * inv
+        if kinematic:
+            rate = rate_half
+            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        else:
+            # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
+            y = rate_half + half * l_acc
+            for _it in range(4):
+                torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
+                y = rate_half + half * l_acc
+            rate = y
+            # l'' at the final rate: what a fresh call would compute from this state
+            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+            scalars[S_TORQUE] = torque
+            if sat:
+                integers[I_SATURATED] += 1
+        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
         # moving boundary: deploy or wind a node, at the step's end
         h = length - m * dx
         kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
