@@ -23,11 +23,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -54,37 +56,57 @@ def commands(out: Path) -> dict[str, list[str]]:
     }
 
 
-def _timed(argv: list[str], env: dict[str, str]) -> float:
-    """Wall time (s) of one process, start to exit."""
+def _timed(argv: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """Wall time and CPU time (user + system) in s of one process, start to exit."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     elapsed = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         sys.exit(f"startup: {' '.join(argv[2:])} failed ({proc.returncode}): {proc.stderr!r}")
-    return elapsed
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return elapsed, cpu
 
 
-def measure(n: int, before: Path | None) -> list[dict[str, object]]:
-    """Rows: label, source (``this`` / ``before`` / ``-``), times (s), median (s)."""
+@dataclass
+class Row:
+    """One command: wall and CPU times (s) of its runs."""
+
+    command: str
+    source: str  # "this", "before" or "-" (the bare imports)
+    wall_s: list[float] = field(default_factory=list)
+    cpu_s: list[float] = field(default_factory=list)
+
+    @property
+    def wall(self) -> float:
+        return statistics.median(self.wall_s)
+
+    @property
+    def cpu(self) -> float:
+        return statistics.median(self.cpu_s)
+
+
+def measure(n: int, before: Path | None) -> list[Row]:
+    """The rows, the bare imports first; every command ``n`` times, in rounds."""
     tmp = Path(tempfile.mkdtemp(prefix="tetherdyn-startup-"))
-    cases: list[tuple[str, str, list[str], dict[str, str]]] = []
     base_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    cases.append(("bare: " + BARE, "-", [sys.executable, "-c", BARE], base_env))
+    cases: list[tuple[Row, list[str], dict[str, str]]] = [
+        (Row("bare: " + BARE, "-"), [sys.executable, "-c", BARE], base_env)
+    ]
     sources = [("this", SRC)] + ([("before", before)] if before is not None else [])
     for tag, src in sources:
         env = {**base_env, "PYTHONPATH": str(src)}
         for label, args in commands(tmp / f"{tag}.nc").items():
-            cases.append((f"tetherdyn {label}", tag, [sys.executable, "-c", CLI, *args], env))
-    for _, _, argv, env in cases:  # warm-up: numba cache, file-system caches
+            cases.append((Row(f"tetherdyn {label}", tag), [sys.executable, "-c", CLI, *args], env))
+    for _, argv, env in cases:  # warm-up: numba's cache, the file-system cache
         _timed(argv, env)
-    times: list[list[float]] = [[] for _ in cases]
     for _ in range(n):
-        for i, (_, _, argv, env) in enumerate(cases):
-            times[i].append(_timed(argv, env))
-    return [
-        {"command": label, "source": tag, "times_s": t, "median_s": statistics.median(t)}
-        for (label, tag, _, _), t in zip(cases, times, strict=True)
-    ]
+        for row, argv, env in cases:
+            wall, cpu = _timed(argv, env)
+            row.wall_s.append(wall)
+            row.cpu_s.append(cpu)
+    return [row for row, _, _ in cases]
 
 
 def main() -> None:
@@ -96,28 +118,28 @@ def main() -> None:
     if args.n < 1:
         parser.error("-n must be at least 1")
     rows = measure(args.n, args.before)
-    bare = float(rows[0]["median_s"])  # type: ignore[arg-type]
-    ratios = {
-        str(r["source"]): float(r["median_s"]) / bare  # type: ignore[arg-type]
-        for r in rows
-        if r["command"] == "tetherdyn run stationkeep 20 s"
-    }
+    bare = rows[0]
+    runs = [r for r in rows if r.command == "tetherdyn run stationkeep 20 s"]
+    ratios = {r.source: {"wall": r.wall / bare.wall, "cpu": r.cpu / bare.cpu} for r in runs}
     if args.json:
-        print(json.dumps({"rows": rows, "run_over_bare": ratios}, indent=1))
+        out = [{**asdict(r), "wall_median_s": r.wall, "cpu_median_s": r.cpu} for r in rows]
+        print(json.dumps({"n": args.n, "rows": out, "run_over_bare": ratios}, indent=1))
         return
-    print(f"median of {args.n} processes each, wall time start to exit (s)\n")
-    print("| command | source | median (s) | min (s) | max (s) |")
+    print(f"{args.n} processes per command, start to exit: median wall and CPU (user + system)\n")
+    print("| command | source | wall (s) | wall min..max (s) | CPU (s) |")
     print("|---|---|---:|---:|---:|")
     for r in rows:
-        t = r["times_s"]
         print(
-            f"| `{r['command']}` | {r['source']} | {r['median_s']:.2f} | "
-            f"{min(t):.2f} | {max(t):.2f} |"  # type: ignore[type-var]
+            f"| `{r.command}` | {r.source} | {r.wall:.2f} | "
+            f"{min(r.wall_s):.2f}..{max(r.wall_s):.2f} | {r.cpu:.2f} |"
         )
     print()
     for tag, ratio in ratios.items():
-        verdict = "met" if ratio <= 1.5 else "not met"
-        print(f"({tag}) run / bare imports = {ratio:.2f}  (target <= 1.5: {verdict})")
+        verdict = "met" if max(ratio.values()) <= 1.5 else "not met"
+        print(
+            f"({tag}) run / bare imports: wall {ratio['wall']:.2f}, CPU {ratio['cpu']:.2f}"
+            f"  (target <= 1.5: {verdict})"
+        )
 
 
 if __name__ == "__main__":
