@@ -28,12 +28,12 @@ NEVER_AT_START = ("matplotlib", "dask", "distributed", "tqdm", "PIL")
 _REPORT = (
     "import atexit, json, sys\n"
     "atexit.register(lambda: sys.__stderr__.write("
-    "'MODULES ' + json.dumps(sorted({m.split('.')[0] for m in sys.modules})) + '\\n'))\n"
+    "'MODULES ' + json.dumps(sorted(sys.modules)) + '\\n'))\n"
 )
 
 
-def _modules(code: str) -> set[str]:
-    """Top-level packages imported by ``code`` in a fresh interpreter (at its exit)."""
+def _all_modules(code: str) -> set[str]:
+    """Modules imported by ``code`` in a fresh interpreter (at its exit)."""
     proc = subprocess.run(
         [sys.executable, "-c", _REPORT + code],
         capture_output=True,
@@ -44,6 +44,11 @@ def _modules(code: str) -> set[str]:
     assert proc.returncode == 0, proc.stderr
     line = [ln for ln in proc.stderr.splitlines() if ln.startswith("MODULES ")][-1]
     return set(json.loads(line.removeprefix("MODULES ")))
+
+
+def _modules(code: str) -> set[str]:
+    """Top-level packages imported by ``code`` in a fresh interpreter."""
+    return {name.split(".")[0] for name in _all_modules(code)}
 
 
 def _cli(*args: str) -> str:
@@ -65,11 +70,22 @@ def test_commands_that_compute_nothing_load_no_scientific_stack(args):
     assert not bad, f"tetherdyn {' '.join(args)} imported {sorted(bad)}"
 
 
+def test_equilibrium_loads_numpy_only():
+    loaded = _modules(_cli("equilibrium", "--length", "10km", "--json"))
+    assert "numpy" in loaded  # Eqs. (6)-(7) are evaluated with numpy
+    bad = loaded & (set(HEAVY + NEVER_AT_START) - {"numpy"})
+    assert not bad, sorted(bad)
+
+
 def test_a_run_loads_neither_xarray_nor_dask_nor_matplotlib(tmp_path):
     out = tmp_path / "sk.nc"
-    loaded = _modules(
+    modules = _all_modules(
         _cli("run", "stationkeep", "--set", "run.duration=20", "--out", str(out), "-q")
     )
+    # the explicit scheme's kernels only, not the implicit scheme's
+    assert "tetherdyn.numerics.explicit" in modules
+    assert "tetherdyn.numerics.imex" not in modules
+    loaded = {name.split(".")[0] for name in modules}
     assert {"numba", "h5netcdf"} <= loaded  # it did compute and write
     bad = loaded & {"xarray", "pandas", "dask", "distributed", "matplotlib", "tqdm"}
     assert not bad, sorted(bad)

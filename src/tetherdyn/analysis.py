@@ -6,7 +6,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .parameters import SystemParameters
-from .physics.equilibrium import equilibrium_strain, static_elongation
+from .physics.static import equilibrium_strain, static_elongation
 
 
 def _check_length(params: SystemParameters, length: float) -> None:

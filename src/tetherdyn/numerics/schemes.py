@@ -2,19 +2,23 @@
 
 Every scheme declares its order of accuracy in time and space and its stability
 limit on the Courant number ``c dt / dx``; tests are parametrized over the registry.
+A scheme's kernel module is imported when the scheme is first used (a run imports only the
+kernels of its own scheme).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
+from types import ModuleType
 
 import numpy as np
 
 from ..physics.reel import C_SIZE
 from ..physics.tether import P_SIZE
-from . import explicit, imex
 from .mesh import State
 
 
@@ -39,11 +43,28 @@ class Workspace:
 @dataclass(frozen=True)
 class Scheme:
     name: str
-    order_time: int
-    order_space: int
     stability_limit: float  # largest stable c dt / dx
     description: str
-    _advance: Callable[..., bool]
+    module: str  # the kernel's module, imported on first use (".name": in tetherdyn.numerics)
+    kernel: str  # the kernel: advance(pos, vel, scalars, integers, prm, ctrl, dt, n, work...)
+
+    def _module(self) -> ModuleType:
+        return importlib.import_module(self.module, __package__)
+
+    @property
+    def order_time(self) -> int:
+        """Order of accuracy in time (the kernel module's ``ORDER_TIME``)."""
+        return int(self._module().ORDER_TIME)
+
+    @property
+    def order_space(self) -> int:
+        """Order of accuracy in space (the kernel module's ``ORDER_SPACE``)."""
+        return int(self._module().ORDER_SPACE)
+
+    @cached_property
+    def _advance(self) -> Callable[..., bool]:
+        kernel: Callable[..., bool] = getattr(self._module(), self.kernel)
+        return kernel
 
     def advance(
         self,
@@ -91,11 +112,10 @@ def register(scheme: Scheme) -> Scheme:
 register(
     Scheme(
         name="explicit",
-        order_time=explicit.ORDER_TIME,
-        order_space=explicit.ORDER_SPACE,
         stability_limit=1.0,
         description="central differences in space and time (the paper's scheme), lumped masses",
-        _advance=explicit.advance,
+        module=".explicit",
+        kernel="advance",
     )
 )
 
@@ -103,11 +123,10 @@ register(
 register(
     Scheme(
         name="imex",
-        order_time=imex.ORDER_TIME,
-        order_space=imex.ORDER_SPACE,
         stability_limit=math.inf,
         description="elastic forces implicit (linearized trapezoidal, full tangent), reel coupled",
-        _advance=imex.advance_imex,
+        module=".imex",
+        kernel="advance_imex",
     )
 )
 

@@ -14,39 +14,12 @@ start from it and ``H_hat_e(l)`` is evaluated with it (ERRATA, pitfalls).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from ..parameters import DimensionlessSystem
+from .static import _f, equilibrium_strain, static_elongation  # noqa: F401 (the closed form)
 from .tether import node_mass
-
-
-def _f(length: float, sys: DimensionlessSystem) -> float:
-    """f(l) of Eq. (7)."""
-    k = math.sqrt(3.0) * sys.omega
-    ms = sys.subsatellite_mass
-    dca = sys.d_cos_alpha
-    kl = k * length
-    num = -k * dca * (k * ms * math.cos(kl) + math.sin(kl)) - 1.0
-    den = k * (k * ms * math.sin(kl) - math.cos(kl))
-    return num / den
-
-
-def static_elongation(length: float, x, sys: DimensionlessSystem):
-    """u_e(l, x), Eq. (6) (dimensionless)."""
-    k = math.sqrt(3.0) * sys.omega
-    x = np.asarray(x, dtype=float)
-    dca = sys.d_cos_alpha
-    return _f(length, sys) * np.sin(k * x) + dca * np.cos(k * x) - x - dca
-
-
-def equilibrium_strain(length: float, x, sys: DimensionlessSystem):
-    """eps_e = du_e/dx, equal to the dimensionless equilibrium tension."""
-    k = math.sqrt(3.0) * sys.omega
-    x = np.asarray(x, dtype=float)
-    return k * _f(length, sys) * np.cos(k * x) - k * sys.d_cos_alpha * np.sin(k * x) - 1.0
 
 
 def static_elongation_bvp(length: float, sys: DimensionlessSystem, tol: float = 1e-10):

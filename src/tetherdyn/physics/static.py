@@ -1,0 +1,40 @@
+"""Closed form of the static equilibrium, Eqs. (6)-(7): numpy only, no compiled code.
+
+Dimensionless; ``x`` is the unstretched distance from the reel-out point O, ``l`` the
+deployed length (see :mod:`tetherdyn.physics.equilibrium`, which re-exports these).  Kept
+apart from the numba kernels so that ``tetherdyn equilibrium`` loads no numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..parameters import DimensionlessSystem
+
+
+def _f(length: float, sys: DimensionlessSystem) -> float:
+    """f(l) of Eq. (7)."""
+    k = math.sqrt(3.0) * sys.omega
+    ms = sys.subsatellite_mass
+    dca = sys.d_cos_alpha
+    kl = k * length
+    num = -k * dca * (k * ms * math.cos(kl) + math.sin(kl)) - 1.0
+    den = k * (k * ms * math.sin(kl) - math.cos(kl))
+    return num / den
+
+
+def static_elongation(length: float, x, sys: DimensionlessSystem):
+    """u_e(l, x), Eq. (6) (dimensionless)."""
+    k = math.sqrt(3.0) * sys.omega
+    x = np.asarray(x, dtype=float)
+    dca = sys.d_cos_alpha
+    return _f(length, sys) * np.sin(k * x) + dca * np.cos(k * x) - x - dca
+
+
+def equilibrium_strain(length: float, x, sys: DimensionlessSystem):
+    """eps_e = du_e/dx, equal to the dimensionless equilibrium tension."""
+    k = math.sqrt(3.0) * sys.omega
+    x = np.asarray(x, dtype=float)
+    return k * _f(length, sys) * np.cos(k * x) - k * sys.d_cos_alpha * np.sin(k * x) - 1.0
