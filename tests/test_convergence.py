@@ -79,7 +79,7 @@ def _series(
     return r.time, {
         "u_subsatellite": s["u_subsatellite"],
         "libration": s["libration"],
-        "v_probe": s["elastic_v_probe"],
+        "v_probe": s["v_probe"],
     }
 
 

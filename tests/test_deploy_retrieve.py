@@ -109,7 +109,7 @@ def test_full_runs_complete(name):
     r = _run(name)
     assert r.status == "completed", r.message
     assert r.time[-1] == pytest.approx(20 * HOUR, abs=1.0)
-    for key in ("length", "libration", "elastic_u_subsatellite", "elastic_v_probe", "torque"):
+    for key in ("length", "libration", "elastic_u_subsatellite", "v_probe", "torque"):
         assert np.all(np.isfinite(r.series[key])), key
     assert r.attrs["courant"] == pytest.approx(COURANT, rel=1e-9)
 
@@ -227,7 +227,7 @@ def test_deploy_u_minus_ue_peaks_early_and_decays(deploy):
 
 def test_deploy_v_at_5_km_peaks_early_and_is_small_in_the_final_phase(deploy):
     """|v| at 5 km: peak 40-80 m early (58.3 m at 0.50 h); < 3 m in the last 5 h (2.59 m)."""
-    v = np.abs(deploy.series["elastic_v_probe"])
+    v = np.abs(deploy.series["v_probe"])
     i = int(np.argmax(v))
     assert 40.0 <= v[i] <= 80.0, v[i]
     assert deploy.time[i] <= EARLY
@@ -374,7 +374,7 @@ def test_grid_independence(name, dx):
     assert r.status == "completed", r.message
     assert r.scenario.courant == pytest.approx(COURANT, rel=1e-9)
     assert r.time[-1] == pytest.approx(ref.time[-1], abs=1.0)
-    for key in ("length", "libration", "elastic_u_subsatellite", "elastic_v_probe", "torque"):
+    for key in ("length", "libration", "elastic_u_subsatellite", "v_probe", "torque"):
         assert np.all(np.isfinite(r.series[key])), key
     a, b = _headline(ref, name), _headline(r, name)
     for key in a:

@@ -127,7 +127,7 @@ def test_output_interval_does_not_change_the_explicit_solution():
     common = np.intersect1d(ta, tb)
     assert common.size > 100
     ia, ib = np.searchsorted(ta, common), np.searchsorted(tb, common)
-    for name in ("libration", "length", "elastic_u_subsatellite", "elastic_v_probe"):
+    for name in ("libration", "length", "elastic_u_subsatellite", "v_probe"):
         np.testing.assert_array_equal(a[name][ia], b[name][ib], err_msg=name)
 
 
@@ -139,7 +139,7 @@ out = {}
 for scheme, dt in (("explicit", 0.0365), ("imex", 0.5)):
     r = simulate(load_scenario("deploy", ["run.duration=30min", f'numerics.scheme="{scheme}"',
                                           f"numerics.dt={dt}"]))
-    out[scheme] = [float(x).hex() for x in r.series["elastic_v_probe"]]
+    out[scheme] = [float(x).hex() for x in r.series["v_probe"]]
 print(json.dumps(out))
 """
 

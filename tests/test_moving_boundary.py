@@ -273,7 +273,7 @@ def test_transverse_probe_converges_at_the_rate_of_the_impulsive_start(name):
     usual 0.2 scatter, and not above the scheme's order.
     """
     runs = _space_runs(name)
-    order = _space_order(runs, "elastic_v_probe", _rms)
+    order = _space_order(runs, "v_probe", _rms)
     assert 1.45 <= order <= SCHEMES[name].order_space + ORDER_TOL, order
 
 
@@ -325,7 +325,7 @@ def test_order_in_time_with_the_reel_at_rest(name):
     Measured: u 2.13, v 2.13 (both schemes).  The libration error is at round-off here
     for explicit (~1e-11 rad, fitted 1.35; imex 2.13) and is not used.
     """
-    orders = _time_orders(name, 0.0, ["u_subsatellite", "elastic_v_probe"])
+    orders = _time_orders(name, 0.0, ["u_subsatellite", "v_probe"])
     for key, order in orders.items():
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
 
@@ -339,7 +339,7 @@ def test_order_in_time_with_the_boundary_moving(name):
     imex v 2.18, u 1.86 (1.7e-4 .. 1.8e-6 m, 1.9e-5 .. 3.9e-7 m).  Events taken at the
     step's end without the correction: v 1.21 (explicit), 1.16 (imex).
     """
-    orders = _time_orders(name, 10.0, ["elastic_v_probe", "u_subsatellite"])
+    orders = _time_orders(name, 10.0, ["v_probe", "u_subsatellite"])
     for key, order in orders.items():
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
 
@@ -392,7 +392,7 @@ def test_time_error_at_the_paper_step_is_small_against_the_space_error(name):
     coarse = _time_run(name, TIME_DT[0], 10.0)
     space = _space_runs(name)
     r250, r125 = space[ORDER_DX.index(250.0)], space[ORDER_DX.index(125.0)]
-    for key in ("libration", "u_subsatellite", "elastic_v_probe"):
+    for key in ("libration", "u_subsatellite", "v_probe"):
         e_time = _rms(coarse.series[key] - ref.series[key])
         e_space = _rms(r250.series[key] - r125.series[key])
         assert e_time <= 0.05 * e_space, (key, e_time, e_space)

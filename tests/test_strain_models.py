@@ -202,7 +202,7 @@ def test_mission_function_decreases_only_with_the_energy_consistent_strain(large
 def test_no_compression_law_never_engages_in_the_retrieval(large):
     """The retrieval is never slack, so compression='none' gives the same run (to 1e-6 rel; measured 1e-8)."""
     none = _retrieve("large_deflection", "none")
-    for key in ("length", "libration", "elastic_u_subsatellite", "elastic_v_probe"):
+    for key in ("length", "libration", "elastic_u_subsatellite", "v_probe"):
         scale = np.max(np.abs(large.series[key]))
         assert np.max(np.abs(none.series[key] - large.series[key])) <= 1e-6 * scale, key
 

@@ -139,6 +139,8 @@ def run(
     sc = job.scenario
     for advice in sc.step_warnings():
         typer.echo(f"warning: {advice}", err=True)
+    if sc.output_time_note():
+        typer.echo(f"note: {sc.output_time_note()}", err=True)
     path = out or default_out
     ckpt = Path(f"{path}.checkpoint")
     received: list[int] = []
@@ -232,25 +234,45 @@ def _progress(total: float, quiet: bool) -> _Bar | None:
     return _Bar(total)
 
 
+def _hours(seconds: float) -> str:
+    return "not reached" if seconds != seconds else f"{seconds / 3600:.2f} h"
+
+
 def _summary(result: Any, path: Path) -> None:
+    """The run summary: grid and step, settle times, peaks of the response, initial values."""
     m = result.summary()
+    sc = result.scenario
     typer.echo(
         f"results: {path}  ({result.status}{': ' + result.message if result.message else ''})"
+    )
+    typer.echo(
+        f"grid and step                dx = {sc.numerics.dx:g} m, dt = {sc.dt:.4g} s "
+        f"({sc.dt_origin}), Courant c dt/dx = {sc.courant:.4f}, {sc.numerics.scheme}"
     )
     typer.echo(f"final length                 {m['final_length_m'] / 1e3:.3f} km")
     if "settle_time_0.2pct_s" in m:
         times = ", ".join(
-            f"{tol}%: {m[f'settle_time_{tol}pct_s'] / 3600:.2f} h"
-            for tol in ("1", "0.5", "0.2", "0.1")
+            f"{tol}%: {_hours(m[f'settle_time_{tol}pct_s'])}" for tol in ("1", "0.5", "0.2", "0.1")
         )
         typer.echo(f"time to settle near target   {times}")
     lib = m["peak_libration_deg"]
-    typer.echo(f"peak |libration|             {abs(lib):.2f} deg (sign {'+' if lib >= 0 else '-'})")
     typer.echo(
-        f"torque range                 {m['torque_min_Nm']:.1f} .. {m['torque_max_Nm']:.1f} N m"
+        f"peak |libration|             {abs(lib):.2f} deg (sign {'+' if lib >= 0 else '-'}, "
+        f"at {m['peak_libration_time_s'] / 3600:.2f} h; initial {m['initial_libration_deg']:.2f} deg)"
     )
-    typer.echo(f"peak |u - u_e| subsatellite  {m['peak_abs_u_subsatellite_m']:.3f} m")
-    typer.echo(f"peak |v| at probe            {m['peak_abs_v_probe_m']:.3f} m")
+    typer.echo(
+        f"torque range                 {m['torque_min_Nm']:.1f} .. {m['torque_max_Nm']:.1f} N m "
+        f"(initial {m['initial_torque_Nm']:.1f} N m)"
+    )
+    typer.echo(
+        f"peak |u - u_e| subsatellite  {m['peak_abs_u_subsatellite_m']:.3f} m "
+        f"(initial {m['initial_abs_u_subsatellite_m']:.3f} m)"
+    )
+    probe = sc.output.probe_distance
+    label = f"peak |v| at probe ({probe / 1e3:g} km)"
+    typer.echo(
+        f"{label:<29}{m['peak_abs_v_probe_m']:.3f} m (initial {m['initial_abs_v_probe_m']:.3f} m)"
+    )
     typer.echo(f"slack                        {'yes' if m['slack'] else 'no'}")
     typer.echo(f"wall time                    {result.attrs['wall_time_s']:.2f} s")
 
@@ -421,7 +443,7 @@ def plot_command(
 
     Given a sweep folder (tetherdyn sweep --out DIR): its maps or histograms, in DIR.
     """
-    from .plotting import plot_shape, plot_standard_set
+    from .plotting import plot_shape, plot_standard_set, snapshot_index
     from .plotting_sweep import is_sweep
     from .units import parse_time
 
@@ -442,15 +464,34 @@ def plot_command(
     field = field or "v"
     if field not in ("u", "v"):
         raise ConfigError("--field", f"{field!r} is not a tether field (use u or v)")
+    snapshots = ds["snapshot_time"].values
+    if snapshots.size == 0:
+        raise ConfigError("results", f"{results} holds no u, v snapshots")
     if time is None:
-        t = float(ds["snapshot_time"].values[-1])
+        t = float(snapshots[-1])
     else:
         try:
             t = float(parse_time(time))  # type: ignore[arg-type]
         except ValueError as exc:
             raise ConfigError("--time", str(exc)) from None
-    path = plot_shape(ds, field, t, folder / f"{field}_at_{t / 3600:.2f}h.png")
+        end = float(ds["time"].values[-1])
+        if not 0.0 <= t <= end:
+            raise ConfigError(
+                "--time", f"{time} is outside the run: the results cover 0 to {end:.6g} s"
+            )
+    shown = float(snapshots[snapshot_index(ds, t)])
+    if time is not None and shown != t:
+        typer.echo(
+            f"shape at t = {shown:.6g} s ({shown / 3600:.4g} h), the snapshot nearest "
+            f"{t:.6g} s (snapshots every {_snapshot_step(ds):.6g} s)"
+        )
+    path = plot_shape(ds, field, shown, folder / f"{field}_at_{shown / 3600:.2f}h.png")
     typer.echo(f"figure:  {path}")
+
+
+def _snapshot_step(ds: Any) -> float:
+    ts = ds["snapshot_time"].values
+    return float(ts[1] - ts[0]) if ts.size > 1 else float("nan")
 
 
 @app.command("animate")

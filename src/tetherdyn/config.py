@@ -30,8 +30,10 @@ from .units import parse_time
 
 Time = Annotated[float, BeforeValidator(parse_time)]
 
-#: The paper's time step (s) for dx = 250 m (Courant number 0.9974, ERRATA 9).
+#: The paper's time step (s) on its grid of dx = PAPER_DX (Courant number 0.9974).
 PAPER_DT = 0.0365
+#: The paper's node spacing (m).
+PAPER_DX = 250.0
 
 
 class _Section(BaseModel):
@@ -188,7 +190,11 @@ class NumericsSettings(_Section):
         None,
         gt=0,
         allow_inf_nan=False,
-        description="Time step (default: the paper's 0.0365 s scaled with dx)",
+        description=(
+            "Time step. Unset, it follows dx: explicit 0.0365 s x dx / 250 m (the paper's step, "
+            "Courant number 0.9974); imex the largest whole fraction of output.interval with "
+            "transverse Courant number c_t dt/dx <= 0.5 (imex accepts up to 3, accurate to 1)"
+        ),
         json_schema_extra={"unit": "s"},
     )
     courant: Real | None = Field(
@@ -200,7 +206,10 @@ class NumericsSettings(_Section):
     )
     scheme: Literal["explicit", "imex"] = Field(
         "explicit",
-        description="Time-stepping scheme: explicit (the paper's) or imex (implicit elastic forces)",
+        description=(
+            "Time-stepping scheme: explicit (the paper's; stable to c dt/dx <= 1) or imex "
+            "(implicit elastic forces; steps up to transverse Courant number c_t dt/dx = 3)"
+        ),
     )
     strain: Literal["large_deflection", "linear"] = Field(
         "large_deflection", description="Strain model: Eq. (1) or du/ds"
@@ -347,14 +356,43 @@ class Scenario(_Section):
 
     @property
     def dt(self) -> float:
-        """Time step, s."""
+        """Time step, s: ``numerics.dt``, else from ``numerics.courant``, else the scheme's
+        default (:attr:`dt_origin` says which).
+
+        The explicit default is the paper's step scaled with the grid, ``0.0365 s x dx / 250 m``
+        (exactly 0.0365 s on the paper's grid, Courant number 0.9974).  The imex default is the
+        largest whole fraction ``output.interval / n`` of the output interval whose transverse
+        Courant number ``c_t dt / dx`` is at most :data:`IMEX_DEFAULT_TRANSVERSE_COURANT`, so
+        output times fall on the requested grid (the headline numbers of the paper's runs hold
+        there, docs/performance.md).
+        """
         n = self.numerics
         if n.dt is not None:
             return n.dt
         c = self.system.wave_speed
         if n.courant is not None:
             return n.courant * n.dx / c
-        return PAPER_DT * (n.dx / 250.0)
+        if n.scheme == "imex":
+            c_t = self.transverse_wave_speed
+            dt_max = IMEX_DEFAULT_TRANSVERSE_COURANT * n.dx / c_t if c_t > 0 else math.inf
+            interval = self.output.interval
+            return interval / max(1, math.ceil(interval / dt_max))
+        return PAPER_DT * (n.dx / PAPER_DX)
+
+    @property
+    def dt_origin(self) -> str:
+        """Where :attr:`dt` comes from, in words (printed beside it in run summaries)."""
+        n = self.numerics
+        if n.dt is not None:
+            return "set by numerics.dt"
+        if n.courant is not None:
+            return f"from numerics.courant = {n.courant:g}"
+        if n.scheme == "imex":
+            return (
+                f"imex default: transverse Courant number <= {IMEX_DEFAULT_TRANSVERSE_COURANT:g}, "
+                f"output.interval / {round(self.output.interval / self.dt)}"
+            )
+        return f"follows dx: {PAPER_DT:g} s x dx / {PAPER_DX:g} m"
 
     @property
     def courant(self) -> float:
@@ -381,6 +419,39 @@ class Scenario(_Section):
         """c_t dt / dx with c_t = :attr:`transverse_wave_speed`."""
         return self.transverse_wave_speed * self.dt / self.numerics.dx
 
+    @property
+    def steps_per_output(self) -> int:
+        """Time steps between two outputs of the series: ``output.interval / dt`` rounded.
+
+        Output times are whole numbers of steps (the stepping is never shortened to meet
+        an output time), so the series' interval is this many steps of :attr:`dt`, which
+        may differ a little from ``output.interval`` (:attr:`output_interval`).
+        """
+        return max(1, round(self.output.interval / self.dt))
+
+    @property
+    def output_interval(self) -> float:
+        """The interval of the recorded series, s: :attr:`steps_per_output` steps."""
+        return self.steps_per_output * self.dt
+
+    @property
+    def outputs_per_snapshot(self) -> int:
+        """Outputs between two u, v snapshots: ``output.snapshot_interval`` in outputs, rounded."""
+        return max(1, round(self.output.snapshot_interval / self.output_interval))
+
+    def output_time_note(self) -> str:
+        """'' when output times fall on the requested grid, else what they are instead."""
+        interval, actual = self.output.interval, self.output_interval
+        if abs(actual - interval) <= 1e-9 * interval:
+            return ""
+        return (
+            f"output.interval = {interval:g} s is not a whole number of steps of "
+            f"dt = {self.dt:.4g} s: the series are recorded every {self.steps_per_output} "
+            f"steps = {actual:.6g} s and the snapshots every "
+            f"{self.outputs_per_snapshot * actual:.6g} s (select a time with "
+            f"ds.sel(time=t, method='nearest'))"
+        )
+
     def step_warnings(self) -> list[str]:
         """Advice on the time step that does not refuse the scenario."""
         out = []
@@ -402,6 +473,9 @@ STABILITY_LIMITS = {"explicit": 1.0, "imex": math.inf}
 #: one up to which the paper's headline numbers stay within 2 % of the explicit scheme.
 IMEX_TRANSVERSE_LIMIT = 3.0
 IMEX_ACCURATE_LIMIT = 1.0
+#: imex: transverse Courant number of the default step (both paper runs keep every
+#: headline number there; docs/performance.md, accuracy against dt).
+IMEX_DEFAULT_TRANSVERSE_COURANT = 0.5
 
 SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
 

@@ -42,6 +42,29 @@ def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     return np.convolve(values, kernel, mode="valid")
 
 
+def response_start(values: np.ndarray) -> int:
+    """Index of the sample where the response to the initial state begins.
+
+    A run starts from a prescribed state (an initial libration, an initial torque
+    computed from the initial rate, an initial transverse shape), and a series that
+    starts large first relaxes from it.  The response begins at the first sample after
+    which ``|values|`` grows again (the first local minimum of ``|values|``); a series
+    that grows from its first sample (a deployment's libration from 0) is response from
+    the start (index 0).  Peaks of the response are taken from this index on, so an
+    initial value is never reported as the run's peak (it is reported on its own).
+    """
+    a = np.abs(np.asarray(values, dtype=float))
+    grows = np.nonzero(np.diff(a) > 0)[0]
+    return int(grows[0]) if grows.size else max(a.size - 1, 0)
+
+
+def _response_peak(t: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+    """(value, time) of the largest |values| of the response (:func:`response_start`)."""
+    i0 = response_start(values)
+    i = i0 + int(np.nanargmax(np.abs(values[i0:])))
+    return float(values[i]), float(t[i])
+
+
 def _reeling_mean(lib: np.ndarray, rate: np.ndarray) -> float:
     moving = np.abs(rate) > 0.1
     return float(np.mean(lib[moving])) if moving.any() else float("nan")
@@ -55,6 +78,11 @@ def summarize(
 ) -> dict[str, float]:
     """The headline metrics of a run (SI units, angles in degrees, times in s).
 
+    Peaks (``peak_*``, ``torque_max_Nm``) are peaks of the response: taken from the
+    first local minimum of the magnitude on (:func:`response_start`), so that a run
+    started at 15 deg of libration, or at a large initial torque, does not report its
+    initial state as its peak; the initial values are given as ``initial_*``.  The
+    torque minimum is over the whole run (a negative torque at any time counts).
     ``late`` values are taken over the last ``late_fraction`` of the run; the steady
     torque is the mean torque over that window; the minimum of the torque's 60-s
     moving average is reported beside the raw minimum (the raw one carries acoustic
@@ -75,23 +103,27 @@ def _summarize(
     t = np.asarray(time)
     s = {k: np.asarray(v) for k, v in series.items()}
     lib = np.degrees(s["libration"])
-    i = int(np.nanargmax(np.abs(lib)))
+    peak_lib, t_lib = _response_peak(t, lib)
     late = t >= t[0] + (1.0 - late_fraction) * (t[-1] - t[0])
     du = np.abs(s["elastic_u_subsatellite"])
-    v = np.abs(s["elastic_v_probe"])
+    v = np.abs(s["v_probe"])
     torque = s["torque"]
     torque_mean = s.get("torque_mean", torque)
     dt_out = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     out: dict[str, float] = {
         "final_length_m": float(s["length"][-1]),
-        "peak_libration_deg": float(lib[i]),
-        "peak_libration_time_s": float(t[i]),
-        "peak_abs_u_subsatellite_m": float(np.nanmax(du)),
+        "initial_libration_deg": float(lib[0]),
+        "peak_libration_deg": peak_lib,
+        "peak_libration_time_s": t_lib,
+        "initial_abs_u_subsatellite_m": float(du[0]),
+        "peak_abs_u_subsatellite_m": abs(_response_peak(t, du)[0]),
         "late_abs_u_subsatellite_m": float(np.nanmax(du[late])),
-        "peak_abs_v_probe_m": float(np.nanmax(v)),
+        "initial_abs_v_probe_m": float(v[0]),
+        "peak_abs_v_probe_m": abs(_response_peak(t, v)[0]),
         "late_abs_v_probe_m": float(np.nanmax(v[late])),
+        "initial_torque_Nm": float(torque[0]),
         "torque_min_Nm": float(np.nanmin(torque)),
-        "torque_max_Nm": float(np.nanmax(torque)),
+        "torque_max_Nm": float(np.nanmax(torque[response_start(torque) :])),
         "torque_steady_Nm": float(np.nanmean(torque[late])),
         # interval means are exact averages, so their moving average is a true 60-s mean
         "torque_min_60s_mean_Nm": float(

@@ -224,7 +224,7 @@ def deployment_checks(ds: xr.Dataset) -> list[Check]:
     t = np.asarray(ds["time"].values, dtype=float)
     lib = np.degrees(np.asarray(ds["libration"].values, dtype=float))
     du = np.asarray(ds["elastic_u_subsatellite"].values, dtype=float)
-    v = np.asarray(ds["elastic_v_probe"].values, dtype=float)
+    v = np.asarray(ds["v_probe"].values, dtype=float)
     length = np.asarray(ds["length"].values, dtype=float)
     final = t >= FINAL_PHASE
     t02 = s["settle_time_0.2pct_s"] / HOUR

@@ -130,7 +130,7 @@ PAPER_PANELS: tuple[Panel, ...] = (
         "d",
         "transverse displacement $v$ at {probe} km from the subsatellite",
         "$v$ [m]",
-        _var("elastic_v_probe"),
+        _var("v_probe"),
     ),
     Panel("e", "drum torque $T_r$", "$T_r$ [N m]", _var("torque")),
     Panel(
@@ -166,10 +166,10 @@ STANDARD_PANELS: tuple[Panel, ...] = (
         _var("elastic_u_subsatellite"),
     ),
     Panel(
-        "elastic_v_probe",
+        "v_probe",
         "$v$ at {probe} km from the subsatellite",
         "$v$ [m]",
-        _var("elastic_v_probe"),
+        _var("v_probe"),
     ),
     Panel(
         "strain_ratio_probe",
@@ -516,7 +516,7 @@ def plot_summary(ds: xr.Dataset, path: str | Path) -> Path:
         ("length", 1e-3, "deployed length l [km]"),
         ("libration", 180.0 / np.pi, "libration Θ [deg]"),
         ("elastic_u_subsatellite", 1.0, "u − u_e at subsatellite [m]"),
-        ("elastic_v_probe", 1.0, f"v at {_probe_km(ds):g} km from subsatellite [m]"),
+        ("v_probe", 1.0, f"v at {_probe_km(ds):g} km from subsatellite [m]"),
         ("tension_reelout", 1.0, "tension at reel-out point [N]"),
         ("modified_hamiltonian", 1.0, "Ĥ − Ĥ_e(l) (dimensionless)"),
     ]

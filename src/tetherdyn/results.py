@@ -19,6 +19,17 @@ from .simulate import SERIES, Result
 
 FORMAT_NAME = "tetherdyn-results"
 FORMAT_VERSION = 1
+#: Variables renamed since earlier files (old name -> name of today), renamed on reading.
+RENAMED = {"elastic_v_probe": "v_probe"}
+#: Series given in SI today that earlier files held in the paper's dimensionless units
+#: (units attribute "1"): converted on reading with the file's own scaling.
+_NOW_IN_JOULES = (
+    "hamiltonian",
+    "modified_hamiltonian",
+    "equilibrium_hamiltonian",
+    "reel_work",
+    "energy_inflow",
+)
 
 
 def _flatten(d: dict, prefix: str = "") -> dict[str, object]:
@@ -43,6 +54,8 @@ def to_dataset(result: Result) -> xr.Dataset:
         if name == "mission_function" and result.scenario.control.law != "mission_function":
             continue  # M (Eq. 10) is defined only for the mission-function law
         unit, long_name = SERIES[name]
+        if name.endswith("_probe"):
+            long_name += f", {result.scenario.output.probe_distance:g} m from the subsatellite"
         values = arr.astype(np.int8) if name == "slack" else arr
         data_vars[name] = xr.Variable(("time",), values, {"units": unit, "long_name": long_name})
     snap_dims = ("snapshot_time", "node")
@@ -111,4 +124,22 @@ def open_results(path: str | Path) -> xr.Dataset:
             "results",
             f"{path} has format version {ds.attrs.get('format_version')}, this tetherdyn reads {FORMAT_VERSION}",
         )
+    return _upgrade(ds)
+
+
+def _upgrade(ds: xr.Dataset) -> xr.Dataset:
+    """Files written before a series was renamed or given in SI read as files of today."""
+    ds = ds.rename({old: new for old, new in RENAMED.items() if old in ds.variables})
+    for name in _NOW_IN_JOULES:
+        if name in ds and ds[name].attrs.get("units") == "1":
+            # energy unit of the paper's scaling: rho_T L c^2 = E_T A_T L (J)
+            unit = (
+                float(ds.attrs["param.system.youngs_modulus"])
+                * float(ds.attrs["param.system.cross_section"])
+                * float(ds.attrs["param.system.tether_length"])
+            )
+            attrs = dict(ds[name].attrs, units="J")
+            attrs["long_name"] = SERIES[name][1]
+            ds[name] = ds[name] * unit
+            ds[name].attrs = attrs
     return ds

@@ -41,51 +41,9 @@ from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
 
-#: Time series recorded at every output time: name -> (unit, long name).
-SERIES: dict[str, tuple[str, str]] = {
-    "length": ("m", "deployed unstretched tether length l"),
-    "length_rate": ("m/s", "reel-out rate l'"),
-    "libration": ("rad", "libration angle Theta"),
-    "libration_rate": ("rad/s", "libration rate Theta'"),
-    "hamiltonian": ("1", "Hamiltonian H, Eq. (8), dimensionless"),
-    "modified_hamiltonian": ("1", "modified Hamiltonian H_hat, Eq. (9), dimensionless"),
-    "equilibrium_hamiltonian": (
-        "1",
-        "H_hat_e(l), Eq. (11), discrete equilibrium on the mesh, dimensionless",
-    ),
-    "elastic_u_subsatellite": ("m", "u - u_e at the subsatellite"),
-    "u_subsatellite": ("m", "u at the subsatellite"),
-    "tension_reelout": (
-        "N",
-        "tension at the reel-out point (extrapolated from the segment tensions)",
-    ),
-    "tension_subsatellite": (
-        "N",
-        "tension at the subsatellite (extrapolated from the segment tensions)",
-    ),
-    "elastic_v_probe": ("m", "transverse displacement v at the probe"),
-    "strain_ratio_probe": ("1", "(1/2)(dv/ds)^2 / strain at the probe"),
-    "strain_min": ("1", "smallest strain on the deployed tether"),
-    "strain_max": ("1", "largest strain on the deployed tether"),
-    "slack": ("1", "strain <= 0 somewhere on the deployed tether"),
-    "torque": ("N m", "drum torque Tr"),
-    "torque_mean": ("N m", "drum torque averaged over the preceding output interval"),
-    "mission_function": ("1", "mission function M, Eq. (10), dimensionless"),
-    "mission_dissipation": (
-        "1",
-        "integral of k l'^2 dt, the decrease of M by Eq. (16), dimensionless",
-    ),
-    "reel_work": (
-        "1",
-        "integral of T_reel l' dt: work done by the deployed tether on the reel, dimensionless",
-    ),
-    "energy_inflow": (
-        "1",
-        "integral of l'(l'^2/2 - 3/2 Omega^2 (d cos alpha)^2) dt: energy carried in at O, dimensionless",
-    ),
-    "deployed_nodes": ("1", "number of deployed mesh nodes (subsatellite included)"),
-}
-assert tuple(SERIES) == R.ROWS[1:], "the compiled recorder's rows follow SERIES"
+#: Time series recorded at every output time: name -> (unit, long name), from the one
+#: definition :data:`tetherdyn.numerics.record.SERIES`.
+SERIES: dict[str, tuple[str, str]] = {d.name: (d.unit, d.long_name) for d in R.SERIES}
 
 
 @dataclass
@@ -171,9 +129,9 @@ class Problem:
         law = control_law(sc)
         limit = sc.control.torque_limit
         ctrl = law.vector(math.inf if limit is None else scaling.to_dimensionless(limit, "torque"))
-        steps_per_output = max(1, round(sc.output.interval / sc.dt))
+        steps_per_output = sc.steps_per_output
         n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
-        per_snap = max(1, round(sc.output.snapshot_interval / (steps_per_output * sc.dt)))
+        per_snap = sc.outputs_per_snapshot
         return cls(
             sc,
             scaling,
@@ -238,14 +196,10 @@ class _Recorder:
         sc = pb.scaling
         probe = sc.to_dimensionless(pb.scenario.output.probe_distance, "length")
         self.probe = probe / pb.dx  # fractional node index
-        self.units = np.zeros(R.U_SIZE)
-        self.units[R.U_LENGTH] = sc.length
-        self.units[R.U_TIME] = sc.unit("time")
-        self.units[R.U_VELOCITY] = sc.unit("velocity")
-        self.units[R.U_RATE] = sc.unit("rate")
-        self.units[R.U_FORCE] = sc.unit("force")
-        self.units[R.U_TORQUE] = sc.unit("torque")
-        self.units[R.U_PROBE] = self.probe
+        # the one conversion to SI: the SI size of one dimensionless unit, per row
+        self.si_factors = np.array(
+            [1.0 if q is None else sc.unit(q) for q in R.ROW_QUANTITIES]  # type: ignore[arg-type]
+        )
         law = pb.law
         self._mission = law.mission_function if hasattr(law, "mission_function") else None
 
@@ -264,6 +218,10 @@ class _Recorder:
     @last_torque_integral.setter
     def last_torque_integral(self, value: float) -> None:
         self.memo[R.M_LAST_TORQUE_INTEGRAL] = value
+
+    def si_table(self) -> np.ndarray:
+        """The recorded rows so far, in SI (the one conversion; :data:`SERIES` units)."""
+        return self.table[:, : self.k] * self.si_factors[:, None]
 
     def check_bounds(self) -> str:
         """The physical-bounds check of the last recorded state: '' or what broke."""
@@ -318,7 +276,7 @@ class _Recorder:
             state.scalars,
             state.integers,
             self.pb.prm,
-            self.units,
+            self.probe,
             self.work.force,
             self.work.eps,
             self.uv,
@@ -334,13 +292,13 @@ class _Recorder:
             )
         if self.first_slack is None and d[T.D_EPS_MIN] <= 0.0:
             self.first_slack = (
-                float(self.time[k]),
+                float(self.time[k] * self.si_factors[R.R_TIME]),
                 (int(d[T.D_EPS_MIN_NODE]) + 0.5) * self.pb.dx * self.pb.scaling.length,
             )
         self.k += 1
         if snapshot:
             L = self.pb.scaling.length
-            self.snap_t[self.ks] = self.time[k]
+            self.snap_t[self.ks] = self.time[k] * self.si_factors[R.R_TIME]
             self.snap_u[self.ks] = self.u * L
             self.snap_v[self.ks] = self.v * L
             self.ks += 1
@@ -349,7 +307,7 @@ class _Recorder:
 ProgressCallback = Callable[[float, float], None]
 
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
-CHECKPOINT_VERSION = 2  # 2: the IMEX factorization (jac) holds six arrays
+CHECKPOINT_VERSION = 3  # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless
 
 
 class Run:
@@ -452,13 +410,15 @@ class Run:
 
     def result(self) -> Result:
         pb, rec, state = self.pb, self.rec, self.pb.state
-        k = rec.k
         attrs: dict[str, Any] = {
             "tetherdyn_version": __version__,
             "scheme": pb.scheme.name,
             "dx_m": self.scenario.numerics.dx,
             "dt_s": self.scenario.dt,
             "courant": self.scenario.courant,
+            "dt_origin": self.scenario.dt_origin,
+            "output_interval_s": self.scenario.output_interval,
+            "snapshot_interval_s": self.scenario.output_interval * pb.outputs_per_snapshot,
             "steps": int(self.done),
             "wall_time_s": self.wall_time(),
             "time_to_first_output_s": self.first_output_wall or 0.0,
@@ -470,10 +430,11 @@ class Run:
         }
         if rec.first_slack is not None:
             attrs["first_slack_time_s"], attrs["first_slack_distance_m"] = rec.first_slack
+        si = rec.si_table()
         return Result(
             scenario=self.scenario,
-            time=rec.time[:k].copy(),
-            series={name: arr[:k].copy() for name, arr in rec.series.items()},
+            time=si[R.R_TIME],
+            series={name: si[R.ROWS.index(name)] for name in SERIES},
             snapshot_time=rec.snap_t[: rec.ks].copy(),
             snapshot_u=rec.snap_u[: rec.ks].copy(),
             snapshot_v=rec.snap_v[: rec.ks].copy(),

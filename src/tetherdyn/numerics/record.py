@@ -4,7 +4,10 @@
 output: the scalar diagnostics of the state, the displacements u, v, the discrete
 equilibrium's H_hat_e at the current l (cached on (m, l)), end tensions, the probe, the
 torque mean, and the maxima the physical-bounds check needs, writing column ``k`` of the
-series table.  The Python recorder only adds what depends on Python objects (the control
+series table in the paper's dimensionless variables.  The rows are :data:`SERIES`, the one
+definition of every recorded series (name, unit, long name, and the scaling quantity by
+which the driver converts the row to SI, once, when it builds the result).  The Python
+recorder only adds what depends on Python objects (the control
 law's mission function, snapshots, the first slack).  The arithmetic is the one the
 Python recorder did with numpy, operation for operation, so the recorded floats are the
 same.
@@ -13,6 +16,7 @@ same.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -32,69 +36,125 @@ from .mesh import (
     S_TORQUE_INTEGRAL,
 )
 
-# Rows of the series table (row 0: time); the order of tetherdyn.simulate.SERIES.
-R_TIME = 0
-R_LENGTH = 1
-R_LENGTH_RATE = 2
-R_LIBRATION = 3
-R_LIBRATION_RATE = 4
-R_HAMILTONIAN = 5
-R_MODIFIED_HAMILTONIAN = 6
-R_EQUILIBRIUM_HAMILTONIAN = 7
-R_ELASTIC_U_SUBSATELLITE = 8
-R_U_SUBSATELLITE = 9
-R_TENSION_REELOUT = 10
-R_TENSION_SUBSATELLITE = 11
-R_ELASTIC_V_PROBE = 12
-R_STRAIN_RATIO_PROBE = 13
-R_STRAIN_MIN = 14
-R_STRAIN_MAX = 15
-R_SLACK = 16
-R_TORQUE = 17
-R_TORQUE_MEAN = 18
-R_MISSION_FUNCTION = 19  # filled by the Python recorder (the law's own method)
-R_MISSION_DISSIPATION = 20
-R_REEL_WORK = 21
-R_ENERGY_INFLOW = 22
-R_DEPLOYED_NODES = 23
-R_SIZE = 24
-#: Row names (row 0 is the output time, the others the series of tetherdyn.simulate.SERIES).
-ROWS = (
-    "time",
-    "length",
-    "length_rate",
-    "libration",
-    "libration_rate",
-    "hamiltonian",
-    "modified_hamiltonian",
-    "equilibrium_hamiltonian",
-    "elastic_u_subsatellite",
-    "u_subsatellite",
-    "tension_reelout",
-    "tension_subsatellite",
-    "elastic_v_probe",
-    "strain_ratio_probe",
-    "strain_min",
-    "strain_max",
-    "slack",
-    "torque",
-    "torque_mean",
-    "mission_function",
-    "mission_dissipation",
-    "reel_work",
-    "energy_inflow",
-    "deployed_nodes",
+
+@dataclass(frozen=True)
+class SeriesDefinition:
+    """One recorded time series: its name, how its dimensionless value becomes SI, its
+    SI unit and its long name (the results file's ``units`` and ``long_name``).
+
+    ``quantity`` names the :meth:`tetherdyn.parameters.Scaling.unit` that converts the
+    recorded (dimensionless) value to ``unit``; ``None`` for values that are the same in
+    both systems (angles, strains, counts, and the quantities that are dimensionless by
+    definition, such as the mission function).
+    """
+
+    name: str
+    quantity: str | None
+    unit: str
+    long_name: str
+
+
+#: Every series of the series table, in row order (row 0 of the table is the time).
+#: The single definition: the row constants below, the results file's variables, their
+#: units and long names, and the conversion to SI are all read from it.
+SERIES: tuple[SeriesDefinition, ...] = (
+    SeriesDefinition("length", "length", "m", "deployed unstretched tether length l"),
+    SeriesDefinition("length_rate", "velocity", "m/s", "reel-out rate l'"),
+    SeriesDefinition("libration", None, "rad", "libration angle Theta"),
+    SeriesDefinition("libration_rate", "rate", "rad/s", "libration rate Theta'"),
+    SeriesDefinition("hamiltonian", "energy", "J", "Hamiltonian H, Eq. (8)"),
+    SeriesDefinition("modified_hamiltonian", "energy", "J", "modified Hamiltonian H_hat, Eq. (9)"),
+    SeriesDefinition(
+        "equilibrium_hamiltonian",
+        "energy",
+        "J",
+        "H_hat_e(l), Eq. (11), of the discrete equilibrium on the mesh",
+    ),
+    SeriesDefinition("elastic_u_subsatellite", "length", "m", "u - u_e at the subsatellite"),
+    SeriesDefinition("u_subsatellite", "length", "m", "u at the subsatellite"),
+    SeriesDefinition(
+        "tension_reelout",
+        "force",
+        "N",
+        "tension at the reel-out point (extrapolated from the segment tensions)",
+    ),
+    SeriesDefinition(
+        "tension_subsatellite",
+        "force",
+        "N",
+        "tension at the subsatellite (extrapolated from the segment tensions)",
+    ),
+    SeriesDefinition("v_probe", "length", "m", "transverse displacement v at the probe"),
+    SeriesDefinition("strain_ratio_probe", None, "1", "(1/2)(dv/ds)^2 / strain at the probe"),
+    SeriesDefinition("strain_min", None, "1", "smallest strain on the deployed tether"),
+    SeriesDefinition("strain_max", None, "1", "largest strain on the deployed tether"),
+    SeriesDefinition("slack", None, "1", "strain <= 0 somewhere on the deployed tether"),
+    SeriesDefinition("torque", "torque", "N m", "drum torque Tr"),
+    SeriesDefinition(
+        "torque_mean", "torque", "N m", "drum torque averaged over the preceding output interval"
+    ),
+    SeriesDefinition(
+        "mission_function",
+        None,
+        "1",
+        "mission function M, Eq. (10), dimensionless (the paper's scaling: "
+        "weights a1, a2, a3 on dimensionless l', l and H_hat - H_hat_e)",
+    ),
+    SeriesDefinition(
+        "mission_dissipation",
+        None,
+        "1",
+        "integral of k l'^2 dt, the decrease of M by Eq. (16), dimensionless as M",
+    ),
+    SeriesDefinition(
+        "reel_work",
+        "energy",
+        "J",
+        "integral of T_reel l' dt: work done by the deployed tether on the reel",
+    ),
+    SeriesDefinition(
+        "energy_inflow",
+        "energy",
+        "J",
+        "integral of l'(l'^2/2 - 3/2 Omega^2 (d cos alpha)^2) dt: energy carried in at O "
+        "(per unit mass rho_T L of the scaling)",
+    ),
+    SeriesDefinition(
+        "deployed_nodes", None, "1", "number of deployed mesh nodes (subsatellite included)"
+    ),
 )
 
-# Layout of the unit vector (SI size of one dimensionless unit).
-U_LENGTH = 0
-U_TIME = 1
-U_VELOCITY = 2
-U_RATE = 3
-U_FORCE = 4
-U_TORQUE = 5
-U_PROBE = 6  # the probe's fractional node index
-U_SIZE = 7
+#: Row names of the series table: row 0 the output time (dimensionless), then :data:`SERIES`.
+ROWS: tuple[str, ...] = ("time", *(d.name for d in SERIES))
+#: Scaling quantity of each row (``None``: the same in SI), for the one conversion to SI.
+ROW_QUANTITIES: tuple[str | None, ...] = ("time", *(d.quantity for d in SERIES))
+
+# Row indices (compile-time constants of the kernel), derived from ROWS.
+R_TIME = ROWS.index("time")
+R_LENGTH = ROWS.index("length")
+R_LENGTH_RATE = ROWS.index("length_rate")
+R_LIBRATION = ROWS.index("libration")
+R_LIBRATION_RATE = ROWS.index("libration_rate")
+R_HAMILTONIAN = ROWS.index("hamiltonian")
+R_MODIFIED_HAMILTONIAN = ROWS.index("modified_hamiltonian")
+R_EQUILIBRIUM_HAMILTONIAN = ROWS.index("equilibrium_hamiltonian")
+R_ELASTIC_U_SUBSATELLITE = ROWS.index("elastic_u_subsatellite")
+R_U_SUBSATELLITE = ROWS.index("u_subsatellite")
+R_TENSION_REELOUT = ROWS.index("tension_reelout")
+R_TENSION_SUBSATELLITE = ROWS.index("tension_subsatellite")
+R_V_PROBE = ROWS.index("v_probe")
+R_STRAIN_RATIO_PROBE = ROWS.index("strain_ratio_probe")
+R_STRAIN_MIN = ROWS.index("strain_min")
+R_STRAIN_MAX = ROWS.index("strain_max")
+R_SLACK = ROWS.index("slack")
+R_TORQUE = ROWS.index("torque")
+R_TORQUE_MEAN = ROWS.index("torque_mean")
+R_MISSION_FUNCTION = ROWS.index("mission_function")  # filled by the Python recorder
+R_MISSION_DISSIPATION = ROWS.index("mission_dissipation")
+R_REEL_WORK = ROWS.index("reel_work")
+R_ENERGY_INFLOW = ROWS.index("energy_inflow")
+R_DEPLOYED_NODES = ROWS.index("deployed_nodes")
+R_SIZE = len(ROWS)
 
 # Layout of the recorder's own state ``memo``.
 M_EQ_M = 0  # node count of the cached equilibrium (-1: none)
@@ -129,9 +189,10 @@ def _equilibrium_hamiltonian(length, m, prm, memo, eq_q, eq_pos, eq_vel, eq_forc
 
 @njit(cache=True)
 def record_output(
-    pos, vel, scalars, integers, prm, units, force, eps, uv, eq_buf, d, memo, table, k
+    pos, vel, scalars, integers, prm, probe, force, eps, uv, eq_buf, d, memo, table, k
 ):
-    """Fill column ``k`` of ``table`` (rows ``R_*``, SI) from the state; see the module doc.
+    """Fill column ``k`` of ``table`` (rows ``R_*``, dimensionless) from the state; see the
+    module doc.  ``probe`` is the probe's fractional node index.
 
     ``uv`` (2, n): u and v of every node (NaN beyond m); ``eq_buf`` (4, n, 2): work space
     of the equilibrium (positions, velocities, forces; the last slot its q_e and strains);
@@ -142,7 +203,6 @@ def record_output(
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
     dx = prm[T.P_DX]
-    L = units[U_LENGTH]
     u = uv[0]
     v = uv[1]
     T.diagnostics(pos, vel, m, length, rate, prm, force, eps, d)
@@ -153,16 +213,16 @@ def record_output(
         length, m, prm, memo, eq_q, eq_buf[0], eq_buf[1], eq_buf[2], eq_eps, np.empty(T.D_SIZE)
     )
     time = scalars[S_TIME]
-    table[R_TIME, k] = time * units[U_TIME]
-    table[R_LENGTH, k] = length * L
-    table[R_LENGTH_RATE, k] = rate * units[U_VELOCITY]
+    table[R_TIME, k] = time
+    table[R_LENGTH, k] = length
+    table[R_LENGTH_RATE, k] = rate
     table[R_LIBRATION, k] = d[T.D_LIBRATION]
-    table[R_LIBRATION_RATE, k] = d[T.D_LIBRATION_RATE] * units[U_RATE]
+    table[R_LIBRATION_RATE, k] = d[T.D_LIBRATION_RATE]
     table[R_HAMILTONIAN, k] = d[T.D_H]
     table[R_MODIFIED_HAMILTONIAN, k] = d[T.D_HAT_H]
     table[R_EQUILIBRIUM_HAMILTONIAN, k] = h_e
-    table[R_U_SUBSATELLITE, k] = u[0] * L
-    table[R_ELASTIC_U_SUBSATELLITE, k] = (d[T.D_DISTANCE] - eq_q[0]) * L
+    table[R_U_SUBSATELLITE, k] = u[0]
+    table[R_ELASTIC_U_SUBSATELLITE, k] = d[T.D_DISTANCE] - eq_q[0]
     # End tensions.  At the subsatellite the segment tensions (at the segment midpoints)
     # are extrapolated linearly (second order).  At the reel-out point the reel-out
     # segment's own tension is used: the static tension gradient there is
@@ -178,13 +238,13 @@ def record_output(
     if none:
         t_sub = max(t_sub, 0.0)  # the extrapolation must not invent compression
     t_reel = max(eps[m], 0.0) if none else eps[m]
-    table[R_TENSION_REELOUT, k] = t_reel * units[U_FORCE]
-    table[R_TENSION_SUBSATELLITE, k] = t_sub * units[U_FORCE]
+    table[R_TENSION_REELOUT, k] = t_reel
+    table[R_TENSION_SUBSATELLITE, k] = t_sub
     # probe: linear interpolation in the material coordinate
-    jp = min(units[U_PROBE], float(m))
+    jp = min(probe, float(m))
     j0 = min(math.floor(jp), max(m - 1, 0))
     w = jp - j0
-    table[R_ELASTIC_V_PROBE, k] = ((1 - w) * v[j0] + w * v[min(j0 + 1, m)]) * L
+    table[R_V_PROBE, k] = (1 - w) * v[j0] + w * v[min(j0 + 1, m)]
     seg = min(j0, m)
     delta = dx if seg < m else length - m * dx
     v_next = v[seg + 1] if seg < m else 0.0
@@ -193,14 +253,14 @@ def record_output(
     table[R_STRAIN_MIN, k] = d[T.D_EPS_MIN]
     table[R_STRAIN_MAX, k] = d[T.D_EPS_MAX]
     table[R_SLACK, k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
-    table[R_TORQUE, k] = scalars[S_TORQUE] * units[U_TORQUE]
+    table[R_TORQUE, k] = scalars[S_TORQUE]
     elapsed = time - memo[M_LAST_TIME]
     integral = scalars[S_TORQUE_INTEGRAL]
     if elapsed > 0:
         mean = (integral - memo[M_LAST_TORQUE_INTEGRAL]) / elapsed
     else:
         mean = scalars[S_TORQUE]
-    table[R_TORQUE_MEAN, k] = mean * units[U_TORQUE]
+    table[R_TORQUE_MEAN, k] = mean
     memo[M_LAST_TIME] = time
     memo[M_LAST_TORQUE_INTEGRAL] = integral
     table[R_MISSION_DISSIPATION, k] = scalars[S_DISSIPATION]
