@@ -1,5 +1,5 @@
-"""The progress bar (issue 4): on a terminal for runs longer than ~2 s, never in a pipe or
-with --quiet."""
+"""Progress: a bar on a terminal for runs longer than ~2 s; in a pipe or log one plain line
+per 5 % of the run (no carriage returns); nothing with --quiet."""
 
 from __future__ import annotations
 
@@ -52,12 +52,26 @@ def test_no_progress_bar_with_quiet_on_a_terminal(tmp_path):
     assert "real time" not in seen and "simulated" not in seen
 
 
-def test_no_progress_bar_in_a_pipe(tmp_path):
+def test_progress_lines_in_a_pipe(tmp_path):
     proc = subprocess.run(
         [TETHERDYN, *LONG_RUN, "--out", str(tmp_path / "r.nc")],
         capture_output=True,
         text=True,
         check=True,
     )
-    assert "real time" not in proc.stderr and "\r" not in proc.stderr
-    assert "simulated" not in proc.stderr
+    assert "\r" not in proc.stderr  # no bar redrawing in a log
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("simulated ")]
+    percents = [int(ln.split("(")[1].split(" %")[0]) for ln in lines]
+    # one line per 5 % of the 12-h run, in order, ending at 100 %
+    assert percents == list(range(5, 101, 5)), percents
+    assert all("real time" in ln and "left" in ln for ln in lines)
+
+
+def test_no_progress_lines_with_quiet_in_a_pipe(tmp_path):
+    proc = subprocess.run(
+        [TETHERDYN, *LONG_RUN, "--out", str(tmp_path / "r.nc"), "--quiet"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "simulated" not in proc.stderr and "real time" not in proc.stderr

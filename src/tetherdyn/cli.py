@@ -108,13 +108,26 @@ def run(
         list[str] | None, typer.Option("--set", help="Override: section.key=value")
     ] = None,
     out: Annotated[Path | None, typer.Option(help="Results file (.nc)")] = None,
-    plot: Annotated[Path | None, typer.Option(help="Also write the summary figure (.png)")] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="Also write the overview figure (.png), as in `tetherdyn plot`"),
+    ] = None,
     resume: Annotated[
         Path | None, typer.Option(help="Continue the run saved in this checkpoint")
     ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress (bar or log lines)")
+    ] = False,
 ) -> None:
     """Run a scenario (or resume a checkpoint) and write its results.
+
+    The time step: unset, it follows dx (explicit: the paper's 0.0365 s x dx / 250 m,
+    Courant number 0.9974, the stability limit is 1; imex: a whole fraction of
+    output.interval at transverse Courant number c_t dt/dx <= 0.5; imex accepts steps up
+    to c_t dt/dx = 3, with the paper's headline numbers within 2 % up to about 1, e.g.
+    --set numerics.scheme=imex --set numerics.dt=0.5 for the paper's runs).  The
+    summary prints dx, dt and the Courant number.  Progress: a bar on a terminal, a line
+    per 5 % of the run otherwise.
 
     Ctrl-C or SIGTERM saves the results so far (status "interrupted") and a checkpoint
     ``<out>.checkpoint`` to resume from, and exits with 130 / 143.  Exit code 3: the
@@ -161,6 +174,8 @@ def run(
             bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    if set_:
+        result.attrs["overrides"] = "--set " + " --set ".join(set_)
     save(result, path)
     if result.status == "interrupted":
         job.save_checkpoint(ckpt)
@@ -174,10 +189,10 @@ def run(
         ckpt.unlink()
     _summary(result, path)
     if plot is not None:
-        from .plotting import plot_summary
+        from .plotting import plot_overview
         from .results import open_results
 
-        plot_summary(open_results(path), plot)
+        plot_overview(open_results(path), plot)
         typer.echo(f"figure:  {plot}")
     if "first_slack_time_s" in result.attrs:
         typer.echo(
@@ -228,10 +243,43 @@ class _Bar:
         self.bar.close()
 
 
-def _progress(total: float, quiet: bool) -> _Bar | None:
-    if quiet or not sys.stderr.isatty():
+class _Lines:
+    """Progress for a log (stderr not a terminal): one line per ``step`` of the run
+    (5 % by default): simulated hours, percentage, speed, elapsed and remaining wall time."""
+
+    def __init__(self, total: float, step: float = 0.05) -> None:
+        import time
+
+        self._time = time.perf_counter
+        self.t0 = self._time()
+        self.total = total
+        self.step = step
+        self.next = step
+
+    def update(self, t: float, total: float) -> None:
+        done = t / total if total > 0 else 1.0
+        if done + 1e-12 < self.next:
+            return
+        while self.next <= done + 1e-12:
+            self.next += self.step
+        wall = self._time() - self.t0
+        speed = f", {t / wall:,.0f}x real time" if wall > 0 else ""
+        left = wall * (1.0 - done) / done if done > 0 else 0.0
+        sys.stderr.write(
+            f"simulated {t / 3600:.2f}/{total / 3600:.2f} h ({100 * done:.0f} %){speed}, "
+            f"{wall:.0f} s elapsed, about {left:.0f} s left\n"
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(total: float, quiet: bool) -> _Bar | _Lines | None:
+    """A tqdm bar on a terminal, a line per 5 % in a log, nothing with --quiet."""
+    if quiet:
         return None
-    return _Bar(total)
+    return _Bar(total) if sys.stderr.isatty() else _Lines(total)
 
 
 def _hours(seconds: float) -> str:

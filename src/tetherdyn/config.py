@@ -500,7 +500,18 @@ def valid_keys() -> list[str]:
 
 
 def _suggest(key: str) -> str:
-    close = difflib.get_close_matches(key, valid_keys(), n=1, cutoff=0.5)
+    """A hint for an unknown dotted key: the same key name in another section first
+    (``numerics.a2`` -> ``control.a2``), else the closest key of any section."""
+    keys = valid_keys()
+    name = key.rsplit(".", 1)[-1]
+    same = [k for k in keys if k.rsplit(".", 1)[-1] == name]
+    if same:
+        return f" (did you mean {same[0]!r}?)"
+    close = difflib.get_close_matches(key, keys, n=1, cutoff=0.5)
+    if not close:  # a misspelt key name in the wrong section: match the names alone
+        names = {k.rsplit(".", 1)[-1]: k for k in keys}
+        near = difflib.get_close_matches(name, list(names), n=1, cutoff=0.6)
+        close = [names[near[0]]] if near else []
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
@@ -637,17 +648,30 @@ def load_scenario(
 
 
 def scenario_to_toml(scenario: Scenario) -> str:
-    """The scenario as a TOML document (every key, SI units)."""
+    """The scenario as a TOML document: every key of every section, with its unit.
+
+    Keys that are not set (no value: an optional limit, the step when it follows dx) are
+    written as comments, with the value in effect where there is one, so a file made from
+    this text shows every key and still leaves them unset.
+    """
     d = scenario.to_dict()
     lines = [f'name = "{d.pop("name")}"', ""]
-    fields = _section_models()
+    in_effect = {
+        ("numerics", "dt"): f"{scenario.dt:.6g}",
+        ("numerics", "courant"): f"{scenario.courant:.6g}",
+    }
     for sec in SECTIONS:
         lines.append(f"[{sec}]")
-        for key, value in d.get(sec, {}).items():
-            info = fields[sec].model_fields[key]
+        values = d.get(sec, {})
+        for key, info in type(getattr(scenario, sec)).model_fields.items():
             unit = (info.json_schema_extra or {}).get("unit", "")  # type: ignore[union-attr]
             comment = f"  # {info.description}" + (f" [{unit}]" if unit and unit != "1" else "")
-            lines.append(f"{key} = {_toml_value(value)}{comment}")
+            if key in values:
+                lines.append(f"{key} = {_toml_value(values[key])}{comment}")
+            elif (sec, key) in in_effect:
+                lines.append(f"# {key} = {in_effect[sec, key]}{comment} (not set; in effect)")
+            else:
+                lines.append(f"# {key} ={comment} (not set)")
         lines.append("")
     return "\n".join(lines)
 

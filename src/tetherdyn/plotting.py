@@ -14,6 +14,7 @@ file (:func:`tetherdyn.results.open_results`) and writes PNG files:
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,12 +42,13 @@ __all__ = [
     "Panel",
     "fig2_max_difference",
     "phase_of",
+    "plot_energy",
     "plot_fig2",
+    "plot_overview",
     "plot_paper_figure",
     "plot_paper_panel",
     "plot_shape",
     "plot_standard_set",
-    "plot_summary",
     "snapshot_index",
 ]
 
@@ -75,6 +77,11 @@ def _log_mission_function(ds: xr.Dataset) -> np.ndarray:
     m = _values(ds, "mission_function")
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(m > 0, np.log10(np.where(m > 0, m, 1.0)), np.nan)
+
+
+def _excess_energy(ds: xr.Dataset) -> np.ndarray:
+    """H_hat - H_hat_e(l) (J): the energy of the motion about the equilibrium, Eqs. (9), (11)."""
+    return _values(ds, "modified_hamiltonian") - _values(ds, "equilibrium_hamiltonian")
 
 
 def _var(name: str, scale: float = 1.0) -> Callable[[xr.Dataset], np.ndarray]:
@@ -176,6 +183,15 @@ STANDARD_PANELS: tuple[Panel, ...] = (
         "strain ratio at {probe} km",
         "$\\frac{{1}}{{2}}(\\partial v/\\partial x)^2\\,/\\,\\varepsilon$",
         _var("strain_ratio_probe"),
+    ),
+    Panel(
+        "tension_reelout", "tension at the reel-out point", "tension [N]", _var("tension_reelout")
+    ),
+    Panel(
+        "excess_energy",
+        "energy about the equilibrium $\\hat H - \\hat H_e(l)$",
+        "$\\hat H - \\hat H_e$ [J]",
+        _excess_energy,
     ),
 )
 
@@ -451,15 +467,62 @@ def plot_standard_set(ds: xr.Dataset, out_dir: str | Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
         _draw(ax, ds, panel, f"{name}: {title}")
         paths.append(_save(fig, out / f"{panel.key}.png"))
-    fig, axes = plt.subplots(4, 2, figsize=(11, 13), constrained_layout=True)
-    for ax, panel in zip(axes.flat, STANDARD_PANELS, strict=True):
+    paths.append(plot_energy(ds, out / "energy.png"))
+    paths.append(plot_overview(ds, out / "overview.png"))
+    return paths
+
+
+def plot_overview(ds: xr.Dataset, path: str | Path) -> Path:
+    """Every :data:`STANDARD_PANELS` entry on one page (``tetherdyn plot``'s
+    ``overview.png`` and ``tetherdyn run --plot``), slack intervals shaded red; the title
+    names the run, its grid and step, the overrides it was run with and its phase."""
+    rows = math.ceil(len(STANDARD_PANELS) / 2)
+    fig, axes = plt.subplots(rows, 2, figsize=(11, 3.2 * rows + 0.4), constrained_layout=True)
+    for ax, panel in zip(axes.flat, STANDARD_PANELS, strict=False):
         title, _ = panel.labels(ds)
         _draw(ax, ds, panel, title)
+    for ax in list(axes.flat)[len(STANDARD_PANELS) :]:
+        ax.set_visible(False)
     spans = _slack_spans(ds)
     slack = f"; slack in {len(spans)} interval(s), shaded" if spans else "; no slack"
-    fig.suptitle(f"{_run_label(ds)} ({phase_of(ds)}{slack})", fontsize=12)
-    paths.append(_save(fig, out / "overview.png"))
-    return paths
+    title = f"{_run_label(ds)} ({phase_of(ds)}{slack})"
+    overrides = str(ds.attrs.get("overrides", ""))
+    if overrides:
+        title += f"\n{overrides}"
+    fig.suptitle(title, fontsize=12)
+    return _save(fig, path)
+
+
+def plot_energy(ds: xr.Dataset, path: str | Path) -> Path:
+    """The energy of a run (J): the Hamiltonian H (Eq. 8), the modified Hamiltonian H_hat
+    (Eq. 9) and H_hat_e(l) of the discrete equilibrium (Eq. 11); and the energy balance
+    at the moving boundary, H_hat(t) - H_hat(0) against the work -W_reel + E_in that
+    crosses the reel-out point (``reel_work``, ``energy_inflow``), with their difference."""
+    t = _hours(ds)
+    h = _values(ds, "hamiltonian")
+    hat = _values(ds, "modified_hamiltonian")
+    h_e = _values(ds, "equilibrium_hamiltonian")
+    work = _values(ds, "energy_inflow") - _values(ds, "reel_work")
+    fig, (top, mid, low) = plt.subplots(
+        3, 1, figsize=(8.5, 9.5), sharex=True, constrained_layout=True
+    )
+    top.plot(t, h - h[0], lw=0.8, label="$H(t) - H(0)$, Eq. (8)")
+    top.plot(t, hat - hat[0], lw=0.8, label="$\\hat H(t) - \\hat H(0)$, Eq. (9)")
+    top.plot(t, h_e - h_e[0], lw=0.8, ls="--", label="$\\hat H_e(l) - \\hat H_e(l_0)$, Eq. (11)")
+    top.set_ylabel("energy change [J]")
+    top.set_title(f"{_run_label(ds)}: energy", fontsize=10)
+    mid.plot(t, hat - hat[0], lw=0.8, label="$\\hat H(t) - \\hat H(0)$")
+    mid.plot(t, work, lw=0.8, ls="--", label="$-W_{reel} + E_{in}$ (work across O)")
+    mid.set_ylabel("energy balance [J]")
+    low.plot(t, (hat - hat[0]) - work, lw=0.8, color="C3")
+    low.set_ylabel("balance residual [J]")
+    low.set_xlabel("time [h]")
+    for ax in (top, mid, low):
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 5), useMathText=True)
+    top.legend(fontsize=8, loc="best")
+    mid.legend(fontsize=8, loc="best")
+    return _save(fig, path)
 
 
 def snapshot_index(ds: xr.Dataset, time_s: float) -> int:
@@ -505,30 +568,4 @@ def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> P
     ax.set_ylabel(f"${field}$ [m]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    return _save(fig, path)
-
-
-def plot_summary(ds: xr.Dataset, path: str | Path) -> Path:
-    """The one-page summary of a run (``tetherdyn run --plot``): length, libration,
-    u - u_e, v at the probe, reel-out tension, H_hat - H_hat_e."""
-    t_h = _hours(ds)
-    panels = [
-        ("length", 1e-3, "deployed length l [km]"),
-        ("libration", 180.0 / np.pi, "libration Θ [deg]"),
-        ("elastic_u_subsatellite", 1.0, "u − u_e at subsatellite [m]"),
-        ("v_probe", 1.0, f"v at {_probe_km(ds):g} km from subsatellite [m]"),
-        ("tension_reelout", 1.0, "tension at reel-out point [N]"),
-        ("modified_hamiltonian", 1.0, "Ĥ − Ĥ_e(l) (dimensionless)"),
-    ]
-    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True, constrained_layout=True)
-    for ax, (name, scale, label) in zip(axes.flat, panels, strict=True):
-        y = ds[name].values * scale
-        if name == "modified_hamiltonian":
-            y = y - ds["equilibrium_hamiltonian"].values
-        ax.plot(t_h, y, lw=0.8)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [h]")
-    fig.suptitle(ds.attrs.get("title", "tetherdyn run"))
     return _save(fig, path)

@@ -116,8 +116,7 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "energy_inflow",
         "energy",
         "J",
-        "integral of l'(l'^2/2 - 3/2 Omega^2 (d cos alpha)^2) dt: energy carried in at O "
-        "(per unit mass rho_T L of the scaling)",
+        "integral of l'(l'^2/2 - 3/2 Omega^2 (d cos alpha)^2) dt: energy carried in at O",
     ),
     SeriesDefinition(
         "deployed_nodes", None, "1", "number of deployed mesh nodes (subsatellite included)"
