@@ -344,6 +344,10 @@ def test_order_in_time_with_the_boundary_moving(name):
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
 
 
+#: Schemes whose libration time error with the boundary moving is at round-off, with the
+#: bound (rad) it stays under (explicit measured 3.4e-11 .. 5e-12 rad): no order to fit.
+LIBRATION_AT_ROUND_OFF = {"explicit": 1e-10}
+
 #: Schemes whose libration time error with the boundary moving is neither at round-off
 #: nor second order.
 LIBRATION_FIRST_ORDER = {
@@ -373,11 +377,11 @@ def test_libration_time_error_with_the_boundary_moving(name):
         _rms(_time_run(name, dt, 10.0).series["libration"] - ref.series["libration"])
         for dt in TIME_DT
     ]
+    if name in LIBRATION_AT_ROUND_OFF:  # no order to measure: the error is round-off
+        assert max(errors) < LIBRATION_AT_ROUND_OFF[name], errors
+        return
     order = _fit(TIME_DT, errors)
-    assert max(errors) < 1e-9 or abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (
-        errors,
-        order,
-    )
+    assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (errors, order)
 
 
 @pytest.mark.parametrize("name", SCHEME_NAMES)

@@ -18,7 +18,7 @@ eps_j = (u_j - u_{j+1})/dx + (1/2)((v_j - v_{j+1})/dx)^2):
   9.30e-5, is the static strain at the subsatellite at 10 km (9.51e-5) to 2 %; du/ds > 0
   everywhere at all snapshots.  The tension follows du/ds, so the tether stretches until
   du/ds carries the load; nothing drives it slack.  The issue's expectation is not met
-  (strict xfail below).  The linear run differs otherwise: peak |v| at 5 km 278 m (209 m),
+  (``test_linear_strain_retrieval_stays_taut``).  The linear run differs otherwise: peak |v| at 5 km 278 m (209 m),
   peak |u - u_e| 18.2 m (24.7 m), and because its transverse force d/ds(N dv/ds) with
   N = EA du/ds is not the gradient of an energy (physics.strain), M rises at times by up
   to 98 % of M: Eq. (16) needs the energy-consistent model.
@@ -156,22 +156,6 @@ def test_large_deflection_retrieval_never_closer_to_slack_than_the_final_equilib
     """Both models: the smallest strain of the run is the final state's (measured 0.965 and
     0.978 of the static strain at the subsatellite at 10 km)."""
     assert large.series["strain_min"].min() >= 0.9 * _static_strain_at_subsatellite(large)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "the issue's expectation 'the linear-strain retrieval shows slack' is not met: with "
-        "numerics.strain=linear the retrieval never goes slack (strain_min >= 9.30e-5 over 20 h, "
-        "0.98x the static strain at the subsatellite at 10 km; du/ds > 0 at all 1201 snapshots; "
-        "no first_slack_time_s; compression=none gives the same run).  What holds is the "
-        "paper's literal claim: du/ds of the large-deflection solution is negative (min "
-        "-2.2e-3) while eps > 0, so du/ds read as strain on those results signals slack."
-    ),
-)
-def test_linear_strain_retrieval_shows_slack(linear):
-    assert linear.series["slack"].any()
-    assert "first_slack_time_s" in linear.attrs
 
 
 def test_linear_strain_retrieval_still_reaches_the_target(linear):
