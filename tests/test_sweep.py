@@ -24,7 +24,13 @@ import xarray as xr
 import tetherdyn
 from tetherdyn.config import load_scenario
 from tetherdyn.errors import ConfigError
-from tetherdyn.plotting_sweep import plot_sweep
+from tetherdyn.plotting_sweep import (
+    DEFAULT_METRICS,
+    NOT_REACHED,
+    figure_lines,
+    figure_maps,
+    plot_sweep,
+)
 from tetherdyn.results import open_results
 from tetherdyn.simulate import simulate
 from tetherdyn.sweep import (
@@ -32,11 +38,13 @@ from tetherdyn.sweep import (
     build_cases,
     case_values,
     connect,
+    dataset,
     load_records,
     open_sweep,
     read_sweep,
     run_case,
     sweep,
+    table_rows,
 )
 
 BIN = Path(sys.executable).parent
@@ -165,9 +173,11 @@ def test_grid_on_local_cluster_matches_single_runs(client, tmp_path):
     assert len(runs) == 6
     run = open_results(str(ds.sel({"control.a2": 0.001, "control.k": 1.5})["run_file"].values))
     assert run.attrs["param.control.k"] == 1.5 and run.attrs["param.numerics.dx"] == 2000
-    # maps: PNG files
-    (png,) = plot_sweep(out)
-    assert png.name == "map.png" and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # maps: one PNG per default metric, named after it, then the page of all
+    pngs = plot_sweep(out)
+    names = [m for m in DEFAULT_METRICS if m in ds]
+    assert [p.name for p in pngs] == [f"map_{m}.png" for m in names] + ["maps.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
 def test_monte_carlo_on_local_cluster_matches_single_runs(client, tmp_path):
@@ -196,8 +206,13 @@ def test_monte_carlo_on_local_cluster_matches_single_runs(client, tmp_path):
     # the same seed gives the same campaign; histograms and scatter plots
     again = [vals for _, vals in case_values(read_sweep(MC_SPEC))]
     assert [c["initial.libration_deg"] for c in again] == list(lib)
-    paths = plot_sweep(tmp_path / "mc")
-    assert [p.name for p in paths] == ["hist.png", "scatter.png"]
+    paths = plot_sweep(tmp_path / "mc", metrics=["peak_libration_deg", "torque_max_Nm"])
+    assert [p.name for p in paths] == [
+        "hist_peak_libration_deg.png",
+        "hist_torque_max_Nm.png",
+        "hists.png",
+        "scatter.png",
+    ]
 
 
 def test_interrupted_sweep_resumes_without_recomputing(client, tmp_path):
@@ -393,10 +408,11 @@ def test_cli_sweep_killed_then_rerun_skips_recorded_cases(tmp_path):
     assert ds.attrs["pending"] == 0 and ds.attrs["cases"] == 8
     plot = cli("plot", "slow", cwd=tmp_path)  # `plot` takes a sweep folder too
     assert plot.returncode == 0, plot.stderr
-    assert (tmp_path / "slow" / "map.png").exists()
+    assert (tmp_path / "slow" / "map_settle_time_0.2pct_s.png").exists()
+    assert (tmp_path / "slow" / "maps.png").exists()
     one = cli("plot-sweep", "slow", "--metric", "peak_libration_deg", "--out", "f", cwd=tmp_path)
     assert one.returncode == 0, one.stderr
-    assert (tmp_path / "f" / "map.png").exists()
+    assert sorted(p.name for p in (tmp_path / "f").iterdir()) == ["map_peak_libration_deg.png"]
 
 
 BAD_FILES = {
@@ -526,7 +542,8 @@ def test_package_exports_sweep_without_loading_dask():
 
 def test_example_gain_study_file_builds_and_its_paper_cell_deploys():
     """The README's example: 25 validated cases; the paper's gains (a2 = 0.002, k = 1) reach
-    100 km within 1 % in under 20 h with a positive torque and no slack (Figs. 4a, 4f)."""
+    100 km within 0.2 % in under 20 h (paper: about 15 h) with a positive torque and no
+    slack (Figs. 4a, 4f)."""
     spec = read_sweep(Path(__file__).parents[1] / "examples" / "sweeps" / "deploy_gain_study.toml")
     cases = build_cases(spec)
     assert len(cases) == 25
@@ -537,7 +554,163 @@ def test_example_gain_study_file_builds_and_its_paper_cell_deploys():
     assert out["status"] == "completed", out["message"]
     m = out["metrics"]
     assert m["final_length_m"] == pytest.approx(100e3, rel=0.01)
-    assert m["settle_time_1pct_s"] < 20 * 3600
+    assert m["settle_time_0.2pct_s"] < 20 * 3600
     assert m["torque_min_Nm"] > 0 and m["slack"] == 0
     # gravity-gradient tension at the reel, 3 Omega^2 l (m_S + rho_T l / 2) r_D = 307 N m
     assert 250 < m["torque_steady_Nm"] < 350
+
+
+# ----------------------------------------------------------------------------- figures
+
+#: A one-axis sweep: the paper's 20-h deployment at k = 0.5 over five a2 values, coarse.
+#: a2 = 0.0005 creeps (never within 0.2 % of 100 km), 0.008 diverges within minutes.
+LINE_SPEC = {
+    "base": "deploy",
+    "set": {"numerics.dx": 2000, "numerics.courant": 0.9, "control.k": 0.5},
+    "sweep": {"mode": "grid", "axes": {"control.a2": [0.0005, 0.001, 0.002, 0.004, 0.008]}},
+}
+
+
+@pytest.fixture(scope="module")
+def line_sweep() -> xr.Dataset:
+    """The one-axis sweep, each case run by the campaign's task function in this process."""
+    spec = read_sweep(LINE_SPEC)
+    cases = build_cases(spec)
+    records = {c.key: {"key": c.key, **run_case(c.data)} for c in cases}
+    return dataset(spec, cases, records)
+
+
+def _edge_marks(ax) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Legend entry -> (x in data, y in axes fraction) of the marker-only lines."""
+    to_axes = ax.transAxes.inverted()
+    out = {}
+    for line in ax.get_lines():
+        label = line.get_label()
+        if label.startswith("_") or line.get_linestyle() != "None":
+            continue
+        x = np.asarray(line.get_xdata(), dtype=float)
+        display = line.get_transform().transform(np.column_stack([x, line.get_ydata()]))
+        out[label] = (x, to_axes.transform(display)[:, 1])
+    return out
+
+
+def test_default_metric_is_the_0_2pct_settle_time(line_sweep, tmp_path):
+    """The settle time that `run` and the paper report give (0.2 %) leads the table and the
+    figures; the 1 % one is still in the table."""
+    cols, _ = table_rows(line_sweep)
+    metrics = cols[cols.index("wall_time_s") + 1 :]
+    assert metrics[0] == "settle_time_0.2pct_s" and "settle_time_1pct_s" in metrics
+    assert "0.2%" in line_sweep["settle_time_0.2pct_s"].attrs["long_name"]
+    paths = plot_sweep(line_sweep, tmp_path)
+    assert paths[0].name == "line_settle_time_0.2pct_s.png"
+    assert not any("1pct" in p.name for p in paths)
+    fig = figure_lines(line_sweep, DEFAULT_METRICS[:1], "control.a2")
+    assert "0.2%" in fig.axes[0].get_ylabel()
+
+
+def test_line_plot_marks_never_settled_and_failed_cases(line_sweep, tmp_path):
+    """No case vanishes from a line plot: a completed case whose settle time is NaN is a
+    mark on the top edge ("not reached within the run"), a diverged one on the bottom."""
+    a2 = line_sweep["control.a2"].values
+    status = line_sweep["status"].values
+    t = line_sweep["settle_time_0.2pct_s"].values
+    never = (status == "completed") & np.isnan(t)
+    failed = status != "completed"
+    settled = (status == "completed") & np.isfinite(t)
+    # the physics the test relies on: a creeping, a settling and a diverging case
+    assert never.any() and settled.any() and set(status[failed]) == {"diverged"}
+    fig = figure_lines(line_sweep, ["settle_time_0.2pct_s", "peak_libration_deg"], "control.a2")
+    ax, other = fig.axes[:2]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == [NOT_REACHED, "did not complete (diverged)"]
+    marks = _edge_marks(ax)
+    x_never, y_never = marks[NOT_REACHED]
+    x_failed, y_failed = marks["did not complete (diverged)"]
+    np.testing.assert_array_equal(x_never, a2[never])
+    np.testing.assert_array_equal(x_failed, a2[failed])
+    assert np.all(y_never > 0.9) and np.all(y_failed < 0.1)  # on the edges, inside the panel
+    lo, hi = sorted(ax.get_xlim())
+    assert lo < a2.min() and a2.max() < hi
+    # the line has the settled cases (in h); together with the marks, every case once
+    (line,) = [ln for ln in ax.get_lines() if ln.get_linestyle() != "None"]
+    y = np.asarray(line.get_ydata(), dtype=float)
+    shown = np.asarray(line.get_xdata(), dtype=float)[np.isfinite(y)]
+    np.testing.assert_allclose(np.sort(y[np.isfinite(y)]), np.sort(t[settled] / 3600))
+    assert sorted([*shown, *x_never, *x_failed]) == sorted(a2)
+    # a metric every completed case has: only the diverged case is marked
+    assert list(_edge_marks(other)) == ["did not complete (diverged)"]
+    # the file is named after what it shows
+    (png,) = plot_sweep(line_sweep, tmp_path, metrics=["settle_time_0.2pct_s"])
+    assert png.name == "line_settle_time_0.2pct_s.png"
+
+
+def _label_boxes(axis, renderer) -> list:
+    lo, hi = sorted(axis.get_view_interval())
+    return [
+        t.label1.get_window_extent(renderer)
+        for t in axis.get_major_ticks()
+        if t.label1.get_visible() and t.label1.get_text() and lo <= t.get_loc() <= hi
+    ]
+
+
+def assert_no_tick_labels_overlap(fig) -> int:
+    """No two drawn tick labels of an axis intersect (in the rendered figure); returns how
+    many labels were checked."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    n = 0
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        for axis in (ax.xaxis, ax.yaxis):
+            boxes = _label_boxes(axis, renderer)
+            n += len(boxes)
+            for i, a in enumerate(boxes):
+                for b in boxes[i + 1 :]:
+                    assert not a.overlaps(b), (ax.get_ylabel(), a.bounds, b.bounds)
+    return n
+
+
+def _synthetic(axes: dict[str, list[float]]) -> xr.Dataset:
+    """A grid campaign with a made-up metric per case (only the layout is under test)."""
+    spec = read_sweep({"base": "deploy", "sweep": {"mode": "grid", "axes": axes}})
+    cases = build_cases(spec)
+    records = {
+        c.key: {"status": "completed", "metrics": {"peak_libration_deg": float(c.number)}}
+        for c in cases
+    }
+    return dataset(spec, cases, records)
+
+
+def test_tick_labels_do_not_overlap(line_sweep):
+    # the one-axis sweep with one metric, as `plot-sweep --metric settle_time_0.2pct_s` draws it
+    fig = figure_lines(line_sweep, ["settle_time_0.2pct_s"], "control.a2")
+    labels = [t.get_text() for t in fig.axes[0].get_xticklabels() if t.get_text()]
+    assert labels == ["0.0005", "0.001", "0.002", "0.004", "0.008"]  # at the swept values
+    assert assert_no_tick_labels_overlap(fig) >= 5
+    # crowded values on a linear axis, and a map of 16 x 25 long tick labels
+    crowded = _synthetic({"control.a2": [round(0.001 + 0.0001 * i, 6) for i in range(11)]})
+    assert assert_no_tick_labels_overlap(
+        figure_lines(crowded, ["peak_libration_deg"], "control.a2")
+    )
+    big = _synthetic(
+        {
+            "control.k": [round(0.123456 * (1 + i), 6) for i in range(16)],
+            "control.a3": [round(10.00001 + i, 5) for i in range(25)],
+        }
+    )
+    fig = figure_maps(big, ["peak_libration_deg"], "control.k", "control.a3")
+    assert assert_no_tick_labels_overlap(fig) >= 10
+
+
+def test_sweep_help_describes_the_file(tmp_path):
+    """`sweep --help` names the parts of a sweep file (TOML table names are not eaten as
+    markup, which left "base, , ,")."""
+    p = cli("sweep", "--help", cwd=tmp_path, timeout=60)
+    assert p.returncode == 0, p.stderr
+    text = " ".join(p.stdout.replace("│", " ").split())
+    assert ", ," not in text and ",," not in text
+    start = text.index("Sweep file (TOML)")
+    about = text[start : text.index("[required]", start)]
+    for word in ("base", "scenario", "set", "sweep.axes", "mode", "output", "keep_runs"):
+        assert word in about, (word, about)

@@ -257,7 +257,15 @@ def _summary(result: Any, path: Path) -> None:
 
 @app.command("sweep")
 def sweep_command(
-    file: Annotated[Path, typer.Argument(help="Sweep file (TOML): base, [set], [sweep], [output]")],
+    file: Annotated[
+        Path,
+        typer.Argument(
+            help="Sweep file (TOML): base (a built-in scenario or a scenario file) and the "
+            "tables set (scenario keys for every case), sweep (mode; sweep.axes: the keys to "
+            "vary) and output (keep_runs); see docs/sweeps.md",
+            show_default=False,
+        ),
+    ],
     out: Annotated[
         Path | None, typer.Option(help="Output folder (default: the sweep file's name)")
     ] = None,
@@ -275,7 +283,12 @@ def sweep_command(
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed", help="Recompute recorded cases that did not complete")
     ] = False,
-    plot: Annotated[bool, typer.Option("--plot", help="Also draw the maps / histograms")] = False,
+    plot: Annotated[
+        bool,
+        typer.Option(
+            "--plot", help="Also draw the figures: map_, line_ or hist_<metric>.png in OUT"
+        ),
+    ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress")] = False,
 ) -> None:
     """Run a parameter sweep or Monte Carlo campaign on Dask (resumable).
@@ -362,13 +375,22 @@ def plot_sweep_command(
         Path | None, typer.Option(help="Folder for the PNG files (default: the sweep folder)")
     ] = None,
     metric: Annotated[
-        list[str] | None, typer.Option("--metric", help="Metric to draw (repeatable)")
+        list[str] | None,
+        typer.Option(
+            "--metric",
+            help="Metric to draw (repeatable; default: settle_time_0.2pct_s, peak libration, "
+            "torque range, peak elastic displacements)",
+        ),
     ] = None,
     axis: Annotated[
         list[str] | None, typer.Option("--axis", help="Grid axis of the maps (one or two)")
     ] = None,
 ) -> None:
-    """Draw a sweep's metric maps (grid, zip) or histograms (monte_carlo) as PNG files."""
+    """Draw a sweep's figures, one PNG per metric and one page of all.
+
+    map_<metric>.png (two grid axes), line_<metric>.png (one grid axis, zip) or
+    hist_<metric>.png and scatter.png (monte_carlo); maps.png, lines.png or hists.png.
+    """
     from .plotting_sweep import plot_sweep
 
     for path in plot_sweep(folder, out, metrics=metric or None, axes=axis or None):

@@ -1,21 +1,32 @@
-"""Figures of a sweep's results (``OUT/sweep.nc``): metric maps and Monte Carlo histograms.
+"""Figures of a sweep's results (``OUT/sweep.nc``): metric maps, line plots, Monte Carlo
+histograms.
 
-Reads the sweep Dataset only: plotting never re-runs a case.
+Reads the sweep Dataset only: plotting never re-runs a case.  Each figure is one PNG per
+metric, named after what it shows (``<metric>`` is the metric's name in the Dataset, e.g.
+``settle_time_0.2pct_s``), and, when more than one metric is drawn, one page with all:
 
-- grid, two axes (or more, the rest held at one value): a map per metric over the two axes;
-- grid with one axis, and zip: each metric against the (first) axis;
-- monte_carlo: a histogram per metric, and each metric against each sampled input.
+- grid, two axes (or more, the rest held at one value): ``map_<metric>.png``, the metric
+  over the two axes; ``maps.png``;
+- grid with one axis, and zip: ``line_<metric>.png``, the metric against the (first) axis;
+  ``lines.png``;
+- monte_carlo: ``hist_<metric>.png``, the metric's histogram; ``hists.png``; and
+  ``scatter.png``, each metric against each sampled input.
 
-Cases that did not complete are crossed out (maps) or left out (histograms, with the
-count in the title); a metric that is NaN for a completed case (a deployment that never
-settles within the run) shows as a grey, labelled cell.
+Cases that did not complete (diverged, stopped, error or pending) are crossed out: their
+cell in a map, a red cross on the bottom edge of the panel (at the case's abscissa) in a
+line or scatter plot; histograms leave them out and say how many.  A metric that is NaN for
+a completed case (a settle time not reached within the run) is a grey cell labelled "never"
+in a map and an orange triangle on the top edge of a line or scatter plot, with the legend
+entry "not reached within the run".  Tick labels that would overlap are turned, then
+thinned.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+import textwrap
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,19 +36,30 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
+from matplotlib.axis import Axis as MplAxis
+from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
 from .errors import ConfigError
-from .sweep import DATASET_FILE, open_sweep
+from .sweep import DATASET_FILE, DEFAULT_METRIC, open_sweep
 
-#: Metrics drawn by default (those present), with a display scale and label.
+#: Metrics drawn by default (those present): the settle time within 0.2 % of the target
+#: (as `tetherdyn run` and the paper report give it), peak libration, torque range, peak
+#: elastic displacements.
 DEFAULT_METRICS = (
-    "settle_time_1pct_s",
+    DEFAULT_METRIC,
     "peak_libration_deg",
     "torque_min_Nm",
     "torque_max_Nm",
     "peak_abs_u_subsatellite_m",
     "peak_abs_v_probe_m",
 )
+
+#: Legend entry of a completed case whose settle time is NaN.
+NOT_REACHED = "not reached within the run"
+
+#: At most this many distinct axis values get a tick each (more: evenly spaced ticks).
+MAX_VALUE_TICKS = 12
 
 _DISPLAY: dict[str, tuple[float, bool, str]] = {
     # name: (scale, take |.|, label)
@@ -120,9 +142,26 @@ def _title(ds: xr.Dataset, extra: str = "") -> str:
     return f"{a.get('title', 'tetherdyn sweep')} ({done}){extra}"
 
 
+def _suptitle(fig: Figure, text: str, fontsize: float) -> None:
+    """The figure's title, each line wrapped to the figure's width."""
+    width = int(fig.get_figwidth() * 72 / (0.55 * fontsize))
+    lines = [w for line in text.split("\n") for w in textwrap.wrap(line, max(width, 20))]
+    fig.suptitle("\n".join(lines), fontsize=fontsize)
+
+
 def _grid(n: int) -> tuple[int, int]:
     cols = min(3, n)
     return math.ceil(n / cols), cols
+
+
+def _subplots(n: int, width: float, height: float) -> tuple[Figure, np.ndarray]:
+    rows, cols = _grid(n)
+    fig, axs = plt.subplots(
+        rows, cols, figsize=(width * cols, height * rows), squeeze=False, constrained_layout=True
+    )
+    for ax in list(axs.flat)[n:]:
+        ax.set_visible(False)
+    return fig, axs
 
 
 def plot_sweep(
@@ -136,9 +175,13 @@ def plot_sweep(
     """Draw the figures of a sweep (a folder, its ``sweep.nc`` or the Dataset); PNG files.
 
     ``out_dir``: where the PNGs go (default: the sweep folder).  ``metrics``: which to draw
-    (default: settle time, peak libration, torque range, peak elastic displacements).
-    ``axes``: the one or two grid axes of the maps (default: the first two); any other grid
-    axis is held at ``select[key]`` (default: its first value).  Returns the files written.
+    (default :data:`DEFAULT_METRICS`: the settle time within 0.2 % of the target, peak
+    libration, torque range, peak elastic displacements).  ``axes``: the one or two grid
+    axes (default: the first two); any other grid axis is held at ``select[key]`` (default:
+    its first value).  Returns the files written: ``map_<metric>.png`` (two axes),
+    ``line_<metric>.png`` (one axis, zip) or ``hist_<metric>.png`` (monte_carlo) for each
+    metric, then ``maps.png`` / ``lines.png`` / ``hists.png`` with all of them when there
+    is more than one, and ``scatter.png`` (monte_carlo).
     """
     if isinstance(source, xr.Dataset):
         ds = source
@@ -152,12 +195,12 @@ def plot_sweep(
     mode = ds.attrs.get("mode", "grid")
     keys = json.loads(ds.attrs.get("axes", "[]"))
     if mode == "monte_carlo":
-        return [
-            _histograms(ds, names, folder / "hist.png"),
-            _scatter(ds, names, keys, folder / "scatter.png"),
-        ]
+        paths = _each(lambda ms: figure_histograms(ds, ms), names, folder, "hist")
+        paths.append(_save(figure_scatter(ds, names, keys), folder / "scatter.png", dpi=100))
+        return paths
     if mode == "zip":
-        return [_lines(ds, names, keys[0], folder / "map.png", note=_zip_note(keys))]
+        note = _zip_note(keys)
+        return _each(lambda ms: figure_lines(ds, ms, keys[0], note=note), names, folder, "line")
     axes = list(axes) if axes is not None else keys[:2]
     for k in axes:
         if k not in keys:
@@ -175,8 +218,24 @@ def plot_sweep(
             raise ConfigError("select", f"no such value in the sweep: {exc}") from None
         note = "; " + ", ".join(f"{k} = {_tick(v)}" for k, v in held.items())
     if len(axes) == 1:
-        return [_lines(ds, names, axes[0], folder / "map.png", note=note)]
-    return [_maps(ds, names, axes[0], axes[1], folder / "map.png", note=note)]
+        return _each(lambda ms: figure_lines(ds, ms, axes[0], note=note), names, folder, "line")
+    return _each(lambda ms: figure_maps(ds, ms, axes[0], axes[1], note=note), names, folder, "map")
+
+
+def _each(
+    draw: Callable[[list[str]], Figure], names: list[str], folder: Path, kind: str
+) -> list[Path]:
+    """``<kind>_<metric>.png`` for each metric, then ``<kind>s.png`` with all of them."""
+    paths = [_save(draw([m]), folder / f"{kind}_{m}.png") for m in names]
+    if len(names) > 1:
+        paths.append(_save(draw(names), folder / f"{kind}s.png"))
+    return paths
+
+
+def _save(fig: Figure, path: Path, dpi: int = 110) -> Path:
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
 
 
 def _zip_note(keys: list[str]) -> str:
@@ -184,22 +243,107 @@ def _zip_note(keys: list[str]) -> str:
 
 
 def _log_axis(v: np.ndarray) -> bool:
-    v = v[np.isfinite(v)]
-    return v.size > 2 and bool(np.all(v > 0)) and v.max() / v.min() >= 20
+    """A log axis for positive values spanning a factor of 20 or more, or of 4 or more
+    when they are spaced more evenly in log than in value (0.001, 0.002, 0.004, ...)."""
+    v = np.unique(v[np.isfinite(v)])
+    if v.size < 3 or not bool(np.all(v > 0)):
+        return False
+    span = v.max() / v.min()
+    if span >= 20:
+        return True
+
+    def unevenness(d: np.ndarray) -> float:
+        return float(np.std(d) / np.mean(d))
+
+    return span >= 4 and unevenness(np.diff(np.log(v))) < unevenness(np.diff(v))
 
 
-def _maps(ds: xr.Dataset, names: list[str], xkey: str, ykey: str, path: Path, note: str) -> Path:
+# ----------------------------------------------------------------------------- tick labels
+
+
+def _value_ticks(axis: MplAxis, values: np.ndarray, log: bool) -> None:
+    """Ticks at the swept values themselves (up to :data:`MAX_VALUE_TICKS` of them), else
+    evenly spaced ones; labels in plain ``%g`` (no offset, no minor labels on a log axis)."""
+    distinct = np.unique(values[np.isfinite(values)])
+    if log:
+        axis.set_minor_formatter(NullFormatter())
+    if 0 < distinct.size <= MAX_VALUE_TICKS:
+        axis.set_ticks(distinct, [_tick(float(v)) for v in distinct])
+        return
+    axis.set_major_locator(LogLocator() if log else MaxNLocator(nbins=6))
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: _tick(float(v))))
+
+
+def _shown_labels(axis: MplAxis, renderer: Any) -> list[Any]:
+    """Window extents of the major tick labels drawn (non-empty, within the view)."""
+    lo, hi = sorted(axis.get_view_interval())
+    tol = 1e-9 * max(abs(lo), abs(hi), 1e-300)
+    return [
+        t.label1.get_window_extent(renderer)
+        for t in axis.get_major_ticks()
+        if t.label1.get_visible() and t.label1.get_text() and lo - tol <= t.get_loc() <= hi + tol
+    ]
+
+
+def _overlap(axis: MplAxis, renderer: Any, gap: float = 2.0) -> bool:
+    boxes = sorted(_shown_labels(axis, renderer), key=lambda b: (b.x0, b.y0))
+    return any(
+        a.x0 - gap < b.x1 and b.x0 - gap < a.x1 and a.y0 - gap < b.y1 and b.y0 - gap < a.y1
+        for i, a in enumerate(boxes)
+        for b in boxes[i + 1 :]
+    )
+
+
+def _declutter(fig: Figure) -> None:
+    """Turn x tick labels that overlap by 45 degrees; then keep every k-th label (x and y)
+    until none overlap (the other ticks stay, unlabelled)."""
+    axes = [ax for ax in fig.axes if ax.get_visible() and ax.get_label() != "<colorbar>"]
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    turned = False
+    for ax in axes:
+        if _overlap(ax.xaxis, renderer):
+            ax.tick_params(axis="x", labelrotation=45)
+            for t in ax.get_xticklabels():
+                t.set_horizontalalignment("right")
+                t.set_rotation_mode("anchor")
+            turned = True
+    if turned:
+        fig.canvas.draw()
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if not _overlap(axis, renderer):
+                continue
+            ticks = [t for t in axis.get_major_ticks() if t.label1.get_text()]
+            locs = [t.get_loc() for t in ticks]
+            labels = [t.label1.get_text() for t in ticks]
+            for k in range(2, len(locs) + 1):
+                axis.set_ticks(locs[::k], labels[::k])
+                axis.set_ticks(locs, minor=True)
+                axis.set_minor_formatter(NullFormatter())
+                fig.canvas.draw()
+                if not _overlap(axis, renderer):
+                    break
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def figure_maps(
+    ds: xr.Dataset, names: Sequence[str], xkey: str, ykey: str, note: str = ""
+) -> Figure:
+    """A map per metric over two grid axes; each cell labelled with its value (up to 100
+    cells), a case that did not complete crossed out, a NaN value "never"/"n/a"."""
     sub = ds.transpose(ykey, xkey)
     xs, ys = sub[xkey].values, sub[ykey].values
     ok = sub["status"].values == "completed"
-    rows, cols = _grid(len(names))
-    fig, axs = plt.subplots(
-        rows, cols, figsize=(4.6 * cols, 3.9 * rows), squeeze=False, constrained_layout=True
-    )
+    fig, axs = _subplots(len(names), 4.6, 3.9)
     annotate = xs.size * ys.size <= 100
+    grey = False
     for ax, name in zip(axs.flat, names, strict=False):
         v = _values(sub, name)
         shown = np.where(ok, v, np.nan)
+        grey |= bool((ok & ~np.isfinite(v)).any())
         nan_text = "never" if name.startswith("settle_time") else "n/a"
         finite = shown[np.isfinite(shown)]
         ax.set_facecolor("0.85")
@@ -232,58 +376,105 @@ def _maps(ds: xr.Dataset, names: list[str], xkey: str, ykey: str, path: Path, no
                     ax.text(j, i, text, ha="center", va="center", color=color, fontsize=8)
         ax.set_xlim(-0.5, xs.size - 0.5)
         ax.set_ylim(-0.5, ys.size - 0.5)
-        ax.set_xticks(np.arange(xs.size), [_tick(x) for x in xs], rotation=45 if xs.size > 6 else 0)
+        ax.set_xticks(np.arange(xs.size), [_tick(x) for x in xs])
         ax.set_yticks(np.arange(ys.size), [_tick(y) for y in ys])
         ax.set_xlabel(_axis_label(ds, xkey))
         ax.set_ylabel(_axis_label(ds, ykey))
         ax.set_title(_label(ds, name), fontsize=10)
-    for ax in list(axs.flat)[len(names) :]:
-        ax.set_visible(False)
     if (~ok).any():
         note += "\n✗: the case did not complete (diverged or stopped: see status and message)"
-    fig.suptitle(_title(ds, note), fontsize=11)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    if grey:
+        note += "\ngrey: no value (a settle time: not reached within the run)"
+    _suptitle(fig, _title(ds, note), 11)
+    _declutter(fig)
+    return fig
 
 
-def _lines(ds: xr.Dataset, names: list[str], xkey: str, path: Path, note: str) -> Path:
+def _mark_missing(
+    ax: Any, x: np.ndarray, v: np.ndarray, status: np.ndarray, name: str, legend: bool = True
+) -> dict[str, np.ndarray]:
+    """Mark the cases a line or scatter plot cannot place, at their abscissa on the panel's
+    edges: a completed case with a NaN value (orange triangle, top; a settle time: "not
+    reached within the run") and a case that did not complete (red cross, bottom).
+    Returns the abscissae marked, by legend entry."""
+    ok = status == "completed"
+    marked: dict[str, np.ndarray] = {}
+    edge = ax.get_xaxis_transform()  # x in data, y in axes fraction
+    never = ok & ~np.isfinite(v)
+    if never.any():
+        label = NOT_REACHED if name.startswith("settle_time") else "no value (NaN)"
+        ax.plot(
+            x[never],
+            np.full(int(never.sum()), 0.96),
+            "^",
+            ls="none",
+            color="darkorange",
+            ms=7,
+            mec="0.2",
+            transform=edge,
+            clip_on=False,
+            label=label,
+            zorder=5,
+        )
+        marked[label] = x[never]
+    if (~ok).any():
+        label = f"did not complete ({', '.join(sorted({str(s) for s in status[~ok]}))})"
+        ax.plot(
+            x[~ok],
+            np.full(int((~ok).sum()), 0.04),
+            "x",
+            ls="none",
+            color="crimson",
+            ms=8,
+            mew=2,
+            transform=edge,
+            clip_on=False,
+            label=label,
+            zorder=5,
+        )
+        marked[label] = x[~ok]
+    if marked:
+        ax.margins(y=0.15)  # room on the edges for the marks
+        if legend:
+            ax.legend(fontsize=7, loc="best")
+    return marked
+
+
+def figure_lines(ds: xr.Dataset, names: Sequence[str], xkey: str, note: str = "") -> Figure:
+    """Each metric against one axis (a one-axis grid, or zip), ticks at the swept values.
+
+    Cases the line cannot show are marked on the panel's edges (:func:`_mark_missing`):
+    the figure's legend names them."""
     x = ds[xkey].values
-    ok = ds["status"].values == "completed"
+    status = np.asarray(ds["status"].values).astype(str)
+    ok = status == "completed"
     numeric = x.dtype.kind in "fiu"
-    rows, cols = _grid(len(names))
-    fig, axs = plt.subplots(
-        rows, cols, figsize=(4.6 * cols, 3.4 * rows), squeeze=False, constrained_layout=True
-    )
-    pos = x if numeric else np.arange(x.size)
+    pos = np.asarray(x, dtype=float) if numeric else np.arange(x.size, dtype=float)
     order = np.argsort(pos, kind="stable")
+    log = numeric and _log_axis(pos)
+    fig, axs = _subplots(len(names), 4.6, 3.4)
     for ax, name in zip(axs.flat, names, strict=False):
         v = np.where(ok, _values(ds, name), np.nan)
-        ax.plot(pos[order], v[order], "o-", ms=4, lw=1)
-        if (~ok).any():
-            ax.plot(pos[~ok], np.zeros((~ok).sum()), "x", color="crimson", label="did not complete")
-            ax.legend(fontsize=8)
-        if numeric and _log_axis(np.asarray(pos, dtype=float)):
+        ax.plot(pos[order], v[order], "o-", ms=4, lw=1, color="tab:blue")
+        _mark_missing(ax, pos, v, status, name)
+        if log:
             ax.set_xscale("log")
-        if not numeric:
+        if numeric:
+            _value_ticks(ax.xaxis, pos, log)
+        else:
             ax.set_xticks(pos, [str(s) for s in x])
         ax.set_xlabel(_axis_label(ds, xkey))
         ax.set_ylabel(_label(ds, name))
         ax.grid(alpha=0.3)
-    for ax in list(axs.flat)[len(names) :]:
-        ax.set_visible(False)
-    fig.suptitle(_title(ds, note), fontsize=11)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    _suptitle(fig, _title(ds, note), 11)
+    _declutter(fig)
+    return fig
 
 
-def _histograms(ds: xr.Dataset, names: list[str], path: Path) -> Path:
+def figure_histograms(ds: xr.Dataset, names: Sequence[str]) -> Figure:
+    """A histogram per metric over the completed cases, with its median and 5-95 % range."""
     ok = ds["status"].values == "completed"
-    rows, cols = _grid(len(names))
-    fig, axs = plt.subplots(
-        rows, cols, figsize=(4.6 * cols, 3.4 * rows), squeeze=False, constrained_layout=True
-    )
+    fig, axs = _subplots(len(names), 4.6, 3.4)
     for ax, name in zip(axs.flat, names, strict=False):
         v = _values(ds, name)[ok]
         finite = v[np.isfinite(v)]
@@ -298,28 +489,27 @@ def _histograms(ds: xr.Dataset, names: list[str], path: Path) -> Path:
             stats = "no finite values"
         missing = v.size - finite.size
         if missing:
-            stats += f"; {missing} NaN (never)"
+            never = "not reached" if name.startswith("settle_time") else "NaN"
+            stats += f"; {missing} {never}"
         ax.set_xlabel(_label(ds, name))
         ax.set_ylabel("cases")
         ax.set_title(stats, fontsize=8)
         ax.grid(alpha=0.3)
-    for ax in list(axs.flat)[len(names) :]:
-        ax.set_visible(False)
     dist = ds.attrs.get("distributions", "")
     extra = ""
     if dist:
         extra = "\n" + ", ".join(f"{k} ~ {d}" for k, d in json.loads(dist).items())
-    fig.suptitle(_title(ds, extra), fontsize=10)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    _suptitle(fig, _title(ds, extra), 10)
+    _declutter(fig)
+    return fig
 
 
-def _scatter(ds: xr.Dataset, names: list[str], keys: list[str], path: Path) -> Path:
-    ok = ds["status"].values == "completed"
-    keys = [k for k in keys if ds[k].dtype.kind in "fiu"][:4]
-    if not keys:
-        keys = ["case"]
+def figure_scatter(ds: xr.Dataset, names: Sequence[str], keys: Sequence[str]) -> Figure:
+    """Each metric (rows) against each sampled numeric input (columns, up to four); cases
+    without a value marked on the edges as in :func:`figure_lines`."""
+    status = np.asarray(ds["status"].values).astype(str)
+    ok = status == "completed"
+    keys = [k for k in keys if ds[k].dtype.kind in "fiu"][:4] or ["case"]
     fig, axs = plt.subplots(
         len(names),
         len(keys),
@@ -328,24 +518,17 @@ def _scatter(ds: xr.Dataset, names: list[str], keys: list[str], path: Path) -> P
         constrained_layout=True,
     )
     for i, name in enumerate(names):
-        v = _values(ds, name)
+        v = np.where(ok, _values(ds, name), np.nan)
         for j, key in enumerate(keys):
             ax = axs[i, j]
             x = np.asarray(ds[key].values, dtype=float)
             ax.plot(x[ok], v[ok], ".", ms=4)
-            if (~ok).any():
-                ax.plot(
-                    x[~ok],
-                    np.full((~ok).sum(), np.nanmin(v[ok]) if ok.any() else 0),
-                    "x",
-                    color="crimson",
-                )
+            _mark_missing(ax, x, v, status, name, legend=i == j == 0)
             if i == len(names) - 1:
                 ax.set_xlabel(_axis_label(ds, key))
             if j == 0:
                 ax.set_ylabel(_label(ds, name), fontsize=8)
             ax.grid(alpha=0.3)
-    fig.suptitle(_title(ds), fontsize=10)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    _suptitle(fig, _title(ds), 10)
+    _declutter(fig)
+    return fig

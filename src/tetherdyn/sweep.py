@@ -858,7 +858,20 @@ def _compute(
 
 # ----------------------------------------------------------------------------- the Dataset
 
-METRIC_ORDER = tuple(_METRIC_NAMES)
+#: The headline metric: the time from which the deployed length stays within 0.2 % of its
+#: target to the end of the run (s; NaN: never), the settle time that `tetherdyn run` and
+#: the paper report give.  The first metric of the table and the first figure of a plot.
+DEFAULT_METRIC = "settle_time_0.2pct_s"
+
+#: Order of the metrics in the Dataset and the table: the settle times (the headline one
+#: first, then by tolerance), then the rest as :func:`tetherdyn.metrics.summarize` names them.
+METRIC_ORDER = (
+    DEFAULT_METRIC,
+    "settle_time_1pct_s",
+    "settle_time_0.5pct_s",
+    "settle_time_0.1pct_s",
+    *_METRIC_NAMES,
+)
 
 
 def metric_units(name: str) -> str:
