@@ -443,8 +443,9 @@ def _mark_missing(
 def figure_lines(ds: xr.Dataset, names: Sequence[str], xkey: str, note: str = "") -> Figure:
     """Each metric against one axis (a one-axis grid, or zip), ticks at the swept values.
 
-    Cases the line cannot show are marked on the panel's edges (:func:`_mark_missing`):
-    the figure's legend names them."""
+    A case the line cannot show is marked at its axis value on the panel's edge, named in
+    the legend: a completed case whose value is NaN on the top edge (a settle time:
+    :data:`NOT_REACHED`), a case that did not complete on the bottom edge."""
     x = ds[xkey].values
     status = np.asarray(ds["status"].values).astype(str)
     ok = status == "completed"
