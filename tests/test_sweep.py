@@ -688,7 +688,11 @@ def test_tick_labels_do_not_overlap(line_sweep):
     labels = [t.get_text() for t in fig.axes[0].get_xticklabels() if t.get_text()]
     assert labels == ["0.0005", "0.001", "0.002", "0.004", "0.008"]  # at the swept values
     assert assert_no_tick_labels_overlap(fig) >= 5
-    # crowded values on a linear axis, and a map of 16 x 25 long tick labels
+    # five a2 values whose automatic ticks ("0.0005", "0.0010", ...) ran into each other,
+    # four evenly spaced ones (a linear axis), crowded values, and a map of 16 x 25 labels
+    for values in ([0.00025, 0.0005, 0.001, 0.002, 0.004], [0.00025, 0.001, 0.00175, 0.0025]):
+        fig = figure_lines(_synthetic({"control.a2": values}), ["peak_libration_deg"], "control.a2")
+        assert assert_no_tick_labels_overlap(fig) >= len(values)
     crowded = _synthetic({"control.a2": [round(0.001 + 0.0001 * i, 6) for i in range(11)]})
     assert assert_no_tick_labels_overlap(
         figure_lines(crowded, ["peak_libration_deg"], "control.a2")

@@ -441,7 +441,8 @@ def plot_command(
 ) -> None:
     """The standard figures of a run, or (--field/--time) the tether shape at one time.
 
-    Given a sweep folder (tetherdyn sweep --out DIR): its maps or histograms, in DIR.
+    Given a sweep folder (tetherdyn sweep --out DIR): its figures (maps, line plots or
+    histograms: map_, line_ or hist_<metric>.png), in DIR.
     """
     from .plotting import plot_shape, plot_standard_set
     from .plotting_sweep import is_sweep
