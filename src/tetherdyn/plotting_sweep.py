@@ -524,7 +524,7 @@ def figure_scatter(ds: xr.Dataset, names: Sequence[str], keys: Sequence[str]) ->
             ax = axs[i, j]
             x = np.asarray(ds[key].values, dtype=float)
             ax.plot(x[ok], v[ok], ".", ms=4)
-            _mark_missing(ax, x, v, status, name, legend=i == j == 0)
+            _mark_missing(ax, x, v, status, name, legend=j == 0)
             if i == len(names) - 1:
                 ax.set_xlabel(_axis_label(ds, key))
             if j == 0:
