@@ -50,9 +50,9 @@ nav:
   - Model: model.md
   - Validation:
       - Overview: validation.md
-      - "Equilibrium, energy, Fig. 2": validation_issue2.md
+      - "Equilibrium, energy, Fig. 2": validation_equilibrium_energy.md
       - "Table 2": validation_table2.md
-      - "Deployment, retrieval, strain models": validation_issue3.md
+      - "Deployment, retrieval, strain models": validation_deploy_retrieve.md
   - Performance: performance.md
   - Scenario files: scenarios.md
   - Sweeps on Dask: sweeps.md

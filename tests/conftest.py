@@ -1,4 +1,4 @@
-"""Shared helpers for the validation tests (issue 2).
+"""Shared helpers for the validation tests.
 
 ``run(overrides)`` builds a scenario from the built-in ``stationkeep`` scenario with
 ``--set``-style overrides (a list of ``"key=value"`` strings or a ``{key: value}`` dict) and

@@ -14,7 +14,7 @@ from tetherdyn import ConfigError
 from tetherdyn.config import PAPER_DT, build_scenario, load_scenario, valid_keys
 from tetherdyn.simulate import simulate
 
-# (overrides, offending key): the bad inputs of the issue
+# (overrides, offending key): bad inputs that must be refused
 BAD_OVERRIDES = [
     (["initial.length=-5"], "initial.length"),  # negative length
     (["initial.length=200km"], "initial.length"),  # longer than the 130 km tether
@@ -181,7 +181,7 @@ def test_dt_and_courant_are_equivalent():
     sc_c = scenario({"numerics.courant": PAPER_DT * c / 250.0})
     assert sc_dt.dt == pytest.approx(sc_c.dt, rel=1e-14)
     assert sc_dt.courant == pytest.approx(sc_c.courant, rel=1e-14)
-    # ERRATA 9: dt = 0.0365 s at dx = 250 m is Courant 0.9974 (the paper rounds to 0.998)
+    # docs/model.md, correction E9: dt = 0.0365 s at dx = 250 m is Courant 0.9974 (the paper rounds to 0.998)
     assert sc_dt.courant == pytest.approx(0.9974, abs=5e-5)
     # the shipped scenario states its step as that Courant number
     assert load_scenario("stationkeep").dt == pytest.approx(PAPER_DT, rel=1e-12)

@@ -1,4 +1,4 @@
-"""Reel control laws and the refusal of bad control input (issue 3).
+"""Reel control laws and the refusal of bad control input.
 
 * prescribed_torque: the drum torque r_D T_e(l, 0) holds the static equilibrium at 10 km
   (Eqs. 2a, 6-7).  The constant-torque equilibrium is *unstable*: the gravity-gradient pull
@@ -155,7 +155,7 @@ def test_mission_function_reaches_target_on_a_1000_m_mesh(name, target):
     """dx = 1000 m (dt 0.146 s): within 0.2 % of the target by 20 h, stays there.
 
     Measured: deploy 0.2 % at 15.13 h, retrieve 8.32 h; the retrieval does not blow up
-    hours after reaching its target (ERRATA pitfall on the fed-back strain).
+    hours after reaching its target (docs/model.md, pitfall P6: the fed-back strain).
     """
     r = _run(name, ["numerics.dx=1000"])
     assert r.status == "completed", r.message

@@ -31,7 +31,7 @@ not small (coarse dx, large dt, long runs) the differences saturate and the meas
 ratios are pre-asymptotic.  Measured at 600 s: explicit at Courant 0.8 with dx = 1000 m
 gives successive ratios 1.66, 1.85, 2.01; imex (trapezoidal: its phase lag adds to the
 spatial dispersion instead of cancelling it) gives 1.38, 1.33, 1.91, 1.99 from dx = 500 m
-and a first time ratio of 1.43.  Both reach 2 on refinement; see docs/validation_issue2.md.
+and a first time ratio of 1.43.  Both reach 2 on refinement; see docs/validation_equilibrium_energy.md.
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ def test_order_in_time(run, name):
         for norm in (_sup, _rms):
             errors = [norm(s[key] - ref[key]) for _, s in runs]
             orders[key, norm.__name__] = fitted_order(dts, errors)
-    # measured (docs/validation_issue2.md): explicit 2.00-2.05, imex 1.89-2.04
+    # measured (docs/validation_equilibrium_energy.md): explicit 2.00-2.05, imex 1.89-2.04
     for label, order in orders.items():
         assert abs(order - scheme.order_time) <= TOL, (label, orders)
 
@@ -134,7 +134,7 @@ def test_order_in_space(run, name, length, courant):
         for norm in (_sup, _rms):
             diffs = [norm(a[key] - b[key]) for (_, a), (_, b) in itertools.pairwise(runs)]
             orders[key, norm.__name__] = fitted_order(dxs[:-1], diffs)
-    # measured (docs/validation_issue2.md): explicit 1.95-2.03, imex 1.90-2.03
+    # measured (docs/validation_equilibrium_energy.md): explicit 1.95-2.03, imex 1.90-2.03
     for label, order in orders.items():
         assert abs(order - scheme.order_space) <= TOL, (label, orders)
 

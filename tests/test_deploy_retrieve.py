@@ -4,9 +4,9 @@ Built-in ``deploy`` and ``retrieve`` scenarios: dx = 250 m, dt = 0.0365 s (Coura
 20 h, mission-function law.  Each full run happens once per session (module fixtures);
 the grid-independence runs use dx = 500 m and 125 m at the same Courant number.
 
-Bands are those of the project issue (paper values read from the text of Sec. V);
+Bands are the project's own (around the paper's values, read from the text of Sec. V);
 "early" means the first 2 h, the "final phase" the last 5 h (t >= 15 h).  Every number
-measured here is listed in docs/validation_issue3.md.
+measured here is listed in docs/validation_deploy_retrieve.md.
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ def test_eq16_mission_function_decreases_as_minus_k_integral_of_rate_squared(nam
 def test_mission_function_decreases(name):
     """log M decreases: M never rises above its running minimum by more than 0.1 %.
 
-    Eq. (16) holds to leading order only (ERRATA 7): the discrete dM/dt = -k l'^2 + r with r
+    Eq. (16) holds to leading order only (docs/model.md, correction E7): the discrete dM/dt = -k l'^2 + r with r
     of second order in the strain and sign-indefinite.  Late in the run l' -> 0, so r can
     win for a moment: measured rises (deploy only, all after 18.8 h, when M has fallen six
     decades to ~3e-10) reach 1.25e-4 of M (1e-4 at 125 m); the retrieval never rises at
@@ -176,7 +176,7 @@ def test_deploy_settles_at_100_km_in_15_hours(deploy):
 
 
 def test_settle_times_depend_on_the_tolerance():
-    """ERRATA pitfall: 'accomplished after N h' depends on the tolerance.
+    """'Accomplished after N h' depends on the tolerance (docs/model.md, pitfall P1).
 
     Measured (250 m) deploy 1 / 0.5 / 0.2 / 0.1 %: 11.19 / 12.89 / 15.12 / 16.81 h;
     retrieve: 7.87 / 8.06 / 8.31 / 8.55 h.  Strictly later for every tighter tolerance,

@@ -79,7 +79,7 @@ def test_tether_point_projection_gives_eqs_2c_2e() -> None:
     eq_2e = (
         (x + u) * d2(th)
         + d2(v)
-        - v * d1(th) * (d1(th) + 2 * OM)  # ERRATA 1: Theta' (not Theta)
+        - v * d1(th) * (d1(th) + 2 * OM)  # correction E1: Theta' (not Theta)
         + 2 * (d1(l) + d1(u)) * (d1(th) + OM)
         + 3 * OM**2 * (DCA - v * sp.sin(th) + (x + u) * sp.cos(th)) * sp.sin(th)
     )
@@ -249,7 +249,7 @@ def test_reel_terms_of_eq_8_and_eq_2a() -> None:
         + 3 * rd**2 * om**2 * DCA * (1 - sp.cos(length / rd))
         - sp.Rational(3, 8) * rd**3 * om**2 * sp.sin(2 * length / rd)
     )
-    # Potential part of Eq. (8) for the wound tether (thin ring at r_D, ERRATA 13); the
+    # Potential part of Eq. (8) for the wound tether (thin ring at r_D, correction E13); the
     # kinetic part is (1/2)(1 - l) l'^2 since every wound point moves at l'.
     assert _is_zero(sp.expand_trig(_wound_integral(gravity, rd, length) - eq8))
     # Eq. (2a): the l-derivative of the r_D terms of Eq. (8) ...

@@ -20,7 +20,7 @@ from tetherdyn.config import PAPER_DT
 
 LENGTHS = ["10km", "100km"]
 SIX_HOURS = 21600.0
-TOLERANCE = 1e-5  # max |H_hat(t) - H_hat(0)| / E, the issue's bound
+TOLERANCE = 1e-5  # max |H_hat(t) - H_hat(0)| / E, the project's bound
 
 
 def _energy_run(run, length):
@@ -39,7 +39,7 @@ def test_hamiltonian_conserved_over_six_hours(run, length):
     energy = h[0] - h_e[0]
     assert energy > 0
     deviation = np.max(np.abs(h - h[0]))
-    # measured 2.96e-8 E (10 km) and 3.67e-9 E (100 km); docs/validation_issue2.md
+    # measured 2.96e-8 E (10 km) and 3.67e-9 E (100 km); docs/validation_equilibrium_energy.md
     assert deviation <= TOLERANCE * energy
     # the run really is perturbed: the libration swings through +-5 deg
     assert deviation > 0

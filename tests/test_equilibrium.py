@@ -148,7 +148,7 @@ def test_discrete_equilibrium_stays_put(run, length):
     s = r.series
     assert r.time[-1] == pytest.approx(3600.0, abs=0.05)
     drift = np.max(np.abs(s["elastic_u_subsatellite"]))
-    assert drift < 1e-3  # m; measured 3.0e-9 m at 10 km (docs/validation_issue2.md)
+    assert drift < 1e-3  # m; measured 3.0e-9 m at 10 km (docs/validation_equilibrium_energy.md)
     assert np.max(np.abs(s["libration"])) < 1e-9
     assert np.nanmax(np.abs(r.snapshot_v)) < 1e-6
     # the equilibrium tensions are held, positive, and larger at the reel-out point

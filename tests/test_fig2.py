@@ -78,5 +78,5 @@ def test_fig2_three_time_steps_agree_to_0p02_percent(run, case):
     assert 0.9 < u0[0] < 1.1
     assert np.ptp(u0) > 0.05
     worst = max(np.max(np.abs(a[1] - b[1])) for a, b in itertools.combinations(runs, 2))
-    # measured 0.0208 % (perturbed) and 0.0082 % (longitudinal); docs/validation_issue2.md
+    # measured 0.0208 % (perturbed) and 0.0082 % (longitudinal); docs/validation_equilibrium_energy.md
     assert worst / scale <= 2e-4

@@ -1,4 +1,4 @@
-"""The IMEX scheme (issue 4): agreement with the explicit scheme on the paper's scenarios,
+"""The IMEX scheme: agreement with the explicit scheme on the paper's scenarios,
 second-order energy behaviour, its step limit, and that results do not hinge on the
 numba cache or on where the run is cut into output intervals.
 """
@@ -17,7 +17,7 @@ from tetherdyn import ConfigError
 from tetherdyn.config import load_scenario
 from tetherdyn.simulate import simulate
 
-#: (metric, kind, tolerance): the issue's bands, "2 % (or 0.2 deg, 0.05 m, 0.5 N m)"
+#: (metric, kind, tolerance): the project's bands, "2 % (or 0.2 deg, 0.05 m, 0.5 N m)"
 HEADLINE = [
     ("settle_time_0.2pct_s", "rel", 0.02),
     ("peak_libration_deg", "abs", 0.2),

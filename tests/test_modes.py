@@ -1,4 +1,4 @@
-"""Transverse frequencies at stationkeeping, 10 km (Table 2, Sec. IV; ERRATA 10).
+"""Transverse frequencies at stationkeeping, 10 km (Table 2, Sec. IV; docs/model.md, correction E10).
 
 Every assertion compares against physics derived independently of the code under test:
 the fixed-fixed string, the rigid pendulum in the Hill frame, the dispersion of a
@@ -112,11 +112,11 @@ def test_simulated_frequencies_match_the_eigenvalues(table):
     )
     assert spec.bin_width < 0.01 * sim[0]
     assert abs(spec.courant - 0.9974) < 1e-12
-    assert abs(spec.dt_s - 0.0365) < 1e-4  # ERRATA 9
+    assert abs(spec.dt_s - 0.0365) < 1e-4  # docs/model.md, correction E9
 
 
 def test_free_end_raises_mode_one(table, dimensionless):
-    """ERRATA 10: the subsatellite end moves; mode 1 sits above the fixed-fixed string."""
+    """Correction E10: the subsatellite end moves; mode 1 sits above the fixed-fixed string."""
     sys, l, _ = dimensionless
     cont = _column(table, "eigenvalue_continuum")
     string = _column(table, "uniform_string")

@@ -1,4 +1,4 @@
-"""The moving reel-out boundary: energy balance and measured order of accuracy (issue 3).
+"""The moving reel-out boundary: energy balance and measured order of accuracy.
 
 Problem: a kinematic reel (``control.law = prescribed_rate``, l' constant from t = 0, the
 same as ``initial.length_rate``), deploying from 20 km or retrieving from 40 km for
@@ -8,12 +8,12 @@ u = 1.05 u_e or u_e).  Nodes are deployed/wound every dx / |l'| (25 s at 250 m, 
 (a) Energy balance.  For a kinematic reel the deployed system obeys
 ``H_hat(t) - H_hat(0) = -reel_work + energy_inflow`` (series ``modified_hamiltonian``,
 ``reel_work`` = int T_reel l' dt, ``energy_inflow`` = int l'(l'^2/2 - 3/2 Omega^2 (d cos a)^2)
-dt).  The residual has two parts (measured, docs/validation_issue3.md):
+dt).  The residual has two parts (measured, docs/validation_deploy_retrieve.md):
 
 * a discretization part that converges at second order in dx (fixed Courant number);
 * a dx-independent floor of relative size (l'/c)^2 ~ 2e-6 at 10 m/s: the kinetic-energy
   jump l'^3 eps_O of material leaving the drum at l' and moving at l'(1 + eps) once
-  deployed (ERRATA 12), which ``energy_inflow`` leaves out.  Richardson-extrapolated to
+  deployed (docs/model.md, correction E12), which ``energy_inflow`` leaves out.  Richardson-extrapolated to
   dx -> 0 the residual is 0.99 int l'^3 eps dt (retrieval) and 0.49 int l'^3 eps dt
   (deployment: a deployed node is given the velocity of the drum material, l' instead of
   l'(1 + eps), along the segment).  At 10 m/s and dx <= 250 m the floor is reached, so the
@@ -138,7 +138,7 @@ def _residual(r: Result) -> tuple[np.ndarray, float]:
 
 
 def _kinetic_jump_relative(r: Result) -> float:
-    """int l'^3 eps_O dt / |reel_work| = (l'/c)^2 for a constant rate (ERRATA 12 term).
+    """int l'^3 eps_O dt / |reel_work| = (l'/c)^2 for a constant rate (correction E12).
 
     reel_work = int q_l l' dt with q_l = eps_O + O(eps^2), so int l'^3 eps_O dt =
     (l'/c)^2 reel_work to relative O(eps) (2.1e-6 at 10 m/s, 5.4e-7 at 5 m/s).
@@ -183,7 +183,7 @@ def test_energy_residual_is_second_order_plus_the_kinetic_jump_floor(source, len
     dx = 1000, 500, 250, 125 m shrink by 3.8-5.0x (measured 4.52, 4.10 / 3.78, 4.08 /
     5.01, 4.30 / 3.85, 3.78), and the Richardson limit r(125) + (r(125) - r(250)) / 3 has
     the sign of, and at most 1.2x the size of, J = int l'^3 eps_O dt / |reel_work| (the
-    kinetic-energy jump of ERRATA 12): measured limit / J = 0.45, 0.95, 0.33, 0.85.
+    kinetic-energy jump of correction E12): measured limit / J = 0.45, 0.95, 0.33, 0.85.
     """
     finals = []
     for dx in BALANCE_DX:
@@ -202,7 +202,7 @@ def test_energy_residual_is_second_order_plus_the_kinetic_jump_floor(source, len
 @pytest.mark.parametrize(("source", "length", "rate"), BALANCE_CASES[:2])
 @pytest.mark.parametrize("dx", BALANCE_DX)
 def test_reel_out_segment_stays_between_the_activation_thresholds(source, length, rate, dx):
-    """h = l - m dx in [(1 - eta) dx, (2 + eta) dx] at every output (mesh rule, ERRATA pitfall)."""
+    """h = l - m dx in [(1 - eta) dx, (2 + eta) dx] at every output (mesh rule; docs/model.md, pitfall P5)."""
     r = _balance_run(source, length, rate, dx)
     m = r.series["deployed_nodes"] - 1
     h = r.series["length"] - m * dx

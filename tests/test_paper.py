@@ -31,7 +31,7 @@ FIGURES = ["fig2.png", *PANELS, "fig4.png", "fig5.png"]
 OTHER = ["table2.csv", "table2.md", "report.md", "report.html", "deploy.nc", "retrieve.nc"]
 FIG2_RESULTS = ["fig2_courant0.998.nc", "fig2_courant0.499.nc", "fig2_courant0.200.nc"]
 
-#: Every number the paper states (issue 5's list), by the report's row identifier.
+#: Every number the paper states, by the report's row identifier.
 EXPECTED_ROWS = {
     "F2": "0.02 %",  # Fig. 2
     "D1": "15 ± 2 h",  # deployment settled

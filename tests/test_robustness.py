@@ -1,4 +1,4 @@
-"""Robustness (issue 6): bad input refused clearly, faults detected, no run ever lost.
+"""Robustness: bad input refused clearly, faults detected, no run ever lost.
 
 * a table of bad inputs, each through the API (one exception type carrying the key) and
   the CLI (one line on stderr, exit code 2, no traceback);

@@ -3,8 +3,8 @@
 The paper: with the large-deflection strain eps = du/ds + (1/2)(dv/ds)^2 the ratio
 (1/2)(dv/ds)^2 / eps exceeds 1 at 5 km (Fig. 5g), i.e. du/ds < 0 while eps > 0; "if eps is
 assumed to be equal to du/ds, results of Figs. 5 can not be obtained because the tether
-will be incorrectly assumed to be slack".  The project issue read this as a prediction:
-"the linear retrieval shows slack, the large-deflection one does not".
+will be incorrectly assumed to be slack".  Read as a prediction, that is "the linear
+retrieval shows slack, the large-deflection one does not" (docs/model.md, pitfall P8).
 
 Measured (dx = 250 m, the built-in ``retrieve`` scenario, 20 h; u and v from snapshots
 every 60 s, strains of the interior segments reconstructed exactly as the kernel forms them,
@@ -17,7 +17,7 @@ eps_j = (u_j - u_{j+1})/dx + (1/2)((v_j - v_{j+1})/dx)^2):
 * linear strain, a simulation of its own: never slack.  Its smallest strain over the run,
   9.30e-5, is the static strain at the subsatellite at 10 km (9.51e-5) to 2 %; du/ds > 0
   everywhere at all snapshots.  The tension follows du/ds, so the tether stretches until
-  du/ds carries the load; nothing drives it slack.  The issue's expectation is not met
+  du/ds carries the load; nothing drives it slack.  The prediction is not met
   (``test_linear_strain_retrieval_stays_taut``).  The linear run differs otherwise: peak |v| at 5 km 278 m (209 m),
   peak |u - u_e| 18.2 m (24.7 m), and because its transverse force d/ds(N dv/ds) with
   N = EA du/ds is not the gradient of an energy (physics.strain), M rises at times by up

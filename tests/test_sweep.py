@@ -1,4 +1,4 @@
-"""Sweeps and Monte Carlo campaigns on dask.distributed (issue 7).
+"""Sweeps and Monte Carlo campaigns on dask.distributed.
 
 Every campaign here uses coarse meshes and short runs (dx = 2000 m, 30 min simulated), so
 a case takes milliseconds and the time goes into the clusters.  Metrics must be the very

@@ -45,7 +45,7 @@ __all__ = [
 PAPER_TABLE2_NUMERICAL = (18.231, 41.621, 54.203, 72.097, 89.907)
 PAPER_TABLE2_ANALYSIS = (18.047, 36.092, 54.137, 72.183, 90.229)
 
-#: The paper's Courant number c dt / dx (dt = 0.0365 s, dx = 250 m; ERRATA 9).
+#: The paper's Courant number c dt / dx (dt = 0.0365 s, dx = 250 m; docs/model.md, correction E9).
 PAPER_COURANT = 0.9974
 
 
@@ -122,7 +122,7 @@ def transverse_spectrum(
     Start: the discrete equilibrium on the mesh ``dx_m`` (Eqs. 4-5 discretised) with
     ``v = sum_{n=1..count} amplitude_m sin(n pi x / l)`` and zero velocity (Eqs. 20-21
     with l' = 0).  The reel is locked (``numerics.explicit.advance_locked``); ``dt_s`` defaults to the paper's Courant number
-    0.9974 (dt = 0.0365 s for dx = 250 m, ERRATA 9).  v (the displacement along e_y,
+    0.9974 (dt = 0.0365 s for dx = 250 m; docs/model.md, correction E9).  v (the displacement along e_y,
     :func:`tether.displacements`) is recorded every ``sample_s`` at the probe nodes
     (:func:`probe_nodes`, or the nodes nearest ``probes_x_m``, distances from the reel-out
     point in m).  Spectrum: mean removed, Hann window, zero padding by ``zero_pad``,
@@ -130,7 +130,7 @@ def transverse_spectrum(
     fundamental, refined by a parabola through three bins.
 
     A small amplitude (0.1 m) keeps the nonlinear strain of Eq. (1) from shifting the
-    frequencies (ERRATA pitfalls).
+    frequencies (docs/model.md, pitfall P7).
     """
     if not (0.0 < length_m < params.tether_length):
         raise ConfigError("length_m", f"{length_m:g} m is outside (0, {params.tether_length:g})")
@@ -248,7 +248,7 @@ def transverse_mode_table(
     ``eigenvalue_mesh``: :func:`physics.modes.linearized_modes` on the simulation mesh;
     ``eigenvalue_continuum``: :func:`physics.modes.continuum_modes` on ``levels``
     meshes ``dx_m / 2^k`` with Richardson extrapolation; ``uniform_string``: the
-    paper's analysis (ERRATA 10).
+    paper's analysis (docs/model.md, correction E10).
     """
     sys = params.dimensionless()
     s = params.scaling

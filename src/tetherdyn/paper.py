@@ -6,7 +6,8 @@ a side-by-side report of every number the paper states:
 
 * Fig. 2: u at the subsatellite, stationkeeping at 10 km, dx = 250 m and the paper's
   three time steps dt = 0.0365, 0.01825, 0.0073 s (dt/dx = 0.998, 0.499, 0.200; exactly
-  0.9974, 0.4987, 0.1995 with Table 1, ERRATA 9), given as ``numerics.courant``;
+  0.9974, 0.4987, 0.1995 with Table 1; docs/model.md, correction E9), given as
+  ``numerics.courant``;
 * Figs. 4a-4g and 5a-5g: the built-in ``deploy`` and ``retrieve`` scenarios (20 h);
 * Table 2: :func:`tetherdyn.modal.transverse_mode_table`;
 * the static elongations at 10 km and 100 km (:func:`tetherdyn.analysis.equilibrium_summary`).
@@ -198,7 +199,7 @@ def _eq16_check(cid: str, where: str, s: dict[str, float]) -> Check:
         cid,
         where,
         "Eq. (16): M(t) − M(0) = −k ∫ l'² dt, largest deviation / final integral",
-        "M' = −k l'² (leading order, ERRATA 7)",
+        "M' = −k l'² (leading order, docs/model.md correction E7)",
         "≤ 1 %",
         f"{100 * err:.4f} %",
         bool(np.isfinite(err) and err <= 0.01),
@@ -577,7 +578,8 @@ def run_paper(
         files.append(out / info.file)
     difference = fig2_max_difference(fig2)
     scale = max(float(np.max(np.abs(ds["u_subsatellite"].values))) for ds in fig2)
-    # the same runs read every 10.22 s (28 outputs), as tests/test_fig2.py samples them
+    # the same runs read only every 10.22 s (every 28th output; tests/test_fig2.py reads them
+    # every 0.365 s, as above)
     coarse = fig2_max_difference([ds.isel(time=slice(None, None, 28)) for ds in fig2])
     by_time = {}
     for hours in (0.25, 0.5, 1.0):
@@ -719,8 +721,8 @@ def write_table2(table: ModeTable, out_dir: Path) -> list[Path]:
 
 SETTLE_NOTE = (
     "Settle times: the length stays within the tolerance of the target from then on "
-    "(ERRATA pitfall: the paper's 'accomplished after approximately N h' depends on the "
-    "tolerance; 1 %, 0.5 % and 0.1 % are given beside 0.2 %). 'Early' is the first 2 h, "
+    "(docs/model.md, pitfall P1: the paper's 'accomplished after approximately N h' "
+    "depends on the tolerance; 1 %, 0.5 % and 0.1 % are given beside 0.2 %). 'Early' is the first 2 h, "
     "the 'final phase' the last 5 h (t >= 15 h)."
 )
 
@@ -812,7 +814,7 @@ def _fig2_note(report: PaperReport) -> str:
         "the `stationkeep` scenario's perturbed start (libration 5 deg, v = 10 m sin(pi x/l), "
         f"u = 1.05 u_e), {FIG2_DURATION / HOUR:.2f} h, u sampled every {FIG2_INTERVAL:g} s. "
         f"The difference (relative to max |u| over the whole run) grows with time (phase "
-        f"drift): {growth}. Read every 10.22 s only (as `tests/test_fig2.py` samples the same "
+        f"drift): {growth}. Read every 10.22 s only (every 28th sample of the same "
         f"runs), the largest difference is {report.fig2_difference_coarse_pct:.4f} %: the "
         "coarser sampling misses the peaks of the ~30-s oscillation."
     )

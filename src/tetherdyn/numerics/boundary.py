@@ -12,7 +12,7 @@ to the drum (an inelastic loss of second order in the velocity difference).
 Both schemes take an event at the end of the step in which h crosses a threshold and
 then correct the velocities next to it for the time since the crossing
 (``node_event``, ``correct_event``), so that the event time is not quantized to the
-step (second order in time with the boundary moving; docs/model.md, section 4.10).
+step (second order in time with the boundary moving; docs/model.md, section 4.9).
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def node_event(kind, pos, vel, acc, m, h, dx, rate, l_acc, omega):
     f' = dx l'/h^2, f'' = dx l''/h^2 - 2 dx l'^2/h^3 (a_m with its Coriolis part).
     Winding: the merged node's momentum-weighted acceleration, and the velocity change
     that its momentum share h/2 / (dx + h/2) taken at h = h_lo (where it would have
-    merged) makes.  (docs/model.md, section 4.10)
+    merged) makes.  (docs/model.md, section 4.9)
     """
     if kind == 1:
         frac = (h - dx) / h

@@ -1,9 +1,12 @@
 """Lagrangian mesh in the material coordinate and the state of the discrete system.
 
 Node ``j`` is the material point at unstretched distance ``j dx`` from the
-subsatellite; it is deployed when it lies at least ``dx`` inside the reel-out point,
-so the segment next to the reel-out point has reference length ``h`` in ``[dx, 2 dx)``
-(a shorter one would break the explicit stability limit, ERRATA pitfalls).
+subsatellite.  In an initial state it is deployed when it lies at least ``dx`` inside the
+reel-out point, so the segment next to the reel-out point has reference length ``h`` in
+``[dx, 2 dx)``.  While the reel moves, nodes are deployed and wound with the hysteresis
+``ACTIVATION_HYSTERESIS`` (``numerics.boundary``), which keeps ``h`` in
+``[0.95 dx, 2.05 dx]`` (a segment much shorter than ``dx`` would break the explicit
+stability limit; docs/model.md, pitfall P4).
 """
 
 from __future__ import annotations

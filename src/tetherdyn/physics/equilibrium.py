@@ -9,7 +9,7 @@ Dimensionless.  ``x`` is the unstretched distance from the reel-out point O
 
 with the closed form (6)-(7).  The discrete equilibrium of the lumped-mass mesh
 (:func:`discrete_equilibrium`) differs from (6) sampled at the nodes by O(dx^2); runs
-start from it and ``H_hat_e(l)`` is evaluated with it (ERRATA, pitfalls).
+start from it and ``H_hat_e(l)`` is evaluated with it (docs/model.md, pitfall P2).
 """
 
 from __future__ import annotations

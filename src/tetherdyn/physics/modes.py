@@ -8,7 +8,7 @@ Three levels of description:
 
 * :func:`uniform_string_frequencies`: the paper's "analysis" column, a uniform string
   with both ends fixed under the equilibrium tension at the tether midpoint,
-  ``omega_n = n pi sqrt(N_e(l/2)) / l`` (ERRATA 10).
+  ``omega_n = n pi sqrt(N_e(l/2)) / l`` (docs/model.md, correction E10).
 * :func:`linearized_modes`: the lumped-mass model of :mod:`.tether` linearised about
   its discrete equilibrium (:func:`.equilibrium.discrete_equilibrium`), every
   Cartesian degree of freedom of nodes 0..m free, the subsatellite included (so the
@@ -46,7 +46,7 @@ def uniform_string_frequencies(length: float, count: int, sys: DimensionlessSyst
     ``omega_n = n pi sqrt(N_mid) / l`` with ``N_mid = eps_e(l/2)`` the continuum
     equilibrium tension (Eqs. 6-7) at the tether midpoint, density 1 and deployed
     length ``l`` (all dimensionless).  This is the paper's "analysis" column
-    (ERRATA 10): exactly proportional to n.
+    (docs/model.md, correction E10): exactly proportional to n.
     """
     tension = float(equilibrium_strain(length, 0.5 * length, sys))
     n = np.arange(1, count + 1, dtype=float)

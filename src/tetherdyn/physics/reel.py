@@ -71,7 +71,7 @@ def reel_command(
 
     Eq. (2a): ``mass l'' + gravity - reel_force + Tr / r_D = 0`` with ``reel_force`` the
     discrete, work-conjugate tension at the reel-out point (``-dE/dl``, eps_{L-l} to
-    leading order; ERRATA pitfalls) and ``mass = m_D/2 + 1 - l``.  ``eps_e`` is the
+    leading order; docs/model.md, pitfall P6) and ``mass = m_D/2 + 1 - l``.  ``eps_e`` is the
     equilibrium value of the same fed-back quantity (the stepper passes
     ``eps_e + eps_e^2/2``), so that the closed loop rests exactly at l = l_m.
 

@@ -60,7 +60,7 @@ def reel_force(eps: float, transverse_slope: float, model: int, compression: int
     ``-dE/dl`` at fixed node positions, for a segment of reference length ``h = l - m dx``
     whose strain is ``eps = q/h - 1 (+ (v/h)^2/2)``: the tension at the reel-out point
     ``eps_{L-l}`` of Eq. (2a) plus the terms of second order in the strain that Eq. (2a)
-    drops (ERRATA 7).
+    drops (docs/model.md, correction E7).
     """
     n = tension(eps, compression)
     w = energy_density(eps, compression)

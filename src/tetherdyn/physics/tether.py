@@ -71,7 +71,10 @@ def node_count(dx: float) -> int:
 def last_deployed_node(length: float, dx: float) -> int:
     """Index m of the deployed node nearest the reel-out point, so that h = l - m dx is in [dx, 2dx).
 
-    A shorter reel-out segment would break the explicit stability limit (ERRATA pitfalls).
+    This places the nodes of an initial state.  While the reel moves, nodes are deployed and
+    wound with a hysteresis (``numerics.boundary``) that keeps h in [0.95 dx, 2.05 dx]; a
+    reel-out segment much shorter than dx (below about dx / sqrt 2) would break the explicit
+    stability limit (docs/model.md, pitfall P4).
     """
     m = math.floor(length / dx + _MESH_TOL) - 1
     if m < 0:
@@ -223,7 +226,7 @@ def reel_hamiltonian(length: float, length_rate: float, prm: np.ndarray) -> floa
     """Drum and undeployed-tether part of Eq. (8) plus the R_0 constants of the deployed part.
 
     ``H = H_hat + reel_hamiltonian``.  Drum as a solid disc, the wound tether as a thin
-    ring at r_D (ERRATA 13).  The ``R_0`` terms add up to a constant.
+    ring at r_D (docs/model.md, correction E13).  The ``R_0`` terms add up to a constant.
     """
     om2 = prm[P_OMEGA] ** 2
     md = prm[P_MD]
