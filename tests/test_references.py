@@ -30,8 +30,9 @@ Resolved:
 * every repository path mentioned in the scanned text (``docs/validation.md``,
   ``tests/test_fig2.py``, ``docs/model.md#pitfall-p4``, ...) exists, with its anchor;
 * every "correction En" / "finding Fn" / "pitfall Pn" names an item of ``docs/model.md``,
-  every "docs/model.md, section N.M" and every "§N.M" inside ``docs/model.md`` a numbered
-  heading of it;
+  and every "docs/model.md, section N.M" (or "docs/model.md N.M") and every "§N.M" inside
+  ``docs/model.md`` a numbered heading of it; the items and the sections are numbered
+  consecutively;
 * every dotted Python name in code spans of ``docs/*.md`` and ``README.md`` whose first part
   is a tetherdyn module (``tether.axis``, ``numerics.explicit.accelerations``) exists, and a
   function or class there is defined in the module named (not only imported into it).
@@ -78,7 +79,8 @@ ITEM_IDS = {
     "finding": ("F", "finding-f"),
     "pitfall": ("P", "pitfall-p"),
 }
-MODEL_SECTION = re.compile(r"docs/model\.md,?[\s#]+(?:section|§)\s*(\d+(?:\.\d+)*)")
+#: "docs/model.md, section 4.9", "docs/model.md §4.9", "docs/model.md 4.6"
+MODEL_SECTION = re.compile(r"docs/model\.md,?[\s#]+(?:section\s*|§\s*)?(\d+(?:\.\d+)*)")
 SECTION_SIGN = re.compile(r"§\s*(\d+(?:\.\d+)*)")
 REPO_PATH = re.compile(
     r"(?<![\w/.-])((?:docs|examples|benchmarks|tests|src)/[\w./-]*?"
@@ -427,3 +429,21 @@ def test_python_names_in_the_docs_exist():
             if why:
                 bad.append(f"{_rel(source)}:{_line_of(text, m.start())}: `{name}`: {why}")
     assert not bad, "\n".join(bad)
+
+
+def test_citation_patterns():
+    assert [
+        m.group(1) for m in MODEL_SECTION.finditer("docs/model.md, section 4.9; docs/model.md 4.6")
+    ] == [
+        "4.9",
+        "4.6",
+    ]
+    assert not MODEL_SECTION.search("docs/model.md, correction E5")
+    assert [m.groups() for m in ITEM.finditer("correction E5, pitfalls P3 and finding F2")] == [
+        ("correction", "E", "5"),
+        ("pitfall", "P", "3"),
+        ("finding", "F", "2"),
+    ]
+    m = REPO_PATH.search("see docs/model.md#pitfall-p4.")
+    assert m and m.groups() == ("docs/model.md", "#pitfall-p4")
+    assert not REPO_PATH.search("tests/test_*.py")
