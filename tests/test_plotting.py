@@ -72,7 +72,7 @@ def test_plot_writes_the_standard_set(results, name, tmp_path):
         folder = tmp_path / "figs"
         p = tetherdyn("plot", str(results[name]), "--out", str(folder), cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    expected = [f"{panel.key}.png" for panel in STANDARD_PANELS] + ["overview.png"]
+    expected = [f"{panel.key}.png" for panel in STANDARD_PANELS] + ["energy.png", "overview.png"]
     for f in expected:
         assert (folder / f).is_file(), f
         _png_ok(folder / f)
