@@ -3,7 +3,9 @@
 Every assertion compares against physics derived independently of the code under test:
 the fixed-fixed string, the rigid pendulum in the Hill frame, the dispersion of a
 lumped-mass string, a shooting solution of the continuum boundary-value problem and
-central differences of the elastic forces.
+central differences of the elastic forces.  The sparse eigensolver (shift-invert Arnoldi,
+linear cost in the node count) is checked against the dense companion-form solve on
+small meshes.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from tetherdyn.modal import (
 )
 from tetherdyn.physics.equilibrium import discrete_equilibrium, static_elongation_bvp
 from tetherdyn.physics.modes import (
+    _sparse_spectrum,
     continuum_modes,
     finite_difference_stiffness,
     linear_model,
@@ -72,7 +75,7 @@ def test_uniform_string_is_the_papers_analysis(dimensionless):
 def test_analytic_stiffness_matches_finite_differences(dimensionless):
     sys, l, dx = dimensionless
     model = linear_model(l, dx, sys)
-    k = model.stiffness
+    k = model.stiffness.toarray()
     np.testing.assert_allclose(k, k.T, atol=1e-12 * np.abs(k).max())
     fd = finite_difference_stiffness(l, dx, sys, step=1e-8)
     for block in (np.s_[0::2, 0::2], np.s_[1::2, 1::2]):
@@ -174,10 +177,97 @@ def test_continuum_limit_matches_the_boundary_value_problem(table, dimensionless
     assert abs(table.libration_continuum / root - 1.0) < 1e-3  # Coriolis coupling aside
 
 
-def test_mesh_convergence_is_second_order(dimensionless):
-    sys, l, dx = dimensionless
-    cont = continuum_modes(l, sys, COUNT, dx, levels=3)
+@pytest.mark.parametrize("length_m", [LENGTH_M, 50e3])
+def test_mesh_convergence_is_second_order(params, length_m):
+    sys = params.dimensionless()
+    s = params.scaling
+    cont = continuum_modes(length_m / s.length, sys, COUNT, DX_M / s.length, levels=3)
     np.testing.assert_allclose(cont.observed_order, 2.0, atol=0.05)
+
+
+@pytest.mark.parametrize(("dx_m", "count"), [(250.0, COUNT), (125.0, 12)])
+def test_sparse_solver_matches_the_dense_reference(dimensionless, dx_m, count):
+    """Shift-invert Arnoldi against the dense companion-form eigenvalues, to 1e-9.
+
+    With 12 string modes at 10 km the first longitudinal mode (about 175 Omega) falls
+    between string modes 9 and 10: the sparse solver must find it and skip it.
+    """
+    sys, l, _ = dimensionless
+    dx = dx_m / (LENGTH_M / l)
+    sparse = linearized_modes(l, dx, sys, count)
+    dense = linearized_modes(l, dx, sys, count, method="dense")
+    assert (sparse.method, dense.method) == ("sparse", "dense")
+    np.testing.assert_allclose(sparse.transverse, dense.transverse, rtol=1e-9)
+    assert abs(sparse.libration / dense.libration - 1.0) < 1e-9
+    # the sparse solver returns the lowest modes, every one of them, longitudinal included
+    k = sparse.frequencies.size
+    assert count + 1 < k < dense.frequencies.size
+    np.testing.assert_allclose(sparse.frequencies, dense.frequencies[:k], rtol=1e-9)
+    np.testing.assert_array_equal(
+        sparse.transverse_fraction > 0.5, dense.transverse_fraction[:k] > 0.5
+    )
+    np.testing.assert_allclose(sparse.transverse_fraction, dense.transverse_fraction[:k], atol=1e-9)
+    assert sparse.max_growth < 1e-8
+    if count > 9:
+        longitudinal = sparse.frequencies[sparse.transverse_fraction < 0.5]
+        assert longitudinal.size == 1 and 170.0 < longitudinal[0] < 180.0
+
+
+def test_sparse_solver_enlarges_its_subspace_past_longitudinal_modes(dimensionless):
+    """Asked for too few modes, the solver widens the search until enough are transverse."""
+    sys, l, _ = dimensionless
+    dx = 125.0 / (LENGTH_M / l)
+    model = linear_model(l, dx, sys)
+    spectrum = _sparse_spectrum(model, 2, 13)
+    assert spectrum is not None
+    lam, r = spectrum
+    dense = linearized_modes(l, dx, sys, 12, method="dense")
+    omega = lam.imag / sys.omega
+    assert omega.size >= 14  # 13 transverse and the longitudinal one among them
+    np.testing.assert_allclose(omega, dense.frequencies[: omega.size], rtol=1e-9)
+    assert r.shape == (2 * (model.m + 1), omega.size)
+
+
+def test_sparse_continuum_matches_the_dense_reference(dimensionless):
+    sys, l, _ = dimensionless
+    dx0 = 1000.0 / (LENGTH_M / l)  # 10, 20 and 40 nodes: the dense solve is instant
+    sparse = continuum_modes(l, sys, COUNT, dx0, levels=3)
+    dense = continuum_modes(l, sys, COUNT, dx0, levels=3, method="dense")
+    np.testing.assert_allclose(sparse.level_transverse, dense.level_transverse, rtol=1e-9)
+    np.testing.assert_allclose(sparse.transverse, dense.transverse, rtol=1e-9)
+    assert abs(sparse.libration / dense.libration - 1.0) < 1e-9
+
+
+def test_linear_model_is_sparse(dimensionless):
+    """K, M and G have O(n) nonzeros: band plus the Y0 row and column (the axis angle)."""
+    sys, l, dx = dimensionless
+    for refine in (1, 2, 4):
+        model = linear_model(l, dx / refine, sys)
+        n = model.m + 1
+        k = model.stiffness
+        # X: tridiagonal (3n - 2); Y1..Ym: tridiagonal (3m - 2); Y0 row, column, diagonal
+        assert k.nnz == (3 * n - 2) + (3 * model.m - 2) + 2 * model.m + 1
+        assert model.mass.nnz == 2 * n and model.gyroscopic.nnz == 2 * n
+        y0 = k.toarray()[1, 3::2]
+        assert np.all(y0 != 0.0)  # every node feels the subsatellite's Y through Theta
+        assert np.all(k.toarray()[1, 2::2] == 0.0)  # but no X (K does not couple X and Y)
+
+
+def test_small_mesh_falls_back_to_the_dense_solve(dimensionless):
+    sys, l, _ = dimensionless
+    scale = LENGTH_M / l
+    tiny = linearized_modes(l, 5000.0 / scale, sys, 1)  # 2 nodes: too small for ARPACK
+    assert tiny.method == "dense"
+    # 5 nodes: 5 transverse modes, the libration and 4 string modes
+    dx = 2000.0 / scale
+    every = linearized_modes(l, dx, sys, 4)
+    np.testing.assert_allclose(
+        every.transverse, linearized_modes(l, dx, sys, 4, method="dense").transverse, rtol=1e-9
+    )
+    with pytest.raises(ValueError, match="only 4 string modes, 5 asked"):
+        linearized_modes(l, dx, sys, 5)
+    with pytest.raises(ValueError, match="method"):
+        linearized_modes(l, dx, sys, 2, method="qr")
 
 
 def test_probes_avoid_modal_nodes(dimensionless):

@@ -30,11 +30,19 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 
 from ..parameters import DimensionlessSystem
 from .equilibrium import discrete_equilibrium, equilibrium_strain
 from .strain import COMPRESSION_ALLOWED, LARGE_DEFLECTION
-from .tether import elastic_forces, first_segment_length, last_deployed_node, node_mass
+from .tether import (
+    elastic_forces,
+    first_segment_length,
+    last_deployed_node,
+    node_mass,
+    node_masses,
+)
 
 #: A mode is "transverse" when more than this fraction of its kinetic energy is in Y.
 TRANSVERSE_ENERGY_FRACTION = 0.5
@@ -60,7 +68,11 @@ class LinearModel:
     ``M r'' + G r' + K r = 0``; r has the layout of ``pos[:m+1].ravel()``
     (X0, Y0, X1, Y1, ...).  ``q`` are the equilibrium node positions along the local
     vertical (node 0 = subsatellite), ``tension`` the equilibrium segment tensions
-    (segment j joins node j to node j+1, segment m joins node m to O).
+    (segment j joins node j to node j+1, segment m joins node m to O).  ``mass``,
+    ``gyroscopic`` and ``stiffness`` are sparse (CSR) ``2(m+1) x 2(m+1)`` matrices with
+    O(m) nonzeros: M diagonal, G 2 x 2 blocks on the diagonal, K a block-tridiagonal
+    band plus the row and column of Y0 (the axis angle Theta, through which every node
+    feels the subsatellite's transverse displacement).
     """
 
     length: float
@@ -70,9 +82,9 @@ class LinearModel:
     q: np.ndarray
     tension: np.ndarray
     masses: np.ndarray
-    mass: np.ndarray
-    gyroscopic: np.ndarray
-    stiffness: np.ndarray
+    mass: scipy.sparse.csr_matrix
+    gyroscopic: scipy.sparse.csr_matrix
+    stiffness: scipy.sparse.csr_matrix
 
 
 def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearModel:
@@ -92,7 +104,9 @@ def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearMo
       ``C[Y0, Y0] = g_0 / Q_0 - sum_{k>=1} g_k Q_k / Q_0^2`` and
       ``C[Yk, Y0] = C[Y0, Yk] = g_k / Q_0``.  These make the rigid rotation about O
       cost ``sum_k g_k Q_k = 3 Omega^2 sum_k m_k (d cos(alpha) + Q_k) Q_k``: the
-      libration restoring moment.
+      libration restoring moment.  With ``B = [b | I]``, ``b = -Q_{1..m} / Q_0``:
+      ``B^T S B = [[b^T S b, (S b)^T], [S b, S]]``, tridiagonal but for the Y0 row and
+      column, so K has O(m) nonzeros and is assembled in O(m) operations.
     * X and Y are not coupled by K (only by the Coriolis matrix G).
 
     The large-deflection strain (Eq. 1) with ``N = eps``; both tension laws agree here
@@ -103,7 +117,8 @@ def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearMo
     n = m + 1
     q = discrete_equilibrium(length, m, dx, sys)
     om2 = sys.omega**2
-    masses = np.array([node_mass(j, m, h, dx, sys.subsatellite_mass) for j in range(n)])
+    masses = np.empty(n)
+    node_masses(m, h, dx, sys.subsatellite_mass, masses)
     delta = np.full(n, dx)
     delta[m] = h
     # Equilibrium: the elastic force on node j balances gravity gradient,
@@ -113,44 +128,51 @@ def linear_model(length: float, dx: float, sys: DimensionlessSystem) -> LinearMo
     # error on fine meshes).
     g = 3.0 * om2 * masses * (sys.d_cos_alpha + q)
     tension = np.cumsum(g)  # N_j = eps_j, segment j
-
-    kx = np.zeros((n, n))
-    for j in range(n):
-        c = 1.0 / delta[j]
-        kx[j, j] += c
-        if j < m:
-            kx[j + 1, j + 1] += c
-            kx[j, j + 1] -= c
-            kx[j + 1, j] -= c
-    kx -= np.diag(3.0 * om2 * masses)
-
-    s = np.zeros((m, m))  # string stiffness on v_1..v_m (row j-1 for v_j)
-    for j in range(n):  # segment j joins v_j and v_{j+1} (v_0 = v_{m+1} = 0)
-        c = tension[j] / delta[j]
-        lo, hi = j - 1, j  # rows of v_j and v_{j+1}
-        if lo >= 0:
-            s[lo, lo] += c
-        if hi < m:
-            s[hi, hi] += c
-        if lo >= 0 and hi < m:
-            s[lo, hi] -= c
-            s[hi, lo] -= c
-    b = np.zeros((m, n))
-    b[np.arange(m), np.arange(1, n)] = 1.0
-    b[:, 0] = -q[1:] / q[0]
-    ky = b.T @ s @ b
-    ky[0, 0] += g[0] / q[0] - np.dot(g[1:], q[1:]) / q[0] ** 2
-    ky[1:, 0] += g[1:] / q[0]
-    ky[0, 1:] += g[1:] / q[0]
-
-    stiffness = np.zeros((2 * n, 2 * n))
-    stiffness[0::2, 0::2] = kx
-    stiffness[1::2, 1::2] = ky
-    mass = np.diag(np.repeat(masses, 2))
-    gyro = np.zeros((2 * n, 2 * n))
     idx = np.arange(n)
-    gyro[2 * idx, 2 * idx + 1] = -2.0 * sys.omega * masses
-    gyro[2 * idx + 1, 2 * idx] = 2.0 * sys.omega * masses
+
+    # X block: node j is joined to j + 1 by segment j (c_j = 1 / Delta_j) and to O by m
+    c = 1.0 / delta
+    kx_diag = c.copy()
+    kx_diag[1:] = c[:-1] + c[1:]
+    kx_diag -= 3.0 * om2 * masses
+    kx_off = -c[:-1]  # (j, j + 1), j < m
+
+    # Y block: string stiffness S on v_1..v_m (entry r for v_{r+1}; v_0 = v_{m+1} = 0):
+    # segment j joins v_j and v_{j+1} with c_j = N_j / Delta_j
+    cs = tension / delta
+    s_diag = cs[:-1] + cs[1:]  # segments r and r + 1 meet at v_{r+1}
+    s_off = -cs[1:-1]  # (v_{r+1}, v_{r+2}) share segment r + 1
+    r = np.arange(m)
+    s = scipy.sparse.csr_matrix(
+        (
+            np.concatenate([s_diag, s_off, s_off]),
+            (np.concatenate([r, r[:-1], r[1:]]), np.concatenate([r, r[1:], r[:-1]])),
+        ),
+        shape=(m, m),
+    )
+    b = -q[1:] / q[0]
+    sb = s @ b
+    y00 = float(b @ sb) + (g[0] / q[0] - np.dot(g[1:], q[1:]) / q[0] ** 2)
+    y0k = sb + g[1:] / q[0]  # K[Y0, Yk] = K[Yk, Y0], k = 1..m
+
+    # interleave X_j -> 2j, Y_j -> 2j + 1
+    xr, yr = 2 * idx, 2 * idx + 1
+    y0 = np.full(m, 1)  # the Y0 row / column
+    rows = [xr, xr[:-1], xr[1:], yr[1:], yr[1:-1], yr[2:], y0, yr[1:], np.array([1])]
+    cols = [xr, xr[1:], xr[:-1], yr[1:], yr[2:], yr[1:-1], yr[1:], y0, np.array([1])]
+    vals = [kx_diag, kx_off, kx_off, s_diag, s_off, s_off, y0k, y0k, np.array([y00])]
+    ndof = 2 * n
+    stiffness = scipy.sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(ndof, ndof)
+    )
+    mass = scipy.sparse.diags(np.repeat(masses, 2), format="csr")
+    gyro = scipy.sparse.csr_matrix(
+        (
+            np.concatenate([-2.0 * sys.omega * masses, 2.0 * sys.omega * masses]),
+            (np.concatenate([xr, yr]), np.concatenate([yr, xr])),
+        ),
+        shape=(ndof, ndof),
+    )
     return LinearModel(length, dx, m, h, q, tension, masses, mass, gyro, stiffness)
 
 
@@ -196,9 +218,12 @@ class Modes:
     """Linear modes of the discrete model (frequencies normalised by Omega).
 
     ``libration``: the lowest transverse mode (about sqrt(3)); ``transverse``: the next
-    ``count`` transverse (string) modes; ``frequencies``/``transverse_fraction``: every
-    mode with omega > 0 and the fraction of its kinetic energy in the Y components;
-    ``max_growth``: largest |Re(lambda)| / |lambda| (0 for a stable conservative model).
+    ``count`` transverse (string) modes; ``frequencies``/``transverse_fraction``: the
+    modes with omega > 0 that were computed (all of them for ``method="dense"``; for
+    ``"sparse"`` the lowest ones, up to at least the highest transverse mode returned),
+    in increasing order, with the fraction of their kinetic energy in the Y components;
+    ``max_growth``: largest |Re(lambda)| / |lambda| over those modes (0 for a stable
+    conservative model); ``method``: the solver used.
     """
 
     length: float
@@ -209,34 +234,115 @@ class Modes:
     frequencies: np.ndarray
     transverse_fraction: np.ndarray
     max_growth: float
+    method: str = "dense"
 
 
-def linearized_modes(length: float, dx: float, sys: DimensionlessSystem, count: int) -> Modes:
-    """Eigenfrequencies of the discrete model linearised about its equilibrium.
+#: Methods of :func:`linearized_modes`.
+MODE_METHODS = ("sparse", "dense")
 
-    Solves the gyroscopic quadratic eigenproblem ``(lambda^2 M + lambda G + K) r = 0`` in
-    the companion form ``z' = A z``, ``A = [[0, I], [-M^-1 K, -M^-1 G]]``
-    (:func:`scipy.linalg.eig`), keeps ``omega = Im(lambda) > 0``, classifies a mode as
-    transverse when ``sum m_j |Y_j|^2 / sum m_j |r_j|^2 > 0.5`` and returns the lowest
-    transverse mode (libration) separately from the next ``count`` ones.
-    ``length``, ``dx`` dimensionless.
+
+def _dense_spectrum(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
+    """Every eigenvalue with Im > 0 and its r part: the companion form, O(n^3) dense.
+
+    ``z' = A z``, ``A = [[0, I], [-M^-1 K, -M^-1 G]]`` (:func:`scipy.linalg.eig`).
+    Kept as the reference for small meshes: on fine meshes its round-off grows with
+    ``|M^-1 K| ~ 1 / dx^2`` (relative error ~4e-10 on the libration at 10 km / 31.25 m).
     """
-    model = linear_model(length, dx, sys)
     ndof = model.stiffness.shape[0]
     minv = 1.0 / np.repeat(model.masses, 2)
     a = np.zeros((2 * ndof, 2 * ndof))
     a[:ndof, ndof:] = np.eye(ndof)
-    a[ndof:, :ndof] = -minv[:, None] * model.stiffness
-    a[ndof:, ndof:] = -minv[:, None] * model.gyroscopic
+    a[ndof:, :ndof] = -minv[:, None] * model.stiffness.toarray()
+    a[ndof:, ndof:] = -minv[:, None] * model.gyroscopic.toarray()
     lam, vec = scipy.linalg.eig(a)
     keep = lam.imag > 0.0
-    lam = lam[keep]
-    r = vec[:ndof, keep]
+    return lam[keep], vec[:ndof, keep]
+
+
+def _sparse_spectrum(
+    model: LinearModel, wanted: int, transverse_wanted: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The lowest modes by shift-invert Arnoldi at 0, O(n) per iteration; None if too small.
+
+    Mass-weighted coordinates ``p = M^(1/2) r`` give ``p'' + Gt p' + Kt p = 0`` with
+    ``Gt = M^(-1/2) G M^(-1/2)`` skew and ``Kt = M^(-1/2) K M^(-1/2)`` symmetric
+    positive definite.  With ``z = (p, p')`` this is the skew/symmetric pencil
+    ``Az z' + Bz z = 0``, ``Az = [[Gt, I], [-I, 0]]``, ``Bz = diag(Kt, I)``, so
+    ``Bz^-1 Az z = nu z`` with ``nu = -1 / lambda = i / omega``: the slowest modes are
+    the largest |nu|, found by ARPACK (:func:`scipy.sparse.linalg.eigs`, tolerance at
+    machine precision, a fixed start vector) with one sparse LU solve with ``Kt`` per
+    iteration (SuperLU; the Y0 row and column are ordered last, so the factors stay
+    O(n)).  At least ``wanted`` modes with omega > 0 are returned, more until
+    ``transverse_wanted`` of them are transverse; None when the mesh is too small for
+    ARPACK (the caller then solves densely).
+    """
+    ndof = model.stiffness.shape[0]
+    n2 = 2 * ndof
+    w = 1.0 / np.sqrt(np.repeat(model.masses, 2))
+    scale = scipy.sparse.diags(w)
+    kt = (scale @ model.stiffness @ scale).tocsc()
+    gt = (scale @ model.gyroscopic @ scale).tocsr()
+    lu = scipy.sparse.linalg.splu(kt, permc_spec="MMD_AT_PLUS_A")
+
+    def apply(x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x).ravel()
+        p, dp = x[:ndof], x[ndof:]
+        return np.concatenate([lu.solve(gt @ p + dp), -p])
+
+    op = scipy.sparse.linalg.LinearOperator((n2, n2), matvec=apply, dtype=float)
+    start = np.random.default_rng(0).standard_normal(n2)
+    while True:
+        k = 2 * wanted + 2  # conjugate pairs; the last pair may be split
+        if k >= n2 - 1:
+            return None
+        nu, vec = scipy.sparse.linalg.eigs(op, k=k, which="LM", tol=0.0, v0=start)
+        lam = -1.0 / nu
+        keep = lam.imag > 0.0
+        lam, p = lam[keep], vec[:ndof, keep]
+        order = np.argsort(lam.imag)[:wanted]
+        lam, p = lam[order], p[:, order]
+        fraction = _transverse_fraction(np.abs(p) ** 2)
+        if np.count_nonzero(fraction > TRANSVERSE_ENERGY_FRACTION) >= transverse_wanted:
+            return lam, w[:, None] * p
+        wanted *= 2
+
+
+def _transverse_fraction(energy: np.ndarray) -> np.ndarray:
+    """Fraction of each column's kinetic energy ``m |r|^2`` (layout X0, Y0, ...) in Y."""
+    return energy[1::2].sum(axis=0) / energy.sum(axis=0)
+
+
+def linearized_modes(
+    length: float, dx: float, sys: DimensionlessSystem, count: int, method: str = "sparse"
+) -> Modes:
+    """Eigenfrequencies of the discrete model linearised about its equilibrium.
+
+    Solves the gyroscopic quadratic eigenproblem ``(lambda^2 M + lambda G + K) r = 0``,
+    keeps ``omega = Im(lambda) > 0``, classifies a mode as transverse when
+    ``sum m_j |Y_j|^2 / sum m_j |r_j|^2 > 0.5`` and returns the lowest transverse mode
+    (libration) separately from the next ``count`` ones.  ``length``, ``dx``
+    dimensionless.
+
+    ``method="sparse"`` (default): shift-invert Arnoldi on the sparse symmetric/skew
+    form (:func:`_sparse_spectrum`); cost and memory grow linearly with the node count.
+    ``"dense"``: the companion form ``z' = A z``, ``A = [[0, I], [-M^-1 K, -M^-1 G]]``
+    (:func:`scipy.linalg.eig`), O(n^3) time and O(n^2) memory, the reference for small
+    meshes; ``"sparse"`` uses it too when the mesh is too small for ARPACK.
+    """
+    if method not in MODE_METHODS:
+        raise ValueError(f"method must be one of {', '.join(MODE_METHODS)}, got {method!r}")
+    model = linear_model(length, dx, sys)
+    spectrum = None
+    if method == "sparse":
+        spectrum = _sparse_spectrum(model, count + 4, count + 1)
+    used = "dense" if spectrum is None else "sparse"
+    if spectrum is None:
+        spectrum = _dense_spectrum(model)
+    lam, r = spectrum
     order = np.argsort(lam.imag)
     lam = lam[order]
     r = r[:, order]
-    w = np.repeat(model.masses, 2)[:, None] * np.abs(r) ** 2
-    fraction = w[1::2].sum(axis=0) / w.sum(axis=0)
+    fraction = _transverse_fraction(np.repeat(model.masses, 2)[:, None] * np.abs(r) ** 2)
     omega = lam.imag / sys.omega
     transverse = omega[fraction > TRANSVERSE_ENERGY_FRACTION]
     if transverse.size < count + 1:
@@ -250,6 +356,7 @@ def linearized_modes(length: float, dx: float, sys: DimensionlessSystem, count: 
         frequencies=omega,
         transverse_fraction=fraction,
         max_growth=float(np.max(np.abs(lam.real) / np.abs(lam))),
+        method=used,
     )
 
 
@@ -276,18 +383,25 @@ class ContinuumModes:
 
 
 def continuum_modes(
-    length: float, sys: DimensionlessSystem, count: int, dx0: float, levels: int = 3
+    length: float,
+    sys: DimensionlessSystem,
+    count: int,
+    dx0: float,
+    levels: int = 3,
+    method: str = "sparse",
 ) -> ContinuumModes:
     """Continuum limit of :func:`linearized_modes` on meshes ``dx0 / 2^k``, k < levels.
 
     Richardson extrapolation with order 2, ``R = (4 f(dx/2) - f(dx)) / 3``.  ``dx0``
     should divide ``length`` (then every level is a uniform mesh with h = dx and the
     error expansion is smooth in dx).  ``levels >= 3``.  Dimensionless inputs.
+    ``method``: that of :func:`linearized_modes`; with ``"sparse"`` the cost is linear
+    in the finest mesh's node count (the levels together cost about twice the finest).
     """
     if levels < 3:
         raise ValueError("at least three levels are needed for an error estimate")
     dxs = dx0 / 2.0 ** np.arange(levels)
-    results = [linearized_modes(length, dx, sys, count) for dx in dxs]
+    results = [linearized_modes(length, dx, sys, count, method) for dx in dxs]
     f = np.array([r.transverse for r in results])
     lib = np.array([r.libration for r in results])
 
