@@ -8,8 +8,8 @@ Arnoldi) and, up to ``--dense-max-nodes``, with the dense companion-form referen
 BLAS thread each (``OPENBLAS_NUM_THREADS=1``; on a shared machine threaded BLAS makes the
 dense times meaningless).  A warm-up solve on a small mesh first loads numba's cache, so
 the times are those of the analysis alone; wall and CPU (process) time are both given.
-Then the whole command ``tetherdyn modes --length L --count 5 --json`` as a user runs it
-(simulated spectrum, uniform string, mesh and four-level continuum eigenvalues; process
+Then the whole command ``tetherdyn modes --length L --count 5 --json`` as a user runs it,
+after one unmeasured run that fills numba's cache if the sources changed (simulated spectrum, uniform string, mesh and four-level continuum eigenvalues; process
 wall time, CPU time and peak RSS).  Prints Markdown tables.
 
     python benchmarks/modes_scaling.py [--lengths-km 10 20 50 100] [--repeats 3]
@@ -128,6 +128,7 @@ def main() -> None:
                     flush=True,
                 )
     if args.cli_lengths_km:
+        run_cli(args.cli_lengths_km[0])  # unmeasured: compiles the kernels after an edit
         print(f"\n`tetherdyn modes --length L --count {COUNT} --json`, {args.cli_repeats} runs:\n")
         print(
             "| length (km) | wall (s, median) | wall (s, min-max) | CPU (s, median) | peak RSS (MB) |"

@@ -20,7 +20,10 @@ The linear model is ``M r'' + G r' + K r = 0`` with ``r`` the node displacements
 equilibrium in the Hill frame (layout ``pos.ravel()``: X0, Y0, X1, Y1, ...), ``M`` the
 lumped masses, ``G = 2 Omega M (z x)`` the Coriolis term and
 ``K = -d(F + 3 Omega^2 m X e_X)/dr`` (elastic forces F of Eqs. 2b-2e/3b, the
-gravity-gradient force of Eq. 4).  No I/O here.
+gravity-gradient force of Eq. 4).  The matrices are sparse (O(n) nonzeros for n nodes)
+and the lowest modes are found by shift-invert Arnoldi on a skew/symmetric first-order
+form, so the cost grows linearly with n; the dense companion-form solve (O(n^3)) is
+kept as the reference for small meshes.  No I/O here.
 """
 
 from __future__ import annotations
