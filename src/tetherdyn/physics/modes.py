@@ -237,7 +237,7 @@ class Modes:
     frequencies: np.ndarray
     transverse_fraction: np.ndarray
     max_growth: float
-    method: str = "dense"
+    method: str
 
 
 #: Methods of :func:`linearized_modes`.
@@ -275,9 +275,9 @@ def _sparse_spectrum(
     the largest |nu|, found by ARPACK (:func:`scipy.sparse.linalg.eigs`, tolerance at
     machine precision, a fixed start vector) with one sparse LU solve with ``Kt`` per
     iteration (SuperLU; the Y0 row and column are ordered last, so the factors stay
-    O(n)).  At least ``wanted`` modes with omega > 0 are returned, more until
-    ``transverse_wanted`` of them are transverse; None when the mesh is too small for
-    ARPACK (the caller then solves densely).
+    O(n)).  Returns the lowest ``wanted`` modes with omega > 0 (eigenvalues and r
+    columns), ``wanted`` doubled until ``transverse_wanted`` of them are transverse; None
+    when the mesh is too small for ARPACK (the caller then solves densely).
     """
     ndof = model.stiffness.shape[0]
     n2 = 2 * ndof
