@@ -36,6 +36,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
+from ..errors import SimulationError
 from ..parameters import DimensionlessSystem
 from .equilibrium import discrete_equilibrium, equilibrium_strain
 from .strain import COMPRESSION_ALLOWED, LARGE_DEFLECTION
@@ -298,7 +299,13 @@ def _sparse_spectrum(
         k = 2 * wanted + 2  # conjugate pairs; the last pair may be split
         if k >= n2 - 1:
             return None
-        nu, vec = scipy.sparse.linalg.eigs(op, k=k, which="LM", tol=0.0, v0=start)
+        try:
+            nu, vec = scipy.sparse.linalg.eigs(op, k=k, which="LM", tol=0.0, v0=start)
+        except scipy.sparse.linalg.ArpackNoConvergence as exc:
+            raise SimulationError(
+                f"the sparse eigensolver (ARPACK) did not converge for {k} modes on "
+                f"{ndof // 2} nodes ({exc}); try a coarser mesh or fewer modes"
+            ) from None
         lam = -1.0 / nu
         keep = lam.imag > 0.0
         lam, p = lam[keep], vec[:ndof, keep]
