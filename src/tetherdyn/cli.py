@@ -108,13 +108,26 @@ def run(
         list[str] | None, typer.Option("--set", help="Override: section.key=value")
     ] = None,
     out: Annotated[Path | None, typer.Option(help="Results file (.nc)")] = None,
-    plot: Annotated[Path | None, typer.Option(help="Also write the summary figure (.png)")] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="Also write the overview figure (.png), as in `tetherdyn plot`"),
+    ] = None,
     resume: Annotated[
         Path | None, typer.Option(help="Continue the run saved in this checkpoint")
     ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress (bar or log lines)")
+    ] = False,
 ) -> None:
     """Run a scenario (or resume a checkpoint) and write its results.
+
+    The time step: unset, it follows dx (explicit: the paper's 0.0365 s x dx / 250 m,
+    Courant number 0.9974, the stability limit is 1; imex: a whole fraction of
+    output.interval at transverse Courant number c_t dt/dx <= 0.5; imex accepts steps up
+    to c_t dt/dx = 3, with the paper's headline numbers within 2 % up to about 1, e.g.
+    --set numerics.scheme=imex --set numerics.dt=0.5 for the paper's runs).  The
+    summary prints dx, dt and the Courant number.  Progress: a bar on a terminal, a line
+    per 5 % of the run otherwise.
 
     Ctrl-C or SIGTERM saves the results so far (status "interrupted") and a checkpoint
     ``<out>.checkpoint`` to resume from, and exits with 130 / 143.  Exit code 3: the
@@ -139,6 +152,8 @@ def run(
     sc = job.scenario
     for advice in sc.step_warnings():
         typer.echo(f"warning: {advice}", err=True)
+    if sc.output_time_note():
+        typer.echo(f"note: {sc.output_time_note()}", err=True)
     path = out or default_out
     ckpt = Path(f"{path}.checkpoint")
     received: list[int] = []
@@ -159,6 +174,8 @@ def run(
             bar.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    if set_:
+        result.attrs["overrides"] = "--set " + " --set ".join(set_)
     save(result, path)
     if result.status == "interrupted":
         job.save_checkpoint(ckpt)
@@ -172,10 +189,10 @@ def run(
         ckpt.unlink()
     _summary(result, path)
     if plot is not None:
-        from .plotting import plot_summary
+        from .plotting import plot_overview
         from .results import open_results
 
-        plot_summary(open_results(path), plot)
+        plot_overview(open_results(path), plot)
         typer.echo(f"figure:  {plot}")
     if "first_slack_time_s" in result.attrs:
         typer.echo(
@@ -226,38 +243,99 @@ class _Bar:
         self.bar.close()
 
 
-def _progress(total: float, quiet: bool) -> _Bar | None:
-    if quiet or not sys.stderr.isatty():
+class _Lines:
+    """Progress for a log (stderr not a terminal): one line per ``step`` of the run
+    (5 % by default): simulated hours, percentage, speed, elapsed and remaining wall time."""
+
+    def __init__(self, total: float, step: float = 0.05) -> None:
+        import time
+
+        self._time = time.perf_counter
+        self.t0 = self._time()
+        self.total = total
+        self.step = step
+        self.next = step
+
+    def update(self, t: float, total: float) -> None:
+        done = t / total if total > 0 else 1.0
+        if done + 1e-12 < self.next:
+            return
+        while self.next <= done + 1e-12:
+            self.next += self.step
+        wall = self._time() - self.t0
+        speed = f", {t / wall:,.0f}x real time" if wall > 0 else ""
+        left = wall * (1.0 - done) / done if done > 0 else 0.0
+        sys.stderr.write(
+            f"simulated {t / 3600:.2f}/{total / 3600:.2f} h ({100 * done:.0f} %){speed}, "
+            f"{wall:.0f} s elapsed, about {left:.0f} s left\n"
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(total: float, quiet: bool) -> _Bar | _Lines | None:
+    """A tqdm bar on a terminal, a line per 5 % in a log, nothing with --quiet."""
+    if quiet:
         return None
-    return _Bar(total)
+    return _Bar(total) if sys.stderr.isatty() else _Lines(total)
+
+
+def _hours(seconds: float) -> str:
+    return "not reached" if seconds != seconds else f"{seconds / 3600:.2f} h"
 
 
 def _summary(result: Any, path: Path) -> None:
+    """The run summary: grid and step, settle times, peaks of the response, initial values."""
     m = result.summary()
+    sc = result.scenario
     typer.echo(
         f"results: {path}  ({result.status}{': ' + result.message if result.message else ''})"
+    )
+    typer.echo(
+        f"grid and step                dx = {sc.numerics.dx:g} m, dt = {sc.dt:.4g} s "
+        f"({sc.dt_origin}), Courant c dt/dx = {sc.courant:.4f}, {sc.numerics.scheme}"
     )
     typer.echo(f"final length                 {m['final_length_m'] / 1e3:.3f} km")
     if "settle_time_0.2pct_s" in m:
         times = ", ".join(
-            f"{tol}%: {m[f'settle_time_{tol}pct_s'] / 3600:.2f} h"
-            for tol in ("1", "0.5", "0.2", "0.1")
+            f"{tol}%: {_hours(m[f'settle_time_{tol}pct_s'])}" for tol in ("1", "0.5", "0.2", "0.1")
         )
         typer.echo(f"time to settle near target   {times}")
     lib = m["peak_libration_deg"]
-    typer.echo(f"peak |libration|             {abs(lib):.2f} deg (sign {'+' if lib >= 0 else '-'})")
     typer.echo(
-        f"torque range                 {m['torque_min_Nm']:.1f} .. {m['torque_max_Nm']:.1f} N m"
+        f"peak |libration|             {abs(lib):.2f} deg (sign {'+' if lib >= 0 else '-'}, "
+        f"at {m['peak_libration_time_s'] / 3600:.2f} h; initial {m['initial_libration_deg']:.2f} deg)"
     )
-    typer.echo(f"peak |u - u_e| subsatellite  {m['peak_abs_u_subsatellite_m']:.3f} m")
-    typer.echo(f"peak |v| at probe            {m['peak_abs_v_probe_m']:.3f} m")
+    typer.echo(
+        f"torque range                 {m['torque_min_Nm']:.1f} .. {m['torque_max_Nm']:.1f} N m "
+        f"(initial {m['initial_torque_Nm']:.1f} N m)"
+    )
+    typer.echo(
+        f"peak |u - u_e| subsatellite  {m['peak_abs_u_subsatellite_m']:.3f} m "
+        f"(initial {m['initial_abs_u_subsatellite_m']:.3f} m)"
+    )
+    probe = sc.output.probe_distance
+    label = f"peak |v| at probe ({probe / 1e3:g} km)"
+    typer.echo(
+        f"{label:<29}{m['peak_abs_v_probe_m']:.3f} m (initial {m['initial_abs_v_probe_m']:.3f} m)"
+    )
     typer.echo(f"slack                        {'yes' if m['slack'] else 'no'}")
     typer.echo(f"wall time                    {result.attrs['wall_time_s']:.2f} s")
 
 
 @app.command("sweep")
 def sweep_command(
-    file: Annotated[Path, typer.Argument(help="Sweep file (TOML): base, [set], [sweep], [output]")],
+    file: Annotated[
+        Path,
+        typer.Argument(
+            help="Sweep file (TOML): base (a built-in scenario or a scenario file) and the "
+            "tables set (scenario keys for every case), sweep (mode; sweep.axes: the keys to "
+            "vary) and output (keep_runs); see docs/sweeps.md",
+            show_default=False,
+        ),
+    ],
     out: Annotated[
         Path | None, typer.Option(help="Output folder (default: the sweep file's name)")
     ] = None,
@@ -275,7 +353,12 @@ def sweep_command(
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed", help="Recompute recorded cases that did not complete")
     ] = False,
-    plot: Annotated[bool, typer.Option("--plot", help="Also draw the maps / histograms")] = False,
+    plot: Annotated[
+        bool,
+        typer.Option(
+            "--plot", help="Also draw the figures: map_, line_ or hist_<metric>.png in OUT"
+        ),
+    ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress")] = False,
 ) -> None:
     """Run a parameter sweep or Monte Carlo campaign on Dask (resumable).
@@ -362,13 +445,22 @@ def plot_sweep_command(
         Path | None, typer.Option(help="Folder for the PNG files (default: the sweep folder)")
     ] = None,
     metric: Annotated[
-        list[str] | None, typer.Option("--metric", help="Metric to draw (repeatable)")
+        list[str] | None,
+        typer.Option(
+            "--metric",
+            help="Metric to draw (repeatable; default: settle_time_0.2pct_s, peak libration, "
+            "torque range, peak elastic displacements)",
+        ),
     ] = None,
     axis: Annotated[
         list[str] | None, typer.Option("--axis", help="Grid axis of the maps (one or two)")
     ] = None,
 ) -> None:
-    """Draw a sweep's metric maps (grid, zip) or histograms (monte_carlo) as PNG files."""
+    """Draw a sweep's figures, one PNG per metric and one page of all.
+
+    map_<metric>.png (two grid axes), line_<metric>.png (one grid axis, zip) or
+    hist_<metric>.png and scatter.png (monte_carlo); maps.png, lines.png or hists.png.
+    """
     from .plotting_sweep import plot_sweep
 
     for path in plot_sweep(folder, out, metrics=metric or None, axes=axis or None):
@@ -380,7 +472,7 @@ def paper_command(
     out: Annotated[Path, typer.Option(help="Output folder")] = Path("out/paper"),
     quick: Annotated[
         bool,
-        typer.Option("--quick", help="Coarse grid (dx = 1000 m), about a minute; marked QUICK"),
+        typer.Option("--quick", help="Coarse grid (dx = 1000 m), about 30 s; marked QUICK"),
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines")] = False,
 ) -> None:
@@ -419,9 +511,10 @@ def plot_command(
 ) -> None:
     """The standard figures of a run, or (--field/--time) the tether shape at one time.
 
-    Given a sweep folder (tetherdyn sweep --out DIR): its maps or histograms, in DIR.
+    Given a sweep folder (tetherdyn sweep --out DIR): its figures (maps, line plots or
+    histograms: map_, line_ or hist_<metric>.png), in DIR.
     """
-    from .plotting import plot_shape, plot_standard_set
+    from .plotting import plot_shape, plot_standard_set, snapshot_index
     from .plotting_sweep import is_sweep
     from .units import parse_time
 
@@ -442,15 +535,34 @@ def plot_command(
     field = field or "v"
     if field not in ("u", "v"):
         raise ConfigError("--field", f"{field!r} is not a tether field (use u or v)")
+    snapshots = ds["snapshot_time"].values
+    if snapshots.size == 0:
+        raise ConfigError("results", f"{results} holds no u, v snapshots")
     if time is None:
-        t = float(ds["snapshot_time"].values[-1])
+        t = float(snapshots[-1])
     else:
         try:
             t = float(parse_time(time))  # type: ignore[arg-type]
         except ValueError as exc:
             raise ConfigError("--time", str(exc)) from None
-    path = plot_shape(ds, field, t, folder / f"{field}_at_{t / 3600:.2f}h.png")
+        end = float(ds["time"].values[-1])
+        if not 0.0 <= t <= end:
+            raise ConfigError(
+                "--time", f"{time} is outside the run: the results cover 0 to {end:.6g} s"
+            )
+    shown = float(snapshots[snapshot_index(ds, t)])
+    if time is not None and shown != t:
+        typer.echo(
+            f"shape at t = {shown:.6g} s ({shown / 3600:.4g} h), the snapshot nearest "
+            f"{t:.6g} s (snapshots every {_snapshot_step(ds):.6g} s)"
+        )
+    path = plot_shape(ds, field, shown, folder / f"{field}_at_{shown / 3600:.2f}h.png")
     typer.echo(f"figure:  {path}")
+
+
+def _snapshot_step(ds: Any) -> float:
+    ts = ds["snapshot_time"].values
+    return float(ts[1] - ts[0]) if ts.size > 1 else float("nan")
 
 
 @app.command("animate")
