@@ -94,6 +94,25 @@ def test_a_run_loads_neither_xarray_nor_dask_nor_matplotlib(tmp_path):
     assert 20.0 <= float(ds.time[-1]) < 20.0 + float(ds.attrs["dt_s"])  # ran the 20 s
 
 
+def test_a_command_freezes_its_objects_at_exit_and_collects_the_oldest_rarely():
+    probe = (
+        "import atexit, gc, sys\n"
+        "default = gc.get_threshold()[2]\n"
+        "atexit.register(lambda: sys.__stderr__.write("  # runs after the CLI's exit handler
+        "f'GC {gc.get_freeze_count()} {gc.get_threshold()[2] // default}\\n'))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", probe + _cli("show", "deploy")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    frozen, factor = map(int, proc.stderr.split("GC ")[-1].split())
+    assert factor == 10
+    assert frozen > 10_000  # the objects of the start-up, skipped by the last collections
+
+
 def _hdf5_layout(path) -> list[tuple]:
     """Everything of an HDF5 file but object references: groups' and datasets' attributes (in
     order, with types), shapes, types, chunks, filters, fill values and the data bytes."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import atexit
+import gc
 import json
 import sys
 from pathlib import Path
@@ -584,8 +586,32 @@ def animate_command(
     typer.echo(f"animation: {path}")
 
 
+_GC_TUNED: list[bool] = []
+
+
+def _tune_gc() -> None:
+    """Garbage collection of a command's process: full collections rarer, none at exit.
+
+    Start-up (numba's typing registries, numpy, pydantic) creates some 10^5 objects that
+    live until the process exits.  Every full collection while they are created traverses
+    all of them, and so do the interpreter's collections at exit: about a third of the CPU
+    of a short run (benchmarks/startup.py).  Here full collections are ten times rarer
+    (young objects are collected as before), and at exit, once the exit handlers registered
+    after this one have run, the surviving objects are frozen (``gc.freeze``) so that the
+    interpreter's last collections skip them; reference cycles still alive then are left to
+    the operating system (Python does not promise to finalize objects alive at exit).
+    """
+    if _GC_TUNED:
+        return
+    _GC_TUNED.append(True)
+    young, middle, old = gc.get_threshold()
+    gc.set_threshold(young, middle, 10 * old)
+    atexit.register(gc.freeze)
+
+
 def main() -> None:
     """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
+    _tune_gc()
     try:
         app()
     except TetherdynError as exc:
