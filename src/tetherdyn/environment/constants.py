@@ -6,7 +6,8 @@
 C20 = -4.84165143790815e-4 (Pavlis et al. 2012), 1.08262668e-3 (rounded).
 ``EARTH_ROTATION_RATE`` is the WGS84 angular velocity 7.292115e-5 rad/s (used for the
 co-rotating atmosphere); the Earth rotation *angle* comes from the GMST formula in
-:mod:`tetherdyn.environment.earth` (its rate differs from this value by 1e-8 relative).
+:mod:`tetherdyn.environment.earth` (its rate,
+7.2921158553e-5 rad/s, includes the precession of the equinox and is 1.2e-7 higher).
 ``WGS84_FLATTENING`` = 1/298.257223563 (WGS84).
 """
 

@@ -498,7 +498,7 @@ def time_grid(duration: float, step: float) -> FloatArray:
     if not (np.isfinite(step) and step > 0.0):
         raise ValueError(f"time step {step!r} s must be positive")
     count = int(np.ceil(duration / step - 1e-9)) + 1
-    return np.arange(count) * float(step)
+    return np.asarray(np.arange(count) * float(step), dtype=float)
 
 
 def kepler_orbit(elements: OrbitalElements, time: ArrayLike) -> ReferenceOrbit:
@@ -573,9 +573,7 @@ def propagate_state(
     atol = np.array([1e-5, 1e-5, 1e-5, 1e-8, 1e-8, 1e-8])
     if t[-1] == 0.0:
         return np.repeat(y0[None, :3], t.size, 0), np.repeat(y0[None, 3:], t.size, 0)
-    sol = solve_ivp(
-        rhs, (0.0, float(t[-1])), y0, method="DOP853", t_eval=t, rtol=rtol, atol=atol
-    )
+    sol = solve_ivp(rhs, (0.0, float(t[-1])), y0, method="DOP853", t_eval=t, rtol=rtol, atol=atol)
     if not sol.success:  # pragma: no cover - scipy failure
         raise RuntimeError(f"orbit propagation failed: {sol.message}")
     return sol.y[:3].T.copy(), sol.y[3:].T.copy()
@@ -603,7 +601,9 @@ def j2_orbit(
     osc = osculating_elements(pos, vel, elements.mu)
     nu = osc.true_anomaly + (elements.true_anomaly - osc.true_anomaly[0])
     grad = tensor_to_orbital(rotation, grad_eci)
-    return ReferenceOrbit("j2", elements, t, pos, vel, acc, r, r_dot, nu, rotation, omega, alpha, grad)
+    return ReferenceOrbit(
+        "j2", elements, t, pos, vel, acc, r, r_dot, nu, rotation, omega, alpha, grad
+    )
 
 
 def j2_secular_rates(
