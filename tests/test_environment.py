@@ -243,6 +243,59 @@ def test_kepler_frame_rates_match_finite_differences():
     )
 
 
+def test_orbit_kernel_table_interpolates_the_frame():
+    from tetherdyn.environment.tables import lookup_1d
+
+    el = elements(a=6620e3, e=0.02, inc=51.6)
+    coarse = orb.kepler_orbit(el, orb.time_grid(3000.0, 10.0))
+    t0, step, values = coarse.kernel_table()
+    assert (t0, step) == (0.0, 10.0) and values.shape == (301, orb.ORBIT_TABLE_SIZE)
+    out = np.empty(orb.ORBIT_TABLE_SIZE)
+    # at a node: the stored quantities
+    lookup_1d(t0, step, values, 1230.0, out)
+    np.testing.assert_array_equal(
+        out[orb.ORBIT_OMEGA : orb.ORBIT_OMEGA + 3], coarse.angular_velocity[123]
+    )
+    assert out[orb.ORBIT_GRADIENT + 1] == coarse.gravity_gradient[123, 1, 1]
+    np.testing.assert_allclose(
+        out[orb.ORBIT_EARTH_RATE : orb.ORBIT_EARTH_RATE + 3],
+        atm.earth_rotation_orbital(coarse.rotation[123]),
+        rtol=1e-15,
+    )
+    # between nodes: the linear-interpolation error bound w (1 - w) dt^2 / 2 max |f''|
+    t_mid = 1234.5
+    fine = orb.kepler_orbit(el, np.linspace(1230.0, 1240.0, 201))
+    exact = orb.kepler_orbit(el, np.array([t_mid]))
+    lookup_1d(t0, step, values, t_mid, out)
+    w = (t_mid - 1230.0) / step
+    for column, series, at_mid in (
+        (orb.ORBIT_RADIUS, fine.radius, exact.radius[0]),
+        (orb.ORBIT_OMEGA + 2, fine.frame_rate, exact.frame_rate[0]),
+        (orb.ORBIT_ALPHA + 2, fine.angular_acceleration[:, 2], exact.angular_acceleration[0, 2]),
+    ):
+        curvature = np.max(np.abs(np.gradient(np.gradient(series, 0.05), 0.05)[2:-2]))
+        bound = w * (1 - w) * step**2 / 2 * curvature
+        assert 0.2 * bound < abs(out[column] - at_mid) <= 1.01 * bound
+    # in numbers: the frame rate to 3e-7 of itself at a 10 s step (e = 0.02)
+    assert out[orb.ORBIT_OMEGA + 2] == pytest.approx(exact.frame_rate[0], rel=5e-7)
+    with pytest.raises(ValueError, match="outside the table grid"):
+        lookup_1d(t0, step, values, 3000.5, out)
+
+
+def test_environment_import_does_not_load_the_reference_libraries():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import tetherdyn.environment.atmosphere, tetherdyn.environment.magnetic, "
+        "tetherdyn.environment.orbit; "
+        "print(sorted(m for m in ('pymsis', 'ppigrf', 'pandas', 'xarray', 'matplotlib') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
 def test_gravity_gradient_against_finite_differences():
     rng = np.random.default_rng(5)
     for _ in range(5):

@@ -490,6 +490,44 @@ class ReferenceOrbit:
         """Osculating elements along the grid."""
         return osculating_elements(self.position, self.velocity, self.elements.mu)
 
+    def kernel_table(self) -> tuple[float, float, FloatArray]:
+        """(t0, dt, values): the frame quantities per sample for the compiled lookup.
+
+        ``values`` (N, :data:`ORBIT_TABLE_SIZE`) holds, in the columns named by the
+        ``ORBIT_*`` indices: radius [m], radius rate [m/s], the frame's angular velocity (3)
+        [rad/s] and angular acceleration (3) [rad/s^2], the gravity-gradient tensor's
+        xx, yy, zz, xy, xz, yz [1/s^2], and the Earth's rotation vector in orbital components
+        (3) [rad/s] (for the co-rotating wind), all in the orbital frame.  Read with
+        :func:`tetherdyn.environment.tables.lookup_1d` (linear in time: with a 10 s step the
+        frame rates of an e = 0.02 orbit err by 3e-7 of themselves, the radius by 1.3e-7).
+        """
+        from tetherdyn.environment.constants import EARTH_ROTATION_RATE
+        from tetherdyn.environment.tables import check_uniform
+
+        t0, dt = check_uniform(self.time, "orbit time")
+        g = self.gravity_gradient
+        values = np.empty((self.time.size, ORBIT_TABLE_SIZE))
+        values[:, ORBIT_RADIUS] = self.radius
+        values[:, ORBIT_RADIUS_RATE] = self.radius_rate
+        values[:, ORBIT_OMEGA : ORBIT_OMEGA + 3] = self.angular_velocity
+        values[:, ORBIT_ALPHA : ORBIT_ALPHA + 3] = self.angular_acceleration
+        for col, (i, j) in enumerate(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))):
+            values[:, ORBIT_GRADIENT + col] = g[:, i, j]
+        values[:, ORBIT_EARTH_RATE : ORBIT_EARTH_RATE + 3] = (
+            EARTH_ROTATION_RATE * self.rotation[:, :, 2]
+        )
+        return t0, dt, values
+
+
+# columns of ReferenceOrbit.kernel_table
+ORBIT_RADIUS = 0
+ORBIT_RADIUS_RATE = 1
+ORBIT_OMEGA = 2  # 3 columns
+ORBIT_ALPHA = 5  # 3 columns
+ORBIT_GRADIENT = 8  # 6 columns: xx, yy, zz, xy, xz, yz
+ORBIT_EARTH_RATE = 14  # 3 columns
+ORBIT_TABLE_SIZE = 17
+
 
 def time_grid(duration: float, step: float) -> FloatArray:
     """Uniform grid 0, step, ... covering [0, duration] [s] (last point >= duration)."""
