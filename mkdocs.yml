@@ -48,6 +48,7 @@ plugins:
 nav:
   - Home: index.md
   - Model: model.md
+  - Orbit and environment: environment.md
   - Validation:
       - Overview: validation.md
       - "Equilibrium, energy, Fig. 2": validation_equilibrium_energy.md
