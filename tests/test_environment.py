@@ -55,7 +55,7 @@ def test_geodetic_round_trip_and_known_points():
     lat2, lon2, h2 = earth.ecef_to_geodetic(earth.geodetic_to_ecef(lat, lon, h))
     assert np.max(np.abs(lat2 - lat)) < 1e-13
     assert np.max(np.abs(np.angle(np.exp(1j * (lon2 - lon))))) < 1e-13
-    assert np.max(np.abs(h2 - h)) < 1e-7
+    assert np.max(np.abs(h2 - h)) < 2e-8
     # equator: height = r - a; pole: height = z - b
     b = EARTH_RADIUS * (1 - 1 / 298.257223563)
     _, _, h_eq = earth.ecef_to_geodetic(np.array([7000e3, 0.0, 0.0]))
@@ -477,11 +477,32 @@ def test_msis_out_of_range_refused(kepler_3h):
         atm.table_density(*table.kernel_args(), 100.0, 150e3)
 
 
-def test_node_altitude_along_the_vertical():
-    assert atm.node_altitude(250e3, 6620e3, 10e3, 0.0, 0.0) == pytest.approx(260e3, abs=1e-9)
-    # a horizontal offset of 100 km raises the node by about y^2 / (2 r)
-    assert atm.node_altitude(250e3, 6620e3, 0.0, 100e3, 0.0) - 250e3 == pytest.approx(
-        100e3**2 / (2 * 6620e3), rel=1e-3
+def test_node_altitude_against_the_geodetic_conversion():
+    # reference point at about 45 deg latitude on a 51.6 deg orbit, nodes 100 km away
+    el = elements(a=6620e3, e=0.0, inc=51.6, argp=0.0, nu=1.1)
+    kep = orb.kepler_orbit(el, np.array([0.0]))
+    rot, pos = kep.rotation[0], kep.position[0]
+    _, _, h_ref = earth.ecef_to_geodetic(pos)  # ECI = ECEF at GMST 0: heights do not care
+    lat_ref, _, _ = earth.ecef_to_geodetic(pos)
+    assert 40 * DEG < lat_ref < 50 * DEG
+    rng = np.random.default_rng(2)
+    errors, naive = [], []
+    for offset in rng.uniform(-100e3, 100e3, (40, 3)):
+        _, _, h_exact = earth.ecef_to_geodetic(pos + offset @ rot)
+        h = atm.node_altitude(h_ref, kep.radius[0], rot[:, 2].copy(), *offset)
+        errors.append(h - h_exact)
+        naive.append(
+            h_ref
+            + np.linalg.norm(kep.radius[0] * np.array([1, 0, 0]) + offset)
+            - kep.radius[0]
+            - h_exact
+        )
+    assert np.max(np.abs(errors)) < 2.0
+    # without the ellipsoid term the error would be hundreds of metres
+    assert np.max(np.abs(naive)) > 100.0
+    # along the vertical: exactly the radial offset
+    assert atm.node_altitude(250e3, 6620e3, rot[:, 2].copy(), 10e3, 0.0, 0.0) == pytest.approx(
+        260e3, abs=1e-6
     )
 
 

@@ -26,10 +26,10 @@ times the orbital rate, so a step of 30 s (about T/180; :data:`DEFAULT_TABLE_TIM
 keeps the time error near 5e-5 (the error floor above 160 km).  The tests check the lookup
 against direct pymsis calls at random points between grid nodes to 0.1 %.
 
-A node of the tether is not at the sub-satellite point: its altitude is
-h_ref + |r_ref + rho| - r_ref to within a metre for offsets of 100 km (the ellipsoid normal
-and the radial differ by less than 0.2 deg; :func:`node_altitude`), and its latitude and
-longitude differ from the sub-satellite point by the horizontal offset (about 0.5 deg per
+A node of the tether is not at the sub-satellite point: its geodetic altitude is the
+reference's plus the radial offset |r_ref + rho| - r_ref plus the ellipsoid's change of
+radius between the two sub-points, a f (sin^2 psi_node - sin^2 psi_ref) (:func:`node_altitude`;
+about 1 m for offsets of 100 km), and its latitude and longitude differ from the sub-satellite point by the horizontal offset (about 0.5 deg per
 50 km): the table neglects that horizontal variation (the density changes by a factor of
 about 2 over 180 deg of local time, so roughly 0.4 % per degree).  An along-track offset y
 can be folded in by reading the table at t + y / (r omega_Z), where the reference point will
@@ -71,7 +71,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from tetherdyn.environment.constants import EARTH_ROTATION_RATE
+from tetherdyn.environment.constants import EARTH_RADIUS, EARTH_ROTATION_RATE, WGS84_FLATTENING
 from tetherdyn.environment.earth import as_epoch, ecef_to_geodetic, eci_to_ecef, epoch_times, gmst
 from tetherdyn.environment.orbit import ReferenceOrbit, to_orbital
 from tetherdyn.environment.tables import check_uniform, lookup_2d_scalar
@@ -439,15 +439,32 @@ def msis_density_table(
 
 @njit(cache=True)
 def node_altitude(
-    reference_altitude: float, reference_radius: float, x: float, y: float, z: float
+    reference_altitude: float,
+    reference_radius: float,
+    earth_axis: np.ndarray,
+    x: float,
+    y: float,
+    z: float,
 ) -> float:
     """Geodetic altitude [m] of a node at orbital-frame offset (x, y, z) [m] from the reference.
 
-    h_ref + |(r_ref + x, y, z)| - r_ref: the radial distance added to the reference's geodetic
-    altitude (error below 1 m for offsets up to 100 km; module docstring).
+    ``reference_altitude`` [m] and ``reference_radius`` [m] of the reference point,
+    ``earth_axis`` (3,) the ECI z axis in orbital components (the third column of the
+    rotation C).  With the ellipsoid's radius a (1 - f sin^2 psi) at geocentric latitude psi::
+
+        h = h_ref + (|r_node| - r_ref) + a f (sin^2 psi_node - sin^2 psi_ref)
+
+    The second term is the radial offset, the third the ellipsoid's shape between the two
+    sub-points (up to 3.4 m per km of north-south offset at 45 deg latitude).  Measured against
+    the exact geodetic conversion for offsets up to 100 km: at most 1.1 m (0-52 deg latitude;
+    3e-5 of the density at a 37 km scale height), against up to 415 m without the third term.
     """
     rx = reference_radius + x
-    return reference_altitude + np.sqrt(rx * rx + y * y + z * z) - reference_radius
+    r_node = np.sqrt(rx * rx + y * y + z * z)
+    sin_ref = earth_axis[0]
+    sin_node = (rx * earth_axis[0] + y * earth_axis[1] + z * earth_axis[2]) / r_node
+    shape = EARTH_RADIUS * WGS84_FLATTENING * (sin_node * sin_node - sin_ref * sin_ref)
+    return reference_altitude + r_node - reference_radius + shape
 
 
 # ---------------------------------------------------------------------------------------------

@@ -138,8 +138,8 @@ def ecef_to_geodetic(position_ecef: ArrayLike) -> tuple[FloatArray, FloatArray, 
 
     WGS84 ellipsoid.  Bowring's iteration on the reduced latitude, started from Bowring's
     1976 closed-form estimate; five iterations reach machine precision from the surface to
-    beyond geostationary altitude (round trip with :func:`geodetic_to_ecef` below 1e-8 m in
-    the tests).  Not for points within 50 km of the Earth's centre.
+    beyond geostationary altitude (round trip with :func:`geodetic_to_ecef`: 2e-16 rad and
+    2e-8 m up to 40000 km, 4e-9 m up to 2000 km).  Not for points within 50 km of the Earth's centre.
     """
     p_vec = np.asarray(position_ecef, dtype=float)
     x, y, z = p_vec[..., 0], p_vec[..., 1], p_vec[..., 2]
