@@ -183,6 +183,24 @@ def test_j2_drift_matches_secular_rates(a, e, inc):
     assert raan_rate < 0.0 and perigee_rate > 0.0
 
 
+def test_j2_propagation_conserves_energy_and_polar_angular_momentum():
+    # the J2 field is static and axisymmetric: v^2/2 + U (with U_J2) and h_z are constant
+    el = elements(a=6620e3, e=0.02, inc=51.6)
+    orbit = orb.j2_orbit(el, 86400.0, 60.0)
+    r = orbit.radius
+    sin_lat = orbit.position[:, 2] / r
+    potential = (
+        -EARTH_MU / r * (1.0 - 1.08262668e-3 * (EARTH_RADIUS / r) ** 2 * (1.5 * sin_lat**2 - 0.5))
+    )
+    energy = 0.5 * np.sum(orbit.velocity**2, axis=1) + potential
+    h_z = np.cross(orbit.position, orbit.velocity)[:, 2]
+    assert np.ptp(energy) / abs(energy[0]) < 1e-10
+    assert np.ptp(h_z) / abs(h_z[0]) < 1e-10
+    # while the Kepler energy alone varies by about J2
+    kepler_energy = 0.5 * np.sum(orbit.velocity**2, axis=1) - EARTH_MU / r
+    assert np.ptp(kepler_energy) / abs(kepler_energy[0]) > 1e-4
+
+
 def test_j2_mean_anomaly_rate():
     el = elements(a=6900e3, e=0.02, inc=40.0)
     orbit = orb.j2_orbit(el, 86400.0, 10.0)
