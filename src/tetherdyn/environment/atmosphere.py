@@ -386,8 +386,8 @@ def msis_density_table(
     of the orbit's step; ``None``: every sample); altitudes from ``altitude_min`` to
     ``altitude_max`` [m] by ``altitude_step`` [m].  At each time the density is evaluated at
     the orbit's geodetic sub-satellite latitude and longitude for every altitude of the grid.
-    Cost: 2 to 30 us of pymsis per table point on the shared 2-core machine (a day at the
-    defaults: 2880 x 601 points, 3 to 50 s).
+    Cost: a day at the defaults is 2881 x 601 points, 2.1 s (measured on the shared 2-core
+    machine).
     """
     weather = SpaceWeather() if weather is None else weather
     check_msis_epochs(epoch_times(orbit.epoch, orbit.time[[0, -1]]))
