@@ -27,12 +27,12 @@ Field models
   of each day after the epoch): the secular variation, below 200 nT/yr, changes the field by
   less than 1e-5 of itself in a day.
 
-Grid spacing.  Along the orbit the field's components vary at the orbital rate and its first
-harmonics (the dipole's tilt and the higher degrees add up to about three times the orbital
-rate), so linear interpolation with a 30 s step (:data:`DEFAULT_FIELD_TIME_STEP`) errs by
-about (30 s x 3 omega)^2 / 8 = 1e-4 of |B| (measured at 2000 random points of a 51.6 deg
-orbit: at most 6e-4, 5e-4 at the 99th percentile); radially B ~ r^-3, so a 10 km step errs
-by (10 km)^2 x 12 / (8 r^2) = 3e-6.  The tests check the table against direct ppigrf calls to
+Grid spacing.  Along the orbit the field's orbital-frame components vary mostly at twice the
+orbital rate (a dipole seen from a circular orbit), so linear interpolation with a 30 s step
+(:data:`DEFAULT_FIELD_TIME_STEP`) errs by about (30 s x 2 omega)^2 / 8 = 6e-4 of |B|
+(measured at 2000 random points of a 51.6 deg orbit: at most 6e-4, 5e-4 at the 99th
+percentile, all of it from the time interpolation); radially B ~ r^-3, so a 10 km step errs
+by (10 km)^2 x 12 / (8 r^2) = 3e-6 (measured 5e-6).  Halving the time step quarters the error.  The tests check the table against direct ppigrf calls to
 0.1 % of |B|.  A day at the defaults (2881 x 25 points) builds in 3.6 s.
 
 Neglected: the external (magnetospheric, ionospheric) fields, tens of nT at LEO in quiet
