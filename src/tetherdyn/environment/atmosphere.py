@@ -450,7 +450,7 @@ def node_altitude(
 
     ``reference_altitude`` [m] and ``reference_radius`` [m] of the reference point,
     ``earth_axis`` (3,) the ECI z axis in orbital components (the third column of the
-    rotation C).  With the ellipsoid's radius a (1 - f sin^2 psi) at geocentric latitude psi::
+    rotation C; the ``ORBIT_EARTH_RATE`` columns of the orbit's kernel table over omega_E).  With the ellipsoid's radius a (1 - f sin^2 psi) at geocentric latitude psi::
 
         h = h_ref + (|r_node| - r_ref) + a f (sin^2 psi_node - sin^2 psi_ref)
 
