@@ -47,7 +47,9 @@ plugins:
 
 nav:
   - Home: index.md
-  - Model: model.md
+  - Model:
+      - "Planar model": model.md
+      - "Three dimensions (derivation)": model_3d.md
   - Validation:
       - Overview: validation.md
       - "Equilibrium, energy, Fig. 2": validation_equilibrium_energy.md

@@ -89,7 +89,7 @@ def _hill_lhs(r: sp.Matrix) -> sp.Matrix:
 
 
 def _hill_lagrangian(r: sp.Matrix) -> sp.Expr:
-    """Hill's Lagrangian per unit mass, Eq. (6.2)."""
+    """Hill's Lagrangian per unit mass, Eq. (3D.2)."""
     x_, y_, z_ = r
     vel = r.diff(t)
     return (
@@ -116,7 +116,7 @@ def _cross(a, b):
 
 
 def _frame(r0):
-    """(e_x, e_y, e_z, rho) from the subsatellite position r_0 (Eq. 6.6); complex-safe."""
+    """(e_x, e_y, e_z, rho) from the subsatellite position r_0 (Eq. 3D.28); complex-safe."""
     rho = np.sqrt(r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2])
     hor = np.sqrt(r0[0] * r0[0] + r0[1] * r0[1])  # rho cos(phi)
     ex = r0 / rho
@@ -125,7 +125,7 @@ def _frame(r0):
 
 
 def _forces_3d(pos, m, h, dx, model=strain_mod.LARGE_DEFLECTION, compression=0):
-    """Closed-form 3-D elastic forces of docs/model_3d.md, Eqs. (6.30)-(6.33).
+    """Closed-form 3-D elastic forces of docs/model_3d.md, Eqs. (3D.30)-(3D.34).
 
     ``pos`` (m+1, 3): node positions relative to O (node 0 the subsatellite); segment m joins
     node m to O and has reference length h. Returns (F, E, eps, Q_l, g, p, c).
@@ -153,8 +153,8 @@ def _forces_3d(pos, m, h, dx, model=strain_mod.LARGE_DEFLECTION, compression=0):
     p = tension * tt - n_prev * np.concatenate([[0.0], tt[:-1]])
     c = tension * b - n_prev * np.concatenate([[0.0], b[:-1]])
     force = -(np.outer(g, ex) + np.outer(p, ey) + np.outer(c, ez))
-    torque = np.sum(g[1:] * v[1:n] - p[1:] * q[1:n])  # T of Eq. (6.32)
-    swing = np.sum(g[1:] * w[1:n] - c[1:] * q[1:n])  # S of Eq. (6.32)
+    torque = np.sum(g[1:] * v[1:n] - p[1:] * q[1:n])  # T of Eq. (3D.32)
+    swing = np.sum(g[1:] * w[1:n] - c[1:] * q[1:n])  # S of Eq. (3D.32)
     force[0] = -g[0] * ex - torque / rho * ey - swing / rho * ez
     if model == strain_mod.LINEAR:
         q_l = tension[m] * (1.0 + eps[m]) - energy_density[m]
@@ -200,11 +200,11 @@ def test_hill_lagrangian_3d_from_expansion() -> None:
     assert _is_zero(series.coeff(small, 1) - OM * r0 * yf.diff(t))  # a total derivative
     hill = _hill_lagrangian(sp.Matrix([xf, yf, zf]))
     assert _is_zero(series.coeff(small, 2) - hill)
-    # Euler-Lagrange: Hill's equations (6.3) ...
+    # Euler-Lagrange: Hill's equations (3D.3) ...
     for coord, row in zip((xf, yf, zf), _hill_lhs(sp.Matrix([xf, yf, zf])), strict=True):
         el = sp.diff(hill.diff(coord.diff(t)), t) - hill.diff(coord)
         assert _is_zero(el - row)
-    # ... and the Jacobi integral (6.4): the gyroscopic term drops out, +Om^2 Z^2 / 2 enters.
+    # ... and the Jacobi integral (3D.4): the gyroscopic term drops out, +Om^2 Z^2 / 2 enters.
     qd = [c.diff(t) for c in (xf, yf, zf)]
     jacobi = sum(v_ * hill.diff(v_) for v_ in qd) - hill
     expected = sum(v_**2 for v_ in qd) / 2 - sp.Rational(3, 2) * OM**2 * xf**2 + OM**2 * zf**2 / 2
@@ -227,15 +227,15 @@ def test_tether_frame_3d() -> None:
     assert sp.simplify(ey * sp.cos(ph) - zhat.cross(ex)) == sp.zeros(
         3, 1
     )  # e_y = z x e_x / cos(phi)
-    # Eq. (6.7): derivatives of the frame
+    # Eq. (3D.7): derivatives of the frame
     assert sp.simplify(ex.diff(th) - sp.cos(ph) * ey) == sp.zeros(3, 1)
     assert sp.simplify(ex.diff(ph) - ez) == sp.zeros(3, 1)
     assert sp.simplify(ey.diff(th) + sp.cos(ph) * ex - sp.sin(ph) * ez) == sp.zeros(3, 1)
     assert ey.diff(ph) == sp.zeros(3, 1)
     assert sp.simplify(ez.diff(th) + sp.sin(ph) * ey) == sp.zeros(3, 1)
     assert sp.simplify(ez.diff(ph) + ex) == sp.zeros(3, 1)
-    # d/dTheta is the rotation about z, d/dphi the rotation about -e_y (Eq. 6.9), so that
-    # the frame turns at omega = Theta' z - phi' e_y (Eq. 6.8).
+    # d/dTheta is the rotation about z, d/dphi the rotation about -e_y (Eq. 3D.9), so that
+    # the frame turns at omega = Theta' z - phi' e_y (Eq. 3D.8).
     for e in (ex, ey, ez):
         assert sp.simplify(e.diff(th) - zhat.cross(e)) == sp.zeros(3, 1)
         assert sp.simplify(e.diff(ph) + ey.cross(e)) == sp.zeros(3, 1)
@@ -267,14 +267,14 @@ def test_tether_point_projections_3d() -> None:
         return f.diff(t, 2)
 
     cp, sph, ct, st = sp.cos(ph), sp.sin(ph), sp.cos(th), sp.sin(th)
-    # Compact form (6.12)-(6.13): V_i' + (W x V)_i + gravity, W = (Theta' + 2 Om) z - phi' e_y
+    # Compact form (3D.15): V_i' + (W x V)_i + gravity, W = (Theta' + 2 Om) z - phi' e_y
     vel = [
         d1(l) + d1(u) - v * d1(th) * cp - w * d1(ph),
         d1(v) + xu * d1(th) * cp - w * d1(th) * sph,
         d1(w) + xu * d1(ph) + v * d1(th) * sph,
     ]
     big_w = [(d1(th) + 2 * OM) * sph, -d1(ph), (d1(th) + 2 * OM) * cp]
-    xa = DCA + xu * cp * ct - v * st - w * sph * ct  # X, Eq. (6.11)
+    xa = DCA + xu * cp * ct - v * st - w * sph * ct  # X, Eq. (3D.16)
     za = xu * sph + w * cp  # Z
     grav = [
         -3 * OM**2 * xa * cp * ct + OM**2 * za * sph,
@@ -288,7 +288,7 @@ def test_tether_point_projections_3d() -> None:
     ]
     for e, i in zip((ex, ey, ez), range(3), strict=True):
         assert _is_zero_trig(lhs.dot(e) - (d1(vel[i]) + wxv[i] + grav[i]), th, ph)
-    # Expanded forms (6.14)-(6.16)
+    # Expanded forms (3D.17)-(3D.19)
     big_a = d1(th) * (d1(th) + 2 * OM)
     eq_x = (
         d2(l)
@@ -355,7 +355,7 @@ def test_subsatellite_projections_3d() -> None:
     cp, sph, ct, st = sp.cos(ph), sp.sin(ph), sp.cos(th), sp.sin(th)
     thd, phd = th.diff(t), ph.diff(t)
     xs = DCA + rho * cp * ct
-    # Eq. (6.19) (3b in 3-D, + eps_L / m_S = 0), and the braces of Eqs. (6.21), (6.22)
+    # Eq. (3D.20) (3b in 3-D, + eps_L / m_S = 0), and the braces of Eqs. (3D.22), (3D.23)
     a_x = (
         rho.diff(t, 2)
         - rho * (phd**2 + cp**2 * thd * (thd + 2 * OM))
@@ -376,7 +376,7 @@ def test_subsatellite_projections_3d() -> None:
     )
     for e, a in zip((ex, ey, ez), (a_x, a_y, a_z), strict=True):
         assert _is_zero_trig(lhs.dot(e) - a, th, ph)
-    # The libration equations are the moments about z and about e_y (Eq. 6.20)
+    # The libration equations are the moments about z and about e_y (Eq. 3D.21)
     zhat = sp.Matrix([0, 0, 1])
     moment = r_s.cross(a_x * ex + a_y * ey + a_z * ez)
     assert _is_zero_trig(zhat.dot(moment) - rho * cp * a_y, th, ph)
@@ -408,11 +408,11 @@ def test_strain_3d_invariance_and_chord_moment() -> None:
     def eps(u_, v_, w_):
         return u_.diff(s) + (v_.diff(s) ** 2 + w_.diff(s) ** 2) / 2
 
-    # rotation about e_x by beta mixes v and w and leaves the strain (6.17) unchanged
+    # rotation about e_x by beta mixes v and w and leaves the strain (3D.11) unchanged
     v_r = sp.cos(ang) * v - sp.sin(ang) * w
     w_r = sp.sin(ang) * v + sp.cos(ang) * w
     assert _is_zero(sp.trigsimp(sp.expand(eps(u, v_r, w_r) - eps(u, v, w))))
-    # the moment of the elastic forces about the chord is a total derivative (Eq. 6.23)
+    # the moment of the elastic forces about the chord is a total derivative (Eq. 3D.13)
     e = eps(u, v, w)
     integrand = v * (e * w.diff(s)).diff(s) - w * (e * v.diff(s)).diff(s)
     assert _is_zero(integrand - (e * (v * w.diff(s) - w * v.diff(s))).diff(s))
@@ -475,11 +475,11 @@ def test_forces_3d_are_minus_gradient(energy_gradient_4, h_over_dx, theta, phi, 
     scale = float(np.max(np.abs(force)))
     np.testing.assert_allclose(force.ravel(), -gnum[:-1], rtol=0, atol=1e-10 * scale)
     assert energy == pytest.approx(float(e_num(*pos.ravel(), length)), rel=1e-12)
-    assert q_l == pytest.approx(-gnum[-1], rel=1e-10)  # Eq. (6.34)
-    # zero net moment about O, all three components (Eq. 6.35)
+    assert q_l == pytest.approx(-gnum[-1], rel=1e-10)  # Eq. (3D.34)
+    # zero net moment about O, all three components (Eq. 3D.35)
     moment = np.sum(np.cross(pos, force), axis=0)
     assert np.max(np.abs(moment)) < 1e-12 * scale * length
-    # U = sum (p_j w_j - c_j v_j) = 0 identically (rotation about e_x, Eq. 6.31)
+    # U = sum (p_j w_j - c_j v_j) = 0 identically (rotation about e_x, Eq. 3D.31)
     ex, ey, ez, _ = _frame(pos[0])
     u_sum = np.sum(p * (pos @ ez) - c * (pos @ ey))
     assert abs(u_sum) < 1e-13 * scale * length
@@ -490,7 +490,7 @@ def test_forces_3d_are_minus_gradient(energy_gradient_4, h_over_dx, theta, phi, 
 
 
 def test_forces_3d_frame_free_form() -> None:
-    """The forces depend on e_x and the chords only (no Theta, phi): Eq. (6.33)."""
+    """The forces depend on e_x and the chords only (no Theta, phi): Eq. (3D.33)."""
     rng = np.random.default_rng(7)
     n_nodes, dx, h = 5, 0.1, 0.13
     pos, _ = _random_state(rng, n_nodes, dx, h, 0.5, 1.3)  # 74 deg out of plane
@@ -517,7 +517,7 @@ def test_forces_3d_frame_free_form() -> None:
 
 
 def test_linear_strain_3d_has_zero_net_moment() -> None:
-    """The linear model is not a gradient, but Eqs. (6.30)-(6.32) still balance moments."""
+    """The linear model is not a gradient, but Eqs. (3D.30)-(3D.32) still balance moments."""
     pos, length = _random_state(np.random.default_rng(4), 6, 0.1, 0.15, 0.3, -0.5, transverse=0.05)
     for law in (strain_mod.COMPRESSION_ALLOWED, strain_mod.COMPRESSION_NONE):
         force = _forces_3d(pos, 5, 0.15, 0.1, strain_mod.LINEAR, law)[0]
@@ -564,9 +564,9 @@ def test_segment_tangent_3d_is_hessian() -> None:
     energy = eps**2 / 2 * delta
     hess = sp.hessian(energy, (dq, dv, dw))
     gam = sp.Matrix([1, tt, b])
-    closed = (gam * gam.T + eps * sp.diag(0, 1, 1)) / delta  # Eq. (6.37), dN/deps = 1
+    closed = (gam * gam.T + eps * sp.diag(0, 1, 1)) / delta  # Eq. (3D.36), dN/deps = 1
     assert sp.simplify(hess - closed) == sp.zeros(3, 3)
-    # the linear strain: force rows (N, N t, N b), not symmetric (Eq. 6.38)
+    # the linear strain: force rows (N, N t, N b), not symmetric (Eq. 3D.36)
     eps_lin = a
     rows = sp.Matrix([eps_lin, eps_lin * tt, eps_lin * b])
     jac = rows.jacobian((dq, dv, dw))
@@ -586,7 +586,7 @@ def test_segment_tangent_3d_is_hessian() -> None:
                 ) / d_val
                 k2 = strain_mod.segment_tangent(e_val, t_val, d_val, model, law)
                 np.testing.assert_allclose(k3[:2, :2].ravel(), k2, rtol=1e-15, atol=0)
-    # Cartesian form (1/Delta) [k_N gamma gamma^T + N (I - e_x e_x^T)] (Eq. 6.39) at a random frame
+    # Cartesian form (1/Delta) [k_N gamma gamma^T + N (I - e_x e_x^T)] (Eq. 3D.37) at a random frame
     rng = np.random.default_rng(5)
     ex, ey, ez, _ = _frame(rng.standard_normal(3))
     rot = np.column_stack([ex, ey, ez])
@@ -601,7 +601,7 @@ def test_reel_out_segment_gradient_3d() -> None:
     qm, vm, wm, h = sp.symbols("q v w h", positive=True)
     a, tt, b = qm / h - 1, vm / h, wm / h
     eps = a + (tt**2 + b**2) / 2
-    q_l = eps * (1 + eps + (tt**2 + b**2) / 2) - eps**2 / 2  # Eq. (6.34)
+    q_l = eps * (1 + eps + (tt**2 + b**2) / 2) - eps**2 / 2  # Eq. (3D.34)
     assert _is_zero(q_l + sp.diff(eps**2 / 2 * h, h))  # -dE/dl, l enters through h
     assert _is_zero(q_l - (eps + eps**2 / 2 + eps * (tt**2 + b**2) / 2))
     big_g = 1 + eps + (tt**2 + b**2) / 2
@@ -657,7 +657,7 @@ def _hamiltonian_3d(y, m, h, dx, masses, omega, dca, z_sign=1.0):
 
 
 def test_discrete_hamiltonian_3d_is_conserved() -> None:
-    """Eq. (6.40): the Jacobi integral of the 3-D node equations (6.41) at fixed l."""
+    """Eq. (3D.40): the Jacobi integral of the 3-D node equations (3D.39) at fixed l."""
     rng = np.random.default_rng(3)
     n_nodes, dx, h, omega, dca, m_s = 4, 0.25, 0.3, 0.3, 0.2, 0.5
     m = n_nodes - 1
@@ -673,7 +673,7 @@ def test_discrete_hamiltonian_3d_is_conserved() -> None:
     h_vals = np.array([_hamiltonian_3d(y, m, h, dx, masses, omega, dca) for y in sol.y.T])
     scale = 0.5 * np.sum(masses[:, None] * vel**2)  # the kinetic energy that moves around
     assert np.ptp(h_vals) < 1e-8 * scale
-    # the out-of-plane potential has the sign of Eq. (6.40): with the opposite sign the same
+    # the out-of-plane potential has the sign of Eq. (3D.40): with the opposite sign the same
     # trajectory does not conserve it
     wrong = np.array([_hamiltonian_3d(y, m, h, dx, masses, omega, dca, -1.0) for y in sol.y.T])
     assert np.ptp(wrong) > 1e-4 * scale
@@ -701,7 +701,11 @@ def test_planar_state_stays_planar() -> None:
 
 
 def _out_of_plane_block(length: float, dx: float, sys):
-    """K_ZZ, K_XZ, K_YZ, dQ_l/dZ of the 3-D forces at the discrete equilibrium (complex step)."""
+    """Z stiffness of the 3-D node equations (3D.39) at the discrete equilibrium (complex step).
+
+    Returns (linear model, K_Z = -d(m r'')_Z/dZ with elastic and gravity-gradient terms,
+    K_XZ, K_YZ of the same, dQ_l/dZ).
+    """
     lm = linear_model(length, dx, sys)
     n = lm.m + 1
     base = np.zeros((n, 3), dtype=complex)
@@ -709,10 +713,13 @@ def _out_of_plane_block(length: float, dx: float, sys):
     step = 1e-30
     kzz, kxz, kyz = (np.zeros((n, n)) for _ in range(3))
     dq_dz = np.zeros(n)
+    om2 = sys.omega**2
     for i in range(n):
         pert = base.copy()
         pert[i, 2] += 1j * step
         force, _, _, q_l, *_ = _forces_3d(pert, lm.m, lm.h, dx)
+        force[:, 0] += 3 * om2 * lm.masses * (sys.d_cos_alpha + pert[:, 0])
+        force[:, 2] -= om2 * lm.masses * pert[:, 2]
         kzz[:, i] = -force[:, 2].imag / step
         kxz[:, i] = -force[:, 0].imag / step
         kyz[:, i] = -force[:, 1].imag / step
@@ -724,9 +731,10 @@ def _sys(**changes):
     return dataclasses.replace(SystemParameters().dimensionless(), **changes)
 
 
-def _oop_frequencies(lm, kzz, omega):
-    mass = np.diag(lm.masses)
-    return np.sqrt(scipy.linalg.eigh(kzz + omega**2 * mass, mass, eigvals_only=True)) / omega
+def _frequencies(lm, stiffness, omega):
+    """sqrt of the eigenvalues of (stiffness, M), normalised by Omega."""
+    lam = scipy.linalg.eigh(stiffness, np.diag(lm.masses), eigvals_only=True)
+    return np.sqrt(lam) / omega
 
 
 @pytest.mark.parametrize("d_cos_alpha", [None, 0.0])
@@ -734,37 +742,39 @@ def test_out_of_plane_decouples_at_equilibrium(d_cos_alpha) -> None:
     sys = _sys() if d_cos_alpha is None else _sys(d_cos_alpha=d_cos_alpha)
     sc = SystemParameters().scaling
     length, dx = 10e3 / sc.length, 250.0 / sc.length
-    lm, kzz, kxz, kyz, dq_dz = _out_of_plane_block(length, dx, sys)
-    # Eq. (6.45): no linear coupling of Z with X, Y or the reel
-    assert np.all(kxz == 0.0) and np.all(kyz == 0.0) and np.all(dq_dz == 0.0)
-    # K_ZZ is the in-plane transverse block of the planar model (Eq. 6.46). linear_model takes
-    # the tensions from the load sums, the forces here take them from positions; the two
-    # agree to the equilibrium solve (O(1e-7) relative, see linear_model).
-    ky = lm.stiffness[1::2, 1::2]
-    np.testing.assert_allclose(kzz, ky, rtol=0, atol=1e-7 * np.max(np.abs(ky)))
-    assert np.allclose(kzz, kzz.T, rtol=0, atol=1e-12 * np.max(np.abs(kzz)))
-    # The spectral statements below use ky (tensions exact to round-off): the residual of the
-    # equilibrium solve would otherwise enter the eigenvalues at ~1e-9.
+    lm, kz, kxz, kyz, dq_dz = _out_of_plane_block(length, dx, sys)
     omega = sys.omega
-    w_oop = _oop_frequencies(lm, ky, omega)
-    # the lowest out-of-plane mode, Eq. (6.50): Rayleigh quotient of the rigid rotation
+    mass = np.diag(lm.masses)
+    # Eq. (3D.42): no linear coupling of Z with X, Y or the reel
+    assert np.all(kxz == 0.0) and np.all(kyz == 0.0) and np.all(dq_dz == 0.0)
+    # Eq. (3D.43): the Z stiffness is K_YY + Omega^2 M, with K_YY the transverse block of the
+    # planar model. linear_model takes the tensions from the load sums, the forces here take
+    # them from positions; the two agree to the equilibrium solve (O(1e-7) relative, see
+    # linear_model).
+    ky = lm.stiffness[1::2, 1::2]
+    np.testing.assert_allclose(kz, ky + omega**2 * mass, rtol=0, atol=1e-7 * np.max(np.abs(ky)))
+    assert np.allclose(kz, kz.T, rtol=0, atol=1e-12 * np.max(np.abs(kz)))
+    w_oop = _frequencies(lm, kz, omega)
+    # the lowest out-of-plane mode, Eq. (3D.50): Rayleigh quotient of the rigid rotation
     i1 = np.sum(lm.masses * lm.q**2)
     s1 = np.sum(lm.masses * lm.q)
     kappa = sys.d_cos_alpha * s1 / i1
+    w_exact = _frequencies(lm, ky + omega**2 * mass, omega)  # tensions exact to round-off
     if sys.d_cos_alpha == 0.0:
-        assert w_oop[0] == pytest.approx(2.0, abs=1e-12)  # exact: the rigid swing is a mode
+        assert w_exact[0] == pytest.approx(2.0, abs=1e-12)  # exact: the rigid swing is a mode
+        assert w_oop[0] == pytest.approx(2.0, abs=1e-8)  # to the equilibrium solve
     else:
         # an upper bound, low by second order in the offset: kappa^2 ~ 4e-7 at 10 km
         rayleigh = math.sqrt(4.0 + 3.0 * kappa)
-        assert 0.0 <= rayleigh - w_oop[0] < kappa**2
+        assert 0.0 <= rayleigh - w_exact[0] < kappa**2
+        assert w_oop[0] == pytest.approx(w_exact[0], abs=1e-8)
         assert w_oop[0] - 2.0 > 0.5 * 0.75 * kappa  # the offset is visible
-    # Eq. (6.48): omega_oop^2 = omega_Y^2 + Omega^2 mode by mode, with omega_Y the
+    # Eq. (3D.43): omega_oop^2 = omega_Y^2 + Omega^2 mode by mode, with omega_Y the
     # Coriolis-free in-plane problem (K_YY, M)
-    mass = np.diag(lm.masses)
     w_y2 = scipy.linalg.eigh(ky, mass, eigvals_only=True) / omega**2
     np.testing.assert_allclose(w_oop[:8] ** 2, w_y2[:8] + 1.0, rtol=1e-6)
     # The full in-plane modes (Coriolis coupling to the longitudinal motion) sit below omega_Y:
-    # libration by about 4 Omega^2 m_S l / (E_T A_T) in omega^2 (Eq. 6.49)
+    # libration by about 4 Omega^2 m_S l / (E_T A_T) in omega^2 (Eq. 3D.44)
     # (quasi-static longitudinal response; neglected: (omega / omega_long)^2 and
     # 3 Omega^2 m_S l, both ~1e-3 relative, and the lumped tip mass, dx / (2 m_S) ~ 1e-3)
     modes = linearized_modes(length, dx, sys, 5)
@@ -797,7 +807,7 @@ def test_rigid_rod_libration_frequencies() -> None:
         inertia / 2 * ((th.diff(t) + OM) ** 2 * cp**2 + ph.diff(t) ** 2)
         + sp.Rational(3, 2) * OM**2 * inertia * cp**2 * sp.cos(th) ** 2
         + 3 * OM**2 * xo * first * cp * sp.cos(th)
-    )  # Eq. (6.50)
+    )  # Eq. (3D.49)
 
     def euler_lagrange(lagr, q):
         return sp.diff(lagr.diff(q.diff(t)), t) - lagr.diff(q)
@@ -830,10 +840,10 @@ def test_rigid_rod_libration_frequencies() -> None:
 
 
 def test_moment_equation_with_length_change() -> None:
-    """Eq. (6.53): (I phi')' + I omega_phi^2 phi = 0 for material moving out along the rod."""
+    """Eq. (3D.52): (I phi')' + I omega_phi^2 phi = 0 for material moving out along the rod."""
     th, ph = sp.Function("Theta")(t), sp.Function("phi")(t)
     l = sp.Function("l")(t)
-    xi_f = sp.Function("xi")(t)  # a material point, xi' = l' (Eq. 6.52)
+    xi_f = sp.Function("xi")(t)  # a material point, xi' = l' (Eq. 3D.51)
     xi, ms, xo = sp.symbols("xi m_S X_O", positive=True)
     ex, _, ez = _frame_sym(th, ph)
     a_z = _hill_lhs(sp.Matrix([xo, Y_O, 0]) + xi_f * ex).dot(ez)
@@ -863,7 +873,7 @@ def _smooth_ramp(tt, duration, l0, l1):
 
 @pytest.fixture(scope="module")
 def tip_mass_equations():
-    """Full nonlinear (Theta'', phi'') of a tip mass on a massless rod of length l(t), from Eq. (6.2)."""
+    """Full nonlinear (Theta'', phi'') of a tip mass on a massless rod of length l(t), from Eq. (3D.2)."""
     th, ph = sp.Function("Theta")(t), sp.Function("phi")(t)
     l = sp.Function("l")(t)
     xo = sp.Symbol("X_O")
@@ -881,7 +891,7 @@ def tip_mass_equations():
 
 
 def test_tip_mass_retrieval_amplitude_scales_as_inverse_length(tip_mass_equations) -> None:
-    """Eq. (6.55) with I = m_S l^2: phi_amp ~ 1/l (not l^-1/2), full nonlinear 3-D rod."""
+    """Eq. (3D.56) with I = m_S l^2: phi_amp ~ 1/l (not l^-1/2), full nonlinear 3-D rod."""
     accel = tip_mass_equations
     omega, duration, l0, l1, phi0 = 1.0, 50.0, 1.0, 0.1, 1e-3
 
@@ -906,7 +916,7 @@ def test_tip_mass_retrieval_amplitude_scales_as_inverse_length(tip_mass_equation
 
 
 def test_distributed_retrieval_amplitude_law() -> None:
-    """Eq. (6.55) for the paper's system: 100 km -> 10 km in 9 h, rod of density rho_T + tip mass."""
+    """Eq. (3D.56) for the paper's system: 100 km -> 10 km in 9 h, rod of density rho_T + tip mass."""
     p = SystemParameters()
     sc, sys = p.scaling, p.dimensionless()
     omega, ms, xo = sys.omega, sys.subsatellite_mass, sys.d_cos_alpha
@@ -940,7 +950,7 @@ def test_distributed_retrieval_amplitude_law() -> None:
 
 
 def test_large_amplitude_out_of_plane_frequency(tip_mass_equations) -> None:
-    """Eq. (6.57): omega^2 = 4 Omega^2 (1 - 9 phi_0^2 / 26) with Theta free (6.58 with Theta held)."""
+    """Eq. (3D.58): omega^2 = 4 Omega^2 (1 - 9 phi_0^2 / 26) with Theta free (3D.57 with Theta held)."""
     accel = tip_mass_equations
     omega = 1.0
 
@@ -992,8 +1002,8 @@ def test_numbers_quoted_in_model_3d_doc() -> None:
     }
     for length_m, (oop, ip, kappa_doc) in table.items():
         length = length_m / sc.length
-        lm, kzz, *_ = _out_of_plane_block(length, dx, sys)
-        w_oop = _oop_frequencies(lm, kzz, sys.omega)
+        lm, kz, *_ = _out_of_plane_block(length, dx, sys)
+        w_oop = _frequencies(lm, kz, sys.omega)
         np.testing.assert_allclose(w_oop[:3], oop, atol=6e-5)
         if length_m == 10e3:  # (the 100 km in-plane eigenproblem takes ~30 s)
             modes = linearized_modes(length, dx, sys, 2)
