@@ -24,6 +24,7 @@ compared with ``_forces_3d`` node by node.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -342,6 +343,39 @@ def test_tether_point_projections_3d() -> None:
     assert _is_zero(eq_x.subs(planar).doit() - eq_2c)
     assert _is_zero(eq_y.subs(planar).doit() - eq_2e)
     assert _is_zero(eq_z.subs(planar).doit())
+
+
+def test_linear_decoupling_of_the_continuum_equations() -> None:
+    """Eq. (3D.41): about a planar static state, (phi, w) enter the in-plane projections only
+    at second order, and the in-plane perturbations enter the out-of-plane one only at second."""
+    small = sp.Symbol("epsilon")
+    l0 = sp.Symbol("l_0", positive=True)
+    u_e = sp.Function("u_e")(s)
+    th1, ph1, l1 = (sp.Function(n)(t) for n in ("Theta_1", "phi_1", "l_1"))
+    u1, v1, w1 = (sp.Function(n)(s, t) for n in ("u_1", "v_1", "w_1"))
+    th, ph, l = small * th1, small * ph1, l0 + small * l1
+    u, v, w = u_e + small * u1, small * v1, small * w1
+    ex, ey, ez = _frame_sym(th, ph)
+    x = s - 1 + l
+    r = sp.Matrix([DCA, Y_O, 0]) + (x + u) * ex + v * ey + w * ez
+    lhs = _hill_lhs(r)
+    in_plane, out_of_plane = (th1, u1, v1, l1), (ph1, w1)
+
+    def first_order(expr):
+        return sp.expand(sp.diff(expr, small).subs(small, 0).doit())
+
+    for e, forbidden in ((ex, out_of_plane), (ey, out_of_plane), (ez, in_plane)):
+        first = first_order(lhs.dot(e))
+        assert not any(first.has(f) for f in forbidden)
+    # the out-of-plane projection at first order is the first line of (3D.41) without
+    # the elastic term: (x + u_e) phi'' + w'' + Omega^2 [4 (x + u_e) + 3 d cos(alpha)] phi + Omega^2 w
+    first = first_order(lhs.dot(ez))
+    xe = s - 1 + l0 + u_e
+    expected = xe * ph1.diff(t, 2) + w1.diff(t, 2) + OM**2 * (4 * xe + 3 * DCA) * ph1 + OM**2 * w1
+    assert _is_zero(first - expected)
+    # the strain gains w_s^2 / 2: second order
+    eps = u.diff(s) + (v.diff(s) ** 2 + w.diff(s) ** 2) / 2
+    assert not sp.expand(eps).coeff(small, 1).has(w1)
 
 
 def test_subsatellite_projections_3d() -> None:
@@ -727,6 +761,12 @@ def _out_of_plane_block(length: float, dx: float, sys):
     return lm, kzz, kxz, kyz, dq_dz
 
 
+@functools.lru_cache(maxsize=4)
+def _planar_modes(length: float, dx: float, sys):
+    """The planar linearised modes (Coriolis coupling included), shared between tests."""
+    return linearized_modes(length, dx, sys, 5)
+
+
 def _sys(**changes):
     return dataclasses.replace(SystemParameters().dimensionless(), **changes)
 
@@ -777,7 +817,7 @@ def test_out_of_plane_decouples_at_equilibrium(d_cos_alpha) -> None:
     # libration by about 4 Omega^2 m_S l / (E_T A_T) in omega^2 (Eq. 3D.44)
     # (quasi-static longitudinal response; neglected: (omega / omega_long)^2 and
     # 3 Omega^2 m_S l, both ~1e-3 relative, and the lumped tip mass, dx / (2 m_S) ~ 1e-3)
-    modes = linearized_modes(length, dx, sys, 5)
+    modes = _planar_modes(length, dx, sys)
     shift = 1.0 - modes.libration**2 / w_y2[0]
     ms, ll = sys.subsatellite_mass, length
     compliance = (ms**2 * ll**3 + 2 * ms * ll**4 / 3 + 2 * ll**5 / 15) / (ms * ll**2 + ll**3 / 3)
@@ -965,7 +1005,7 @@ def test_large_amplitude_out_of_plane_frequency(tip_mass_equations) -> None:
     for phi0 in (0.05, 0.1):
         # on the periodic family: Theta = (2 phi0^2 / 13) sin(4 Omega t) at leading order
         y0 = [0.0, phi0, 8 * omega * phi0**2 / 13, 0.0]
-        sol = solve_ivp(rhs, (0.0, 20 * math.pi), y0, rtol=1e-12, atol=1e-14, events=crest)
+        sol = solve_ivp(rhs, (0.0, 10 * math.pi), y0, rtol=1e-12, atol=1e-14, events=crest)
         times = sol.t_events[0][sol.y_events[0][:, 1] > 0]
         freq = 2 * math.pi * (len(times) - 1) / (times[-1] - times[0])
         coeff.append((1 - (freq / (2 * omega)) ** 2) / phi0**2)
@@ -1002,12 +1042,14 @@ def test_numbers_quoted_in_model_3d_doc() -> None:
     }
     for length_m, (oop, ip, kappa_doc) in table.items():
         length = length_m / sc.length
-        lm, kz, *_ = _out_of_plane_block(length, dx, sys)
+        # Z stiffness K_YY + Omega^2 M (Eq. 3D.43, checked against the 3-D forces in test i)
+        lm = linear_model(length, dx, sys)
+        kz = lm.stiffness[1::2, 1::2] + sys.omega**2 * np.diag(lm.masses)
         w_oop = _frequencies(lm, kz, sys.omega)
         np.testing.assert_allclose(w_oop[:3], oop, atol=6e-5)
         if length_m == 10e3:  # (the 100 km in-plane eigenproblem takes ~30 s)
-            modes = linearized_modes(length, dx, sys, 2)
-            np.testing.assert_allclose([modes.libration, *modes.transverse], ip, atol=6e-5)
+            modes = _planar_modes(length, dx, sys)
+            np.testing.assert_allclose([modes.libration, *modes.transverse[:2]], ip, atol=6e-5)
         # continuum kappa = X_O (m_S + rho l / 2) / (l (m_S + rho l / 3))
         ms = sys.subsatellite_mass
         kappa = sys.d_cos_alpha * (ms + length / 2) / (length * (ms + length / 3))
