@@ -7,8 +7,9 @@ compared with ``_forces_3d`` node by node.
 
 (a) Hill's Lagrangian in 3-D from the expansion of gravity; Hill's equations; Jacobi integral.
 (b) The tether frame (e_x, e_y, e_z) from Theta, phi: orthonormality, derivatives, rotations.
-(c) Hill's equations projected on the tether frame: the 3-D Eqs. (2c)-(2d), (2e), (2f), (3b)
-    and the braces of the two libration equations; their planar limit.
+(c) Hill's equations projected on the tether frame: the 3-D Eqs. (2c)-(2d), (2e), the
+    out-of-plane equation, (3b) and the braces of the two libration equations; their planar
+    limit; their linear decoupling about a planar state.
 (d) The strain (1) in 3-D: invariance under rotations mixing v and w; the chord moment.
 (e) Discrete model: -grad E equals the closed-form forces; reel force; zero net moment; U = 0.
 (f) Z = 0: the closed-form 3-D forces are the planar ``tether.elastic_forces``.
@@ -19,6 +20,7 @@ compared with ``_forces_3d`` node by node.
 (k) Length change: the moment equation and the adiabatic amplitude law.
 (l) Large-amplitude out-of-plane libration.
 (m) Numbers quoted in docs/model_3d.md.
+(n) Out-of-plane stability of planar libration (Floquet).
 """
 
 from __future__ import annotations
@@ -1061,3 +1063,67 @@ def test_numbers_quoted_in_model_3d_doc() -> None:
 
     beta1 = brentq(lambda b: b * math.tan(b) - ratio, math.pi + 1e-9, 1.5 * math.pi - 1e-9)
     assert beta1 / math.pi - 1 == pytest.approx(0.0095, abs=5e-5)
+
+
+# ---------------------------------------------------------------- (n) stability of planar libration
+
+
+def _floquet_out_of_plane(theta0: float) -> float:
+    """Largest |Floquet multiplier| of phi'' + [(Theta' + 1)^2 + 3 cos^2 Theta] phi = 0 (Omega = 1)
+    over one period of the planar libration Theta'' + 3 sin Theta cos Theta = 0 of amplitude theta0."""
+
+    def rhs(_t, y):
+        th, dth, p1, dp1, p2, dp2 = y
+        k = (dth + 1.0) ** 2 + 3.0 * math.cos(th) ** 2
+        return [dth, -3.0 * math.sin(th) * math.cos(th), dp1, -k * p1, dp2, -k * p2]
+
+    def zero(_t, y):
+        return y[0]
+
+    sol = solve_ivp(
+        rhs,
+        (0.0, 30.0),
+        [theta0, 0, 1, 0, 0, 1],
+        rtol=1e-11,
+        atol=1e-13,
+        events=zero,
+        dense_output=True,
+    )
+    period = 2.0 * (sol.t_events[0][1] - sol.t_events[0][0])
+    y = sol.sol(period)
+    monodromy = np.array([[y[2], y[4]], [y[3], y[5]]])
+    return float(np.max(np.abs(np.linalg.eigvals(monodromy))))
+
+
+def test_planar_libration_out_of_plane_stability(tip_mass_equations) -> None:
+    """Eq. (3D.59): planar libration is unstable out of plane for amplitudes 58.1 to 75.5 deg."""
+    for deg, unstable in [
+        (23.0, False),
+        (57.5, False),
+        (58.6, True),
+        (65.0, True),
+        (75.0, True),
+        (76.0, False),
+    ]:
+        mu = _floquet_out_of_plane(math.radians(deg))
+        if unstable:
+            assert mu > 1.0 + 1e-3, deg
+        else:
+            assert mu == pytest.approx(1.0, abs=1e-7), deg  # conservative: |mu| = 1 when stable
+    # the full nonlinear equations of the rod (3D.2): a 1e-8 out-of-plane seed on a 65 deg
+    # planar libration grows by the Floquet factor (2.23 per in-plane period of 5.33 / Omega), on
+    # 23 deg it does not
+    accel = tip_mass_equations
+
+    def rhs(_tt, y):
+        a, b = accel(y[0], y[1], y[2], y[3], 1.0, 0.0, 0.0, 1.0, 0.0)
+        return [y[2], y[3], a, b]
+
+    growth = {}
+    for deg in (23.0, 65.0):
+        sol = solve_ivp(
+            rhs, (0.0, 30.0), [math.radians(deg), 1e-8, 0.0, 0.0], rtol=1e-11, atol=1e-16
+        )
+        growth[deg] = np.max(np.abs(sol.y[1][sol.t > 25.0])) / 1e-8
+    assert growth[23.0] < 3.0
+    assert growth[65.0] > 20.0  # 2.23^(25 / 5.33) = 43 by t = 25
