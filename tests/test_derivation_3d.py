@@ -417,6 +417,12 @@ def test_subsatellite_projections_3d() -> None:
     moment = r_s.cross(a_x * ex + a_y * ey + a_z * ez)
     assert _is_zero_trig(zhat.dot(moment) - rho * cp * a_y, th, ph)
     assert _is_zero_trig(ey.dot(moment) + rho * a_z, th, ph)
+    # subsatellite part of Eq. (3D.25): |R_S'|^2, X_S, Z_S
+    vel = r_s.diff(t)
+    kin = rho.diff(t) ** 2 + rho**2 * (thd**2 * cp**2 + phd**2)
+    assert _is_zero_trig(vel.dot(vel) - kin, th, ph)
+    assert _is_zero_trig((sp.Matrix([DCA, Y_O, 0]) + r_s)[0] - xs, th, ph)
+    assert _is_zero_trig(r_s[2] - rho * sph, th, ph)
     # Planar limit: Eq. (3b) and the brace of Eq. (2b)
     eq_3b = (
         l.diff(t, 2)
@@ -640,6 +646,8 @@ def test_reel_out_segment_gradient_3d() -> None:
     q_l = eps * (1 + eps + (tt**2 + b**2) / 2) - eps**2 / 2  # Eq. (3D.34)
     assert _is_zero(q_l + sp.diff(eps**2 / 2 * h, h))  # -dE/dl, l enters through h
     assert _is_zero(q_l - (eps + eps**2 / 2 + eps * (tt**2 + b**2) / 2))
+    # ... and the continuum configurational force (3D.24a) with u_s = a, v_s = t, w_s = b
+    assert _is_zero(q_l - (eps * (1 + a + tt**2 + b**2) - eps**2 / 2))
     big_g = 1 + eps + (tt**2 + b**2) / 2
     tau2 = tt**2 + b**2
     fq, fv, fw = -eps, -eps * tt, -eps * b  # force on node m in the tether frame
