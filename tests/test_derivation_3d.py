@@ -771,6 +771,13 @@ def _out_of_plane_block(length: float, dx: float, sys):
     return lm, kzz, kxz, kyz, dq_dz
 
 
+def _k_yy(lm) -> np.ndarray:
+    """The Y block (transverse, no gravity term) of the planar linear model's stiffness."""
+    k = lm.stiffness
+    k = k.toarray() if hasattr(k, "toarray") else np.asarray(k)
+    return k[1::2, 1::2]
+
+
 @functools.lru_cache(maxsize=4)
 def _planar_modes(length: float, dx: float, sys):
     """The planar linearised modes (Coriolis coupling included), shared between tests."""
@@ -801,7 +808,7 @@ def test_out_of_plane_decouples_at_equilibrium(d_cos_alpha) -> None:
     # planar model. linear_model takes the tensions from the load sums, the forces here take
     # them from positions; the two agree to the equilibrium solve (O(1e-7) relative, see
     # linear_model).
-    ky = lm.stiffness[1::2, 1::2]
+    ky = _k_yy(lm)
     np.testing.assert_allclose(kz, ky + omega**2 * mass, rtol=0, atol=1e-7 * np.max(np.abs(ky)))
     assert np.allclose(kz, kz.T, rtol=0, atol=1e-12 * np.max(np.abs(kz)))
     w_oop = _frequencies(lm, kz, omega)
@@ -1046,20 +1053,28 @@ def test_numbers_quoted_in_model_3d_doc() -> None:
     p = SystemParameters()
     sc, sys = p.scaling, p.dimensionless()
     dx = 250.0 / sc.length
+    # the table of section 3D.7 (omega / Omega), and kappa of (3D.48)
     table = {
-        10e3: ([2.00046, 18.1804, 36.0713], [1.73246, 18.1529, 36.0574], 6.09e-4),
-        100e3: ([2.00005, 6.91900, 13.0735], [1.73065, 6.84600, 13.0350], 6.71e-5),
+        10e3: (
+            [2.00046, 18.1804, 36.0713, 53.9644, 71.7890, 89.5088],
+            [1.73246, 18.1529, 36.0574, 53.9551, 71.7820, 89.5032],
+            6.09e-4,
+        ),
+        100e3: (
+            [2.00005, 6.91900, 13.0735, 19.3858, 25.7414, 32.1145],
+            [1.73065, 6.84600, 13.0350, 19.3599, 25.7219, 32.0988],
+            6.71e-5,
+        ),
     }
     for length_m, (oop, ip, kappa_doc) in table.items():
         length = length_m / sc.length
         # Z stiffness K_YY + Omega^2 M (Eq. 3D.43, checked against the 3-D forces in test i)
         lm = linear_model(length, dx, sys)
-        kz = lm.stiffness[1::2, 1::2] + sys.omega**2 * np.diag(lm.masses)
+        kz = _k_yy(lm) + sys.omega**2 * np.diag(lm.masses)
         w_oop = _frequencies(lm, kz, sys.omega)
-        np.testing.assert_allclose(w_oop[:3], oop, atol=6e-5)
-        if length_m == 10e3:  # (the 100 km in-plane eigenproblem takes ~30 s)
-            modes = _planar_modes(length, dx, sys)
-            np.testing.assert_allclose([modes.libration, *modes.transverse[:2]], ip, atol=6e-5)
+        np.testing.assert_allclose(w_oop[:6], oop, atol=6e-5)
+        modes = _planar_modes(length, dx, sys)
+        np.testing.assert_allclose([modes.libration, *modes.transverse], ip, atol=6e-5)
         # continuum kappa = X_O (m_S + rho l / 2) / (l (m_S + rho l / 3))
         ms = sys.subsatellite_mass
         kappa = sys.d_cos_alpha * (ms + length / 2) / (length * (ms + length / 3))
