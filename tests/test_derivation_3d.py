@@ -34,11 +34,13 @@ import pytest
 import scipy.linalg
 import sympy as sp
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 from scipy.special import ellipk
 from sympy.core.function import AppliedUndef
 
 from tetherdyn.parameters import SystemParameters
 from tetherdyn.physics import strain as strain_mod
+from tetherdyn.physics.equilibrium import equilibrium_strain
 from tetherdyn.physics.modes import linear_model, linearized_modes
 from tetherdyn.physics.tether import elastic_forces
 
@@ -841,6 +843,47 @@ def test_out_of_plane_decouples_at_equilibrium(d_cos_alpha) -> None:
     assert shift == pytest.approx(4 * omega**2 * compliance, rel=1e-2)
 
 
+def test_continuum_out_of_plane_string_matches_discrete() -> None:
+    """Eq. (3D.45): rho Z_tt = (T Z_s)_s - rho Omega^2 Z, Z(0) = 0, m_S (Z_tt + Omega^2 Z) = -T_L Z_s
+    at S, with T the continuum tension of Eqs. (6)-(7), solved by shooting, against the discrete
+    out-of-plane modes extrapolated to dx -> 0 (Richardson, order 2), 10 km."""
+    p = SystemParameters()
+    sc, sys = p.scaling, p.dimensionless()
+    length, omega, ms = 10e3 / sc.length, sys.omega, sys.subsatellite_mass
+    k = math.sqrt(3.0) * omega
+    f = (
+        float(equilibrium_strain(length, 0.0, sys) + 1.0) / k
+    )  # eps_e = k f cos(kx) - k X_O sin(kx) - 1
+
+    def tension(x):
+        return k * f * math.cos(k * x) - k * sys.d_cos_alpha * math.sin(k * x) - 1.0
+
+    def tip_residual(w):
+        lam = (w * omega) ** 2 - omega**2  # omega^2 - Omega^2
+        sol = solve_ivp(
+            lambda x, y: [y[1] / tension(x), -lam * y[0]],
+            (0.0, length),
+            [0.0, 1.0],  # (Z, T Z_s)
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-16,
+        )
+        return ms * lam * sol.y[0, -1] - sol.y[1, -1]
+
+    levels = []
+    for dx_m in (250.0, 125.0):
+        lm = linear_model(length, dx_m / sc.length, sys)
+        levels.append(_frequencies(lm, _k_yy(lm) + omega**2 * np.diag(lm.masses), omega)[:4])
+    extrapolated = np.sqrt((4 * levels[1] ** 2 - levels[0] ** 2) / 3)
+    for n in (1, 2, 3):
+        w = extrapolated[n]
+        continuum = brentq(tip_residual, 0.995 * w, 1.005 * w, xtol=1e-12)
+        # neglected in (3D.45): O(eps_e Omega^2 / omega^2) ~ 3e-7; extrapolation residual
+        # O(dx^4), ~1e-6 for mode 3 (measured 1e-8, 2e-7, 1.1e-6)
+        assert w == pytest.approx(continuum, rel=1e-5), n
+        assert abs(levels[0][n] / continuum - 1) > 1e-4  # the mesh error is visible
+
+
 # ---------------------------------------------------------------- (j) rigid rod
 
 
@@ -1082,8 +1125,6 @@ def test_numbers_quoted_in_model_3d_doc() -> None:
     # uniform string with a tip mass: beta tan(beta) = rho_T l / m_S raises mode 1 by 0.95 %
     length = 10e3 / sc.length
     ratio = length / sys.subsatellite_mass
-    from scipy.optimize import brentq
-
     beta1 = brentq(lambda b: b * math.tan(b) - ratio, math.pi + 1e-9, 1.5 * math.pi - 1e-9)
     assert beta1 / math.pi - 1 == pytest.approx(0.0095, abs=5e-5)
 
