@@ -94,12 +94,11 @@ def test_a_run_loads_neither_xarray_nor_dask_nor_matplotlib(tmp_path):
     assert 20.0 <= float(ds.time[-1]) < 20.0 + float(ds.attrs["dt_s"])  # ran the 20 s
 
 
-def test_a_command_freezes_its_objects_at_exit_and_collects_the_oldest_rarely():
+def test_a_command_freezes_its_objects_at_exit():
     probe = (
         "import atexit, gc, sys\n"
-        "default = gc.get_threshold()[2]\n"
         "atexit.register(lambda: sys.__stderr__.write("  # runs after the CLI's exit handler
-        "f'GC {gc.get_freeze_count()} {gc.get_threshold()[2] // default}\\n'))\n"
+        "f'FROZEN {gc.get_freeze_count()}\\n'))\n"
     )
     proc = subprocess.run(
         [sys.executable, "-c", probe + _cli("show", "deploy")],
@@ -108,8 +107,7 @@ def test_a_command_freezes_its_objects_at_exit_and_collects_the_oldest_rarely():
         timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
-    frozen, factor = map(int, proc.stderr.split("GC ")[-1].split())
-    assert factor == 10
+    frozen = int(proc.stderr.split("FROZEN ")[-1].split()[0])
     assert frozen > 10_000  # the objects of the start-up, skipped by the last collections
 
 

@@ -586,32 +586,29 @@ def animate_command(
     typer.echo(f"animation: {path}")
 
 
-_GC_TUNED: list[bool] = []
+_EXIT_FREEZE: list[bool] = []
 
 
-def _tune_gc() -> None:
-    """Garbage collection of a command's process: full collections rarer, none at exit.
+def _freeze_at_exit() -> None:
+    """At exit, freeze the surviving objects (``gc.freeze``) before the interpreter's last
+    garbage collections.
 
-    Start-up (numba's typing registries, numpy, pydantic) creates some 10^5 objects that
-    live until the process exits.  Every full collection while they are created traverses
-    all of them, and so do the interpreter's collections at exit: about a third of the CPU
-    of a short run (benchmarks/startup.py).  Here full collections are ten times rarer
-    (young objects are collected as before), and at exit, once the exit handlers registered
-    after this one have run, the surviving objects are frozen (``gc.freeze``) so that the
-    interpreter's last collections skip them; reference cycles still alive then are left to
-    the operating system (Python does not promise to finalize objects alive at exit).
+    A command's start-up (numba's typing registries, numpy, pydantic) creates some 10^5
+    objects that live until the process exits, and each of the interpreter's collections at
+    exit traverses all of them: about a fifth of the CPU of a short run
+    (benchmarks/startup.py).  Registered as the command starts, this handler runs after the
+    exit handlers of the libraries the command loads (h5py's, numba's, ...); reference
+    cycles still alive then are left to the operating system (Python does not promise to
+    finalize objects alive at exit).
     """
-    if _GC_TUNED:
-        return
-    _GC_TUNED.append(True)
-    young, middle, old = gc.get_threshold()
-    gc.set_threshold(young, middle, 10 * old)
-    atexit.register(gc.freeze)
+    if not _EXIT_FREEZE:
+        _EXIT_FREEZE.append(True)
+        atexit.register(gc.freeze)
 
 
 def main() -> None:
     """Entry point: bad input is one line on stderr and exit code 2, never a traceback."""
-    _tune_gc()
+    _freeze_at_exit()
     try:
         app()
     except TetherdynError as exc:
