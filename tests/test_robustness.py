@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 
 from tetherdyn import ConfigError
 from tetherdyn.config import load_scenario
+from tetherdyn.control.laws import LAWS
 from tetherdyn.results import open_results, save
 from tetherdyn.simulate import Run, resume, simulate
 
@@ -66,7 +67,7 @@ BAD_INPUTS = [
     (["numerics.dtt=0.01"], "numerics.dtt", "did you mean 'numerics.dt'"),
     (["numeric.dx=250"], "numeric.dx", "unknown key"),
     (['control.law="bang_bang"'], "control.law", "mission_function"),
-    (['control.law="mission_function"'], "control.target_length", "target length"),
+    (['control.law="mission_function"'], "control.target_length", "required by law"),
     (
         ['control.law="mission_function"', "control.target_length=140km"],
         "control.target_length",
@@ -77,8 +78,22 @@ BAD_INPUTS = [
         "control.target_length",
         "> 0",
     ),
-    (["control.a2=-0.002"], "control.a2", "> 0"),
-    (["control.k=0"], "control.k", "> 0"),
+    (
+        ['control.law="mission_function"', "control.target_length=20km", "control.a2=-0.002"],
+        "control.a2",
+        "> 0",
+    ),
+    (
+        ['control.law="mission_function"', "control.target_length=20km", "control.k=0"],
+        "control.k",
+        "> 0",
+    ),
+    (["control.a2=0.004"], "control.a2", "not a setting of law 'locked'"),
+    (
+        ['control.law="prescribed_rate"', "control.torque=5"],
+        "control.torque",
+        "its settings: rate, target_length, torque_limit",
+    ),
     (["control.torque_limit=-5"], "control.torque_limit", "> 0"),
     (["run.duration=0"], "run.duration", "> 0"),
     (["run.duration=-1h"], "run.duration", "> 0"),
@@ -209,6 +224,14 @@ SCENARIO_VALUES = st.fixed_dictionaries(
 @given(values=SCENARIO_VALUES)
 def test_random_scenarios_run_or_are_refused_cleanly(values, tmp_path):
     overrides = dict(values)
+    law = overrides["control.law"]
+    if law in LAWS:  # only the chosen law's own keys (any other key is refused by name)
+        own = LAWS[law].Settings.model_fields
+        overrides = {
+            k: v
+            for k, v in overrides.items()
+            if not k.startswith("control.") or k.split(".", 1)[1] in own
+        }
     if overrides["control.law"] == "prescribed_rate":
         overrides["initial.length_rate"] = overrides["control.rate"]
     overrides["output.interval"] = 60.0

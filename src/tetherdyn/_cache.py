@@ -13,7 +13,7 @@ import hashlib
 import os
 from pathlib import Path
 
-_COMPILED = ("physics", "numerics")
+_COMPILED = ("physics", "numerics", "control")
 
 
 def source_hash() -> str:

@@ -13,18 +13,22 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
     Field,
+    SerializeAsAny,
     ValidationError,
     model_validator,
 )
+from pydantic.fields import FieldInfo
 
+from .control.laws import LAWS, LawSettings
 from .errors import ConfigError
+from .numerics.schemes import SCHEMES, Scheme
 from .parameters import Length, Real, SystemParameters
 from .units import parse_time
 
@@ -103,75 +107,61 @@ class InitialState(_Section):
         return (self.v_amplitude,) if self.v_amplitude else ()
 
 
-class ControlSettings(_Section):
-    """Reel control (Sec. III).  ``locked`` holds the drum (stationkeeping at fixed length)."""
+#: The law of a scenario that names none (the drum is held).
+DEFAULT_LAW: str = LawSettings.model_fields["law"].default
 
-    law: Literal["locked", "mission_function", "prescribed_torque", "prescribed_rate"] = Field(
-        "locked",
-        description="Control law: locked, mission_function (Eqs. 14-15), prescribed_torque, prescribed_rate",
-    )
-    a1: Real = Field(
-        1.0,
-        gt=0,
-        allow_inf_nan=False,
-        description="Mission function weight a1 (dimensionless)",
-        json_schema_extra={"unit": "1"},
-    )
-    a2: Real = Field(
-        0.002,
-        gt=0,
-        allow_inf_nan=False,
-        description="Mission function weight a2 (dimensionless)",
-        json_schema_extra={"unit": "1"},
-    )
-    a3: Real = Field(
-        10.0,
-        gt=0,
-        allow_inf_nan=False,
-        description="Mission function weight a3 (dimensionless)",
-        json_schema_extra={"unit": "1"},
-    )
-    p: Real = Field(
-        0.0,
-        ge=-10,
-        le=10,
-        allow_inf_nan=False,
-        description="Exponent p of the artificial potential l^p",
-        json_schema_extra={"unit": "1"},
-    )
-    k: Real = Field(
-        1.0,
-        gt=0,
-        allow_inf_nan=False,
-        description="Dissipation gain k of Eq. (15) (dimensionless)",
-        json_schema_extra={"unit": "1"},
-    )
-    target_length: Length | None = Field(
-        None,
-        gt=0,
-        allow_inf_nan=False,
-        description="Objective length l_m (mission_function) or stop length (prescribed_rate)",
-        json_schema_extra={"unit": "m"},
-    )
-    torque: Real = Field(
-        0.0,
-        allow_inf_nan=False,
-        description="Drum torque of prescribed_torque",
-        json_schema_extra={"unit": "N m"},
-    )
-    rate: Real = Field(
-        0.0,
-        allow_inf_nan=False,
-        description="Reel rate l' of prescribed_rate",
-        json_schema_extra={"unit": "m/s"},
-    )
-    torque_limit: Real | None = Field(
-        None,
-        gt=0,
-        allow_inf_nan=False,
-        description="Optional limit on |drum torque| (saturation)",
-        json_schema_extra={"unit": "N m"},
-    )
+
+def _control_settings(value: Any) -> LawSettings:
+    """The ``[control]`` table validated by the settings model of the law it names
+    (``control.law``, a union tagged by the law's name over the registry
+    :data:`tetherdyn.control.laws.LAWS`): only that law's keys are accepted."""
+    if isinstance(value, LawSettings):
+        return value
+    if not isinstance(value, dict):
+        raise ConfigError("control", "must be a table of keys")
+    name = value.get("law", DEFAULT_LAW)
+    if not isinstance(name, str) or name not in LAWS:
+        raise ConfigError("control.law", f"{name!r} is not a control law (laws: {', '.join(LAWS)})")
+    model = LAWS[name].Settings
+    try:
+        return model.model_validate({**value, "law": name})
+    except ValidationError as exc:
+        err: dict[str, Any] = dict(exc.errors()[0])
+        key = "control." + ".".join(str(p) for p in err["loc"] if not isinstance(p, int))
+        if err["type"] == "extra_forbidden":
+            own = ", ".join(sorted(k for k in model.model_fields if k != "law"))
+            return _raise(key, f"not a setting of law {name!r} (its settings: {own})")
+        if err["type"] == "missing":
+            info = model.model_fields[key.split(".", 1)[1]]
+            unit = _unit_of(info)
+            return _raise(
+                key,
+                f"required by law {name!r}: {info.description}" + (f" [{unit}]" if unit else ""),
+            )
+        raise _describe(err, "control.") from None
+
+
+def _raise(key: str, reason: str) -> LawSettings:
+    raise ConfigError(key, reason)
+
+
+def _unit_of(info: FieldInfo) -> str:
+    extra = info.json_schema_extra
+    unit = extra.get("unit", "") if isinstance(extra, dict) else ""
+    return "" if unit in ("", "1") else str(unit)
+
+
+def _default_control() -> LawSettings:
+    return LAWS[DEFAULT_LAW].Settings(law=DEFAULT_LAW)
+
+
+ControlSettings = Annotated[SerializeAsAny[LawSettings], BeforeValidator(_control_settings)]
+"""The ``[control]`` section: the settings of the chosen law (Sec. III)."""
+
+if TYPE_CHECKING:
+    SchemeName = str
+else:  # the schemes of the registry, so that config keeps no list of its own
+    SchemeName = Literal[tuple(SCHEMES)]
 
 
 class NumericsSettings(_Section):
@@ -198,9 +188,9 @@ class NumericsSettings(_Section):
         description="Time step as the Courant number c dt / dx (alternative to dt)",
         json_schema_extra={"unit": "1"},
     )
-    scheme: Literal["explicit", "imex"] = Field(
+    scheme: SchemeName = Field(
         "explicit",
-        description="Time-stepping scheme: explicit (the paper's) or imex (implicit elastic forces)",
+        description="Time-stepping scheme (the registry tetherdyn.numerics.schemes; the default is the paper's)",
     )
     strain: Literal["large_deflection", "linear"] = Field(
         "large_deflection", description="Strain model: Eq. (1) or du/ds"
@@ -276,7 +266,7 @@ class Scenario(_Section):
     name: str = Field("custom", description="Scenario name")
     system: SystemParameters = Field(default_factory=SystemParameters)
     initial: InitialState = Field(default_factory=InitialState)
-    control: ControlSettings = Field(default_factory=ControlSettings)
+    control: ControlSettings = Field(default_factory=_default_control)
     numerics: NumericsSettings = Field(default_factory=NumericsSettings)
     run: RunSettings = Field(default_factory=RunSettings)
     output: OutputSettings = Field(default_factory=OutputSettings)
@@ -295,49 +285,23 @@ class Scenario(_Section):
                 "initial.length",
                 f"{self.initial.length:g} m is outside the allowed range [2 dx, tether_length) = [{2 * dx:g}, {L:g}) m",
             )
-        shortest = min(self.initial.length, self.control.target_length or math.inf)
+        ctl = self.control
+        goal = ctl.goal_length
+        shortest = min(self.initial.length, math.inf if goal is None else goal)
         if self.output.probe_distance >= shortest:
             raise ConfigError(
                 "output.probe_distance",
                 f"{self.output.probe_distance:g} m must be less than the deployed length "
                 f"({shortest:g} m: the initial or target length, whichever is shorter)",
             )
-        ctl = self.control
-        if ctl.law == "mission_function":
-            if ctl.target_length is None:
-                raise ConfigError(
-                    "control.target_length",
-                    "the mission_function law needs a target length l_m (m)",
-                )
-        if ctl.target_length is not None and not (2 * dx <= ctl.target_length < L):
-            raise ConfigError(
-                "control.target_length",
-                f"{ctl.target_length:g} m is outside the allowed range [2 dx, tether_length) = [{2 * dx:g}, {L:g}) m",
+        ctl.check(initial_rate=self.initial.length_rate, dx=dx, tether_length=L)
+        if not self.numerics.unsafe:
+            refusal = self.scheme.step_refusal(
+                self.dt, dx, self.system.wave_speed, lambda: self.transverse_wave_speed
             )
-        if ctl.law == "locked" and self.initial.length_rate != 0.0:
-            raise ConfigError(
-                "initial.length_rate", "must be 0 with control.law = 'locked' (the drum is held)"
-            )
-        if self.numerics.scheme == "imex" and not self.numerics.unsafe:
-            ct = self.transverse_courant
-            if ct > IMEX_TRANSVERSE_LIMIT:
+            if refusal:
                 key = "numerics.courant" if self.numerics.courant is not None else "numerics.dt"
-                dt_max = IMEX_TRANSVERSE_LIMIT * dx / self.transverse_wave_speed
-                raise ConfigError(
-                    key,
-                    f"transverse Courant number c_t dt/dx = {ct:.3g} exceeds the limit "
-                    f"{IMEX_TRANSVERSE_LIMIT:g} of the imex scheme (beyond it its Newton iterations "
-                    f"stop converging): dt <= {dt_max:.3g} s for dx = {dx:g} m",
-                )
-        courant = self.courant
-        limit = STABILITY_LIMITS[self.numerics.scheme]
-        if courant > limit and not self.numerics.unsafe:
-            key = "numerics.courant" if self.numerics.courant is not None else "numerics.dt"
-            raise ConfigError(
-                key,
-                f"Courant number c dt/dx = {courant:.4g} exceeds the stability limit {limit:g} of the "
-                f"{self.numerics.scheme} scheme (dt <= {limit * dx / self.system.wave_speed:.4g} s for dx = {dx:g} m)",
-            )
+                raise ConfigError(key, refusal)
         if self.output.interval < self.dt:
             raise ConfigError(
                 "output.interval",
@@ -357,6 +321,11 @@ class Scenario(_Section):
         return PAPER_DT * (n.dx / 250.0)
 
     @property
+    def scheme(self) -> Scheme:
+        """The time-stepping scheme (:mod:`tetherdyn.numerics.schemes`), with its facts."""
+        return SCHEMES[self.numerics.scheme]
+
+    @property
     def courant(self) -> float:
         """c dt / dx."""
         return self.dt * self.system.wave_speed / self.numerics.dx
@@ -371,7 +340,8 @@ class Scenario(_Section):
         from .physics.equilibrium import equilibrium_strain
 
         sysd = self.system.dimensionless()
-        lengths = [self.initial.length, self.control.target_length or 0.0]
+        goal = self.control.goal_length
+        lengths = [self.initial.length, 0.0 if goal is None else goal]
         longest = max(lengths) / self.system.tether_length
         eps = float(equilibrium_strain(longest, 0.0, sysd))
         return math.sqrt(max(eps, 0.0) * self.system.axial_stiffness / self.system.linear_density)
@@ -383,45 +353,58 @@ class Scenario(_Section):
 
     def step_warnings(self) -> list[str]:
         """Advice on the time step that does not refuse the scenario."""
-        out = []
-        if self.numerics.scheme == "imex" and self.transverse_courant > IMEX_ACCURATE_LIMIT:
-            out.append(
-                f"numerics.dt = {self.dt:.3g} s: transverse Courant number {self.transverse_courant:.2f} "
-                f"> {IMEX_ACCURATE_LIMIT:g}; the imex scheme stays stable but transverse waves lose "
-                f"accuracy (see docs/performance.md, accuracy against dt)"
-            )
-        return out
+        advice = self.scheme.step_advice(
+            self.dt, self.numerics.dx, lambda: self.transverse_wave_speed
+        )
+        return [advice] if advice else []
 
     def to_dict(self) -> dict[str, Any]:
         return self.model_dump(mode="json", exclude_none=True)
 
 
-STABILITY_LIMITS = {"explicit": 1.0, "imex": math.inf}
-#: imex: largest transverse Courant number c_t dt / dx accepted (the paper's retrieval runs
-#: at 2.0 and diverges at 4.1: the simplified-Newton iterations stop converging), and the
-#: one up to which the paper's headline numbers stay within 2 % of the explicit scheme.
-IMEX_TRANSVERSE_LIMIT = 3.0
-IMEX_ACCURATE_LIMIT = 1.0
-
 SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
 
 
 def _section_models() -> dict[str, type[BaseModel]]:
+    """The model of each section (for ``control``, the settings common to every law)."""
     return {
         "system": SystemParameters,
         "initial": InitialState,
-        "control": ControlSettings,
+        "control": LawSettings,
         "numerics": NumericsSettings,
         "run": RunSettings,
         "output": OutputSettings,
     }
 
 
+def control_models() -> dict[str, type[LawSettings]]:
+    """The settings model of each registered control law, by ``control.law``."""
+    return {name: law.Settings for name, law in LAWS.items()}
+
+
+def section_fields(section: str) -> dict[str, FieldInfo]:
+    """Every key of a section with its definition; for ``control``, the keys of every
+    law (a key several laws share is given as the first of them defines it)."""
+    if section != "control":
+        return dict(_section_models()[section].model_fields)
+    out: dict[str, FieldInfo] = {}
+    for model in control_models().values():
+        for key, info in model.model_fields.items():
+            out.setdefault(key, info)
+    return out
+
+
+def field_info(key: str) -> FieldInfo:
+    """The definition (description, unit, bounds) of a dotted scenario key."""
+    sec, name = key.split(".", 1)
+    return section_fields(sec)[name]
+
+
 def valid_keys() -> list[str]:
-    """Every dotted key a scenario accepts."""
+    """Every dotted key a scenario accepts (``control``: the keys of any law)."""
     keys = ["name"]
-    for sec, model in _section_models().items():
-        keys += [f"{sec}.{f}" for f in model.model_fields]
+    for sec in _section_models():
+        keys += [f"{sec}.{f}" for f in section_fields(sec)]
     return keys
 
 
@@ -518,6 +501,15 @@ def apply_overrides(data: dict[str, Any], overrides: list[str] | dict[str, Any])
         if key in replaces:
             section.pop(replaces[key], None)
         section[name] = value
+    law = out.get("control", {}).get("law")
+    if any(key == "control.law" for key, _ in items) and isinstance(law, str) and law in LAWS:
+        # a new law replaces the settings of the old one: keys the new law does not have
+        # are dropped, unless given here too (then the law refuses them by name)
+        given = {key for key, _ in items}
+        own = LAWS[law].Settings.model_fields
+        out["control"] = {
+            k: v for k, v in out["control"].items() if k in own or f"control.{k}" in given
+        }
     return out
 
 
@@ -566,11 +558,12 @@ def scenario_to_toml(scenario: Scenario) -> str:
     """The scenario as a TOML document (every key, SI units)."""
     d = scenario.to_dict()
     lines = [f'name = "{d.pop("name")}"', ""]
-    fields = _section_models()
+    fields = {sec: dict(model.model_fields) for sec, model in _section_models().items()}
+    fields["control"] = dict(type(scenario.control).model_fields)
     for sec in SECTIONS:
         lines.append(f"[{sec}]")
         for key, value in d.get(sec, {}).items():
-            info = fields[sec].model_fields[key]
+            info = fields[sec][key]
             unit = (info.json_schema_extra or {}).get("unit", "")  # type: ignore[union-attr]
             comment = f"  # {info.description}" + (f" [{unit}]" if unit and unit != "1" else "")
             lines.append(f"{key} = {_toml_value(value)}{comment}")

@@ -47,7 +47,8 @@ from pydantic.fields import FieldInfo
 
 from . import __version__
 from .analysis import equilibrium_summary
-from .config import Scenario, load_scenario
+from .config import Scenario, control_models, load_scenario
+from .control.base import LawSettings
 from .metrics import last_exceedance, summarize
 from .modal import (
     PAPER_TABLE2_ANALYSIS,
@@ -1088,12 +1089,38 @@ def scenario_reference_markdown() -> str:
             "|---|---|---|---|---|",
         ]
         for key, info in model.model_fields.items():
-            desc = (info.description or "").replace("|", "\\|")
-            lines.append(
-                f"| `{name}.{key}` | {_format_default(info)} | {_unit(info)} | {_allowed(info)} | {desc} |"
-            )
+            allowed = _allowed(info)
+            if name == "control" and key == "law":
+                allowed = ", ".join(f'`"{law}"`' for law in control_models())
+            lines.append(_reference_row(name, key, info, allowed))
         lines.append("")
+        if name == "control":
+            lines += _law_tables()
     return "\n".join(lines)
+
+
+def _reference_row(section: str, key: str, info: FieldInfo, allowed: str) -> str:
+    desc = (info.description or "").replace("|", "\\|")
+    default = "required" if info.is_required() else _format_default(info)
+    return f"| `{section}.{key}` | {default} | {_unit(info)} | {allowed} | {desc} |"
+
+
+def _law_tables() -> list[str]:
+    """The keys of each control law (only the chosen law's keys are accepted)."""
+    lines = []
+    for law, model in control_models().items():
+        doc = " ".join((model.__doc__ or "").split())
+        own = [k for k in model.model_fields if k not in LawSettings.model_fields]
+        lines += [f'#### `control.law = "{law}"`: {_first_sentence(doc)}', ""]
+        if not own:
+            lines += ["No settings of its own.", ""]
+            continue
+        lines += ["| Key | Default | Unit | Allowed | Meaning |", "|---|---|---|---|---|"]
+        for key in own:
+            info = model.model_fields[key]
+            lines.append(_reference_row("control", key, info, _allowed(info)))
+        lines.append("")
+    return lines
 
 
 def reference_block() -> str:

@@ -14,6 +14,7 @@ import xarray as xr
 from . import __version__
 from .atomic import atomic_write
 from .config import scenario_to_toml
+from .control.laws import law_for
 from .errors import ConfigError
 from .simulate import SERIES, Result
 
@@ -40,8 +41,8 @@ def to_dataset(result: Result) -> xr.Dataset:
     """Build the Dataset of a :class:`~tetherdyn.simulate.Result`."""
     data_vars = {}
     for name, arr in result.series.items():
-        if name == "mission_function" and result.scenario.control.law != "mission_function":
-            continue  # M (Eq. 10) is defined only for the mission-function law
+        if name == "mission_function" and not law_for(result.scenario.control).has_mission_function:
+            continue  # M (Eq. 10) is defined only for a law that has one
         unit, long_name = SERIES[name]
         values = arr.astype(np.int8) if name == "slack" else arr
         data_vars[name] = xr.Variable(("time",), values, {"units": unit, "long_name": long_name})

@@ -21,7 +21,7 @@ import numpy as np
 from . import __version__
 from .atomic import atomic_write
 from .config import Scenario
-from .control.laws import LAWS, ControlLaw
+from .control.laws import ControlLaw, build_law
 from .errors import ConfigError
 from .numerics import record as R
 from .numerics.mesh import (
@@ -36,9 +36,10 @@ from .numerics.mesh import (
     initial_state,
     node_count,
 )
-from .numerics.schemes import Scheme, Workspace, get_scheme
+from .numerics.schemes import Scheme, Workspace
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
+from .physics.reel import ReelControl
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
 
 #: Time series recorded at every output time: name -> (unit, long name).
@@ -110,7 +111,7 @@ class Result:
         """Headline metrics (:func:`tetherdyn.metrics.summarize`)."""
         from .metrics import summarize
 
-        return summarize(self.time, self.series, self.scenario.control.target_length)
+        return summarize(self.time, self.series, self.scenario.control.goal_length)
 
 
 def kernel_parameters(
@@ -142,7 +143,7 @@ class Problem:
     dt: float
     prm: np.ndarray
     law: ControlLaw
-    ctrl: np.ndarray
+    ctrl: ReelControl
     state: State
     steps_per_output: int
     n_outputs: int
@@ -170,7 +171,9 @@ class Problem:
         )
         law = control_law(sc)
         limit = sc.control.torque_limit
-        ctrl = law.vector(math.inf if limit is None else scaling.to_dimensionless(limit, "torque"))
+        ctrl = law.compiled(
+            math.inf if limit is None else scaling.to_dimensionless(limit, "torque")
+        )
         steps_per_output = max(1, round(sc.output.interval / sc.dt))
         n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
         per_snap = max(1, round(sc.output.snapshot_interval / (steps_per_output * sc.dt)))
@@ -178,7 +181,7 @@ class Problem:
             sc,
             scaling,
             sys,
-            get_scheme(sc.numerics.scheme),
+            sc.scheme,
             dx,
             dt,
             prm,
@@ -192,19 +195,8 @@ class Problem:
 
 
 def control_law(sc: Scenario) -> ControlLaw:
-    """The scenario's control law with dimensionless parameters."""
-    c = sc.control
-    s = sc.system.scaling
-    target = None if c.target_length is None else s.to_dimensionless(c.target_length, "length")
-    cls = LAWS[c.law]
-    if c.law == "mission_function":
-        return cls(a1=c.a1, a2=c.a2, a3=c.a3, p=c.p, k=c.k, target_length=target)  # type: ignore[call-arg]
-    if c.law == "prescribed_torque":
-        return cls(torque=s.to_dimensionless(c.torque, "torque"))  # type: ignore[call-arg]
-    if c.law == "prescribed_rate":
-        stop = target if target is not None else (1.0 if c.rate > 0 else 0.0)
-        return cls(rate=s.to_dimensionless(c.rate, "velocity"), target_length=stop)  # type: ignore[call-arg]
-    return cls()
+    """The scenario's control law with dimensionless parameters (:mod:`tetherdyn.control`)."""
+    return build_law(sc.control, sc.system.scaling)
 
 
 class _Recorder:
@@ -247,7 +239,7 @@ class _Recorder:
         self.units[R.U_TORQUE] = sc.unit("torque")
         self.units[R.U_PROBE] = self.probe
         law = pb.law
-        self._mission = law.mission_function if hasattr(law, "mission_function") else None
+        self._mission = law.mission_function if law.has_mission_function else None
 
     @property
     def last_time(self) -> float:
@@ -283,24 +275,15 @@ class _Recorder:
         if abs(libration) > 0.5 * math.pi:
             return f"libration {math.degrees(libration):.1f} deg beyond 90 deg"
         memo = self.memo
-        if (
-            self.pb.scheme.name == "explicit"
-            and num.strain == "large_deflection"
-            and not num.unsafe
-        ):
-            # large slopes raise the longitudinal wave speed: the largest eigenvalue of the
-            # segment Hessian [[1, t], [t, eps + t^2]] is about 1 + t^2 (docs/model.md 4.6);
-            # the linear model's tangent [[1, 0], [t, N]] keeps the axial wave speed 1
-            slope = float(memo[R.M_SLOPE_MAX])  # interior segments only
-            eps = eps_max
-            lam = 0.5 * (1 + eps + slope**2 + math.sqrt((1 - eps - slope**2) ** 2 + 4 * slope**2))
-            effective = self.pb.scenario.courant * math.sqrt(lam)
-            if effective > 1.0:
-                return (
-                    f"explicit stability limit exceeded: transverse slope dv/ds = {slope:.3g} "
-                    f"raises the wave speed, effective Courant number {effective:.5f} > 1 "
-                    f'(use a smaller numerics.courant or numerics.scheme = "imex")'
-                )
+        if not num.unsafe:  # the scheme's own check (explicit: the effective Courant number)
+            fault = self.pb.scheme.check_state(
+                self.pb.scenario.courant,
+                eps_max,
+                float(memo[R.M_SLOPE_MAX]),  # interior segments only
+                num.strain == "large_deflection",
+            )
+            if fault:
+                return fault
         u_max = float(memo[R.M_U_MAX]) * self.pb.scaling.length
         v_max = float(memo[R.M_V_MAX]) * self.pb.scaling.length
         if max(u_max, v_max) > L:

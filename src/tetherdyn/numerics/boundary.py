@@ -140,15 +140,32 @@ def crossing_time(h_start, h, h_lo, h_hi, dt):
 
 
 @njit(cache=True)
-def reel_acceleration(ctrl, length, rate, q_l, prm):
-    """(torque, l'', saturated) of the dynamic laws at the current reel state."""
+def reel_terms(length, prm):
+    """(reel mass, gravity term, equilibrium reel force) at ``length``: the l-dependent
+    inputs of a torque law (``physics.reel`` interface).
+
+    The laws feed back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
+    equilibrium value is eps_e + eps_e^2/2 with eps_e from Eqs. (6)-(7), so that a law
+    that aims at equilibrium rests exactly there.
+    """
     mass = reel.reel_mass(length, prm[P_MD])
     grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
     eps_e = reel.equilibrium_reelout_strain(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_MS])
-    # the law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
-    # equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command)
-    q_e = eps_e + 0.5 * eps_e * eps_e
-    return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm[P_RD])
+    return mass, grav, eps_e + 0.5 * eps_e * eps_e
+
+
+@njit(cache=True)
+def law_command(law, ctrl, length, rate, q_l, mass, grav, q_e, r_d, time):
+    """(torque, l'', saturated) of a torque law ``law[0]`` (its inputs given), Eq. (2a)."""
+    torque = law[0](ctrl, length, rate, q_l, mass, grav, q_e, r_d, time, 0.0)
+    return reel.limited_command(torque, ctrl[reel.C_TORQUE_LIMIT], q_l, mass, grav, r_d)
+
+
+@njit(cache=True)
+def reel_acceleration(law, ctrl, length, rate, q_l, prm, time):
+    """(torque, l'', saturated) of a torque law at the current reel state and time."""
+    mass, grav, q_e = reel_terms(length, prm)
+    return law_command(law, ctrl, length, rate, q_l, mass, grav, q_e, prm[P_RD], time)
 
 
 @njit(cache=True)
@@ -159,13 +176,9 @@ def holding_torque(length, q_l, prm):
 
 
 @njit(cache=True)
-def prescribed_length(ctrl, length, dt):
-    """Length after one step of the kinematic reel: l' = rate until the stop length, exactly."""
-    target = ctrl[reel.C_TARGET]
-    new_length = length + dt * ctrl[reel.C_RATE]
-    if ctrl[reel.C_RATE] > 0.0:
-        return min(new_length, max(target, length))
-    return max(new_length, min(target, length))
+def kinematic_length(law, ctrl, length, rate, prm, time, dt):
+    """Length at ``time + dt`` of a kinematic law ``law[1]`` (l' prescribed)."""
+    return law[1](ctrl, length, rate, 0.0, 0.0, 0.0, 0.0, prm[P_RD], time, dt)
 
 
 @njit(cache=True)

@@ -37,8 +37,8 @@ from .boundary import (
     end_of_step,
     finish,
     holding_torque,
+    kinematic_length,
     node_event,
-    prescribed_length,
     reel_acceleration,
 )
 from .mesh import (
@@ -49,6 +49,7 @@ from .mesh import (
     I_STATUS,
     S_LENGTH,
     S_RATE,
+    S_TIME,
     S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
@@ -98,6 +99,7 @@ def _event(
     l_acc,
     prm,
     ctrl,
+    law,
     kinematic,
     inv_mass,
     force,
@@ -135,14 +137,15 @@ def _event(
     if kinematic:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
     else:
-        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(law, ctrl, length, rate, q_l, prm, scalars[S_TIME])
         scalars[S_TORQUE] = torque
     return m, l_acc, q_l
 
 
 @njit(cache=True)
-def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
-    """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
+def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps, acc, jac, jstate):
+    """Advance the state ``n_steps`` steps of ``dt`` in place (any reel law: ``ctrl`` and
+    ``law`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`).
 
     ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
 
@@ -163,9 +166,8 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     a = omega * dt
     inv = 1.0 / (1.0 + a * a)
     half = 0.5 * dt
-    law = int(ctrl[reel.C_LAW])
-    kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
-    k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
+    kinematic = ctrl[reel.C_KINEMATIC] != 0.0
+    k_gain = ctrl[reel.C_DISSIPATION]
     inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     inv_mass = np.empty(n_nodes)
@@ -174,13 +176,11 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
-    if law == reel.LOCKED:
-        rate = 0.0
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
-        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(law, ctrl, length, rate, q_l, prm, scalars[S_TIME])
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
@@ -197,19 +197,17 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
-        if law == reel.PRESCRIBED_RATE:
-            new_length = prescribed_length(ctrl, length, dt)
+        t_start = scalars[S_TIME]
+        t_end = t_start + dt
+        if kinematic:
+            new_length = kinematic_length(law, ctrl, length, rate, prm, t_start, dt)
             rate_half = (new_length - length) / dt
-        elif law == reel.LOCKED:
-            rate_half = 0.0
-            new_length = length
         else:
             rate_half = rate + half * l_acc
             new_length = length + dt * rate_half
         length = new_length
-        if law != reel.LOCKED:
-            # node m's lumped mass (dx + h)/2 follows the reel
-            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
+        # node m's lumped mass (dx + h)/2 follows the reel
+        inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
         q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
         # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
         for j in range(m + 1):
@@ -224,11 +222,11 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
             y = rate_half + half * l_acc
             for _it in range(4):
-                torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
+                torque, l_acc, sat = reel_acceleration(law, ctrl, length, y, q_l, prm, t_end)
                 y = rate_half + half * l_acc
             rate = y
             # l'' at the final rate: what a fresh call would compute from this state
-            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+            torque, l_acc, sat = reel_acceleration(law, ctrl, length, rate, q_l, prm, t_end)
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
@@ -249,6 +247,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
                 l_acc,
                 prm,
                 ctrl,
+                law,
                 kinematic,
                 inv_mass,
                 force,
@@ -266,18 +265,17 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     return finish(pos, scalars, integers, m, length, rate)
 
 
-@njit(cache=True)
 def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, acc):
     """Advance with the reel locked (stationkeeping: l fixed, l' = 0)."""
-    ctrl = np.zeros(reel.C_SIZE)
-    ctrl[reel.C_TORQUE_LIMIT] = np.inf
+    held = reel.held_reel()
     return advance(
         pos,
         vel,
         scalars,
         integers,
         prm,
-        ctrl,
+        held.vector,
+        held.functions,
         dt,
         n_steps,
         force,

@@ -61,8 +61,9 @@ from .boundary import (
     end_of_step,
     finish,
     holding_torque,
+    kinematic_length,
+    law_command,
     node_event,
-    prescribed_length,
 )
 from .mesh import (
     I_ACTIVATIONS,
@@ -72,6 +73,7 @@ from .mesh import (
     I_STATUS,
     S_LENGTH,
     S_RATE,
+    S_TIME,
     S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
@@ -268,7 +270,7 @@ def _reel_terms(length, prm):
 
 
 @njit(cache=True)
-def _reel_derivatives(ctrl, length, rate, q_l, prm, f0, terms):
+def _reel_derivatives(law, ctrl, length, rate, q_l, prm, f0, terms, time):
     """Partial derivatives of l'' in l, l' and the reel force (forward differences).
 
     ``f0``: l'' at (l, l', reel force); ``terms``: :func:`_reel_terms` at l (both from the
@@ -280,9 +282,9 @@ def _reel_derivatives(ctrl, length, rate, q_l, prm, f0, terms):
     dr = 1e-9 + 1e-7 * abs(rate)
     dq = 1e-10 + 1e-7 * abs(q_l)
     mass_l, grav_l, q_e_l = _reel_terms(length + dl, prm)
-    _, fl, _ = reel.reel_command(ctrl, length + dl, rate, q_l, mass_l, grav_l, q_e_l, rd)
-    _, fr, _ = reel.reel_command(ctrl, length, rate + dr, q_l, mass, grav, q_e, rd)
-    _, fq, _ = reel.reel_command(ctrl, length, rate, q_l + dq, mass, grav, q_e, rd)
+    _, fl, _ = law_command(law, ctrl, length + dl, rate, q_l, mass_l, grav_l, q_e_l, rd, time)
+    _, fr, _ = law_command(law, ctrl, length, rate + dr, q_l, mass, grav, q_e, rd, time)
+    _, fq, _ = law_command(law, ctrl, length, rate, q_l + dq, mass, grav, q_e, rd, time)
     return (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
 
 
@@ -543,7 +545,9 @@ def _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, out):
 
 
 @njit(cache=True)
-def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
+def advance_imex(
+    pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps, acc, jac, jstate
+):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
     ``jac`` (6, n, 4): segment tangents, block inverses, the two substitution products
@@ -557,9 +561,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     ms = prm[P_MS]
     model = int(prm[P_STRAIN])
     compression = int(prm[P_COMPRESSION])
-    law = int(ctrl[reel.C_LAW])
-    kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
-    k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
+    kinematic = ctrl[reel.C_KINEMATIC] != 0.0
+    k_gain = ctrl[reel.C_DISSIPATION]
     inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     q4 = 0.25 * dt * dt
@@ -594,14 +597,16 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
-    rate = 0.0 if law == reel.LOCKED else scalars[S_RATE]
+    rate = scalars[S_RATE]
     h = length - m * dx
     _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
     terms = (0.0, 0.0, 0.0)
     if not kinematic:
         terms = _reel_terms(length, prm)
-        torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
+        torque, l_acc, sat = law_command(
+            law, ctrl, length, rate, q_l, *terms, prm[P_RD], scalars[S_TIME]
+        )
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
@@ -664,12 +669,14 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
         f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
-        if law == reel.LOCKED:
-            d_len = 0.0
-        elif law == reel.PRESCRIBED_RATE:
-            d_len = prescribed_length(ctrl, length, dt) - length
+        t_start = scalars[S_TIME]
+        t_end = t_start + dt
+        if kinematic:
+            d_len = kinematic_length(law, ctrl, length, rate, prm, t_start, dt) - length
         else:
-            f_l, f_r, f_q = _reel_derivatives(ctrl, length, rate, q_l, prm, l_acc, terms)
+            f_l, f_r, f_q = _reel_derivatives(
+                law, ctrl, length, rate, q_l, prm, l_acc, terms, t_start
+            )
             alpha = 1.0 - q4 * (f_l + f_q * dq_h) - 0.5 * dt * f_r
             reel_rhs0 = dt * rate + 0.5 * dt * dt * l_acc - 0.5 * dt * dt * f_r * rate
             d_len = 0.0
@@ -701,8 +708,8 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 if not kinematic:
                     rate1 = 2.0 * d_len / dt - rate
                     mass1, grav1, q_e1 = _reel_terms(length + d_len, prm)
-                    _, acc1, _ = reel.reel_command(
-                        ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm[P_RD]
+                    _, acc1, _ = law_command(
+                        law, ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm[P_RD], t_end
                     )
                     dq_lin = qr0 * dr[m, 0] + qr1 * dr[m, 1] + dq_h * d_len
                     lin = l_acc + f_l * d_len + f_r * (rate1 - rate) + f_q * dq_lin
@@ -775,7 +782,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
             terms = _reel_terms(length, prm)
-            torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
+            torque, l_acc, sat = law_command(law, ctrl, length, rate, q_l, *terms, prm[P_RD], t_end)
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1

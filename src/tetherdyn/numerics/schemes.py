@@ -1,7 +1,10 @@
 """Registry of time-stepping schemes: name -> :class:`Scheme`.
 
-Every scheme declares its order of accuracy in time and space and its stability
-limit on the Courant number ``c dt / dx``; tests are parametrized over the registry.
+Every scheme declares its facts here, and configuration and driver ask it instead of
+keeping copies: its order of accuracy in time and space, its stability limit on the
+Courant number ``c dt / dx``, its limit on the transverse Courant number ``c_t dt / dx``
+(accepted, and accurate), hence its largest accepted step, and its check of a running
+state (:meth:`Scheme.check_state`).  Tests are parametrized over the registry.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics.reel import C_SIZE
+from ..physics.reel import C_SIZE, ReelControl
 from ..physics.tether import P_SIZE
 from . import explicit, imex
 from .mesh import State
@@ -38,29 +41,95 @@ class Workspace:
 
 @dataclass(frozen=True)
 class Scheme:
+    """A time-stepping scheme and its facts (dimensionless Courant numbers, SI steps)."""
+
     name: str
     order_time: int
     order_space: int
     stability_limit: float  # largest stable c dt / dx
     description: str
     _advance: Callable[..., bool]
+    #: largest accepted transverse Courant number c_t dt / dx, and why (inf: none)
+    transverse_limit: float = math.inf
+    transverse_limit_reason: str = ""
+    #: transverse Courant number above which transverse waves lose accuracy (advice only)
+    accurate_transverse_limit: float = math.inf
+
+    def largest_step(self, dx: float, wave_speed: float, transverse_wave_speed: float) -> float:
+        """Largest accepted time step (s) for node spacing ``dx`` (m) and the wave speeds
+        c (longitudinal) and c_t (transverse, largest along the run) in m/s."""
+        dt = self.stability_limit * dx / wave_speed
+        if transverse_wave_speed > 0.0:
+            dt = min(dt, self.transverse_limit * dx / transverse_wave_speed)
+        return dt
+
+    def step_refusal(
+        self, dt: float, dx: float, wave_speed: float, transverse_wave_speed: Callable[[], float]
+    ) -> str:
+        """Why the step ``dt`` (s) is refused at ``dx`` (m), or '' when it is accepted.
+
+        ``transverse_wave_speed()`` gives c_t (m/s); it is evaluated only by a scheme with a
+        transverse limit.
+        """
+        if math.isfinite(self.transverse_limit):
+            c_t = transverse_wave_speed()
+            ct = c_t * dt / dx
+            if ct > self.transverse_limit:
+                dt_max = self.transverse_limit * dx / c_t
+                return (
+                    f"transverse Courant number c_t dt/dx = {ct:.3g} exceeds the limit "
+                    f"{self.transverse_limit:g} of the {self.name} scheme "
+                    f"({self.transverse_limit_reason}): dt <= {dt_max:.3g} s for dx = {dx:g} m"
+                )
+        courant = dt * wave_speed / dx
+        limit = self.stability_limit
+        if courant > limit:
+            return (
+                f"Courant number c dt/dx = {courant:.4g} exceeds the stability limit {limit:g} of the "
+                f"{self.name} scheme (dt <= {limit * dx / wave_speed:.4g} s for dx = {dx:g} m)"
+            )
+        return ""
+
+    def step_advice(self, dt: float, dx: float, transverse_wave_speed: Callable[[], float]) -> str:
+        """Advice on an accepted step ``dt`` (s) that loses accuracy, or ''."""
+        if not math.isfinite(self.accurate_transverse_limit):
+            return ""
+        ct = transverse_wave_speed() * dt / dx
+        if ct <= self.accurate_transverse_limit:
+            return ""
+        return (
+            f"numerics.dt = {dt:.3g} s: transverse Courant number {ct:.2f} "
+            f"> {self.accurate_transverse_limit:g}; the {self.name} scheme stays stable but "
+            f"transverse waves lose accuracy (see docs/performance.md, accuracy against dt)"
+        )
+
+    def check_state(
+        self, courant: float, strain_max: float, slope_max: float, large_deflection: bool
+    ) -> str:
+        """Check of a running state at an output time: '' or why the run cannot go on.
+
+        ``courant`` is c dt / dx, ``strain_max`` the largest strain and ``slope_max`` the
+        largest transverse slope dv/ds on the interior segments.
+        """
+        return ""
 
     def advance(
         self,
         state: State,
         prm: np.ndarray,
-        ctrl: np.ndarray,
+        ctrl: ReelControl,
         dt: float,
         n_steps: int,
         work: Workspace,
     ) -> bool:
         """Advance ``state`` in place by ``n_steps`` steps of size ``dt`` (dimensionless).
 
-        ``ctrl`` is the control vector of a :mod:`tetherdyn.control.laws` law.  Returns
-        False when the run stopped on a fault (``state.integers[I_STATUS]`` says which).
+        ``ctrl`` is the compiled control law (:class:`tetherdyn.physics.reel.ReelControl`,
+        from a :mod:`tetherdyn.control` law).  Returns False when the run stopped on a
+        fault (``state.integers[I_STATUS]`` says which).
         """
         assert prm.shape == (P_SIZE,)
-        assert ctrl.shape == (C_SIZE,)
+        assert ctrl.vector.shape == (C_SIZE,)
         return bool(
             self._advance(
                 state.pos,
@@ -68,7 +137,8 @@ class Scheme:
                 state.scalars,
                 state.integers,
                 prm,
-                ctrl,
+                ctrl.vector,
+                ctrl.functions,
                 dt,
                 int(n_steps),
                 work.force,
@@ -80,6 +150,35 @@ class Scheme:
         )
 
 
+@dataclass(frozen=True)
+class ExplicitScheme(Scheme):
+    """The explicit scheme: its stability limit also binds the wave speed that large
+    transverse slopes raise (:meth:`check_state`)."""
+
+    def check_state(
+        self, courant: float, strain_max: float, slope_max: float, large_deflection: bool
+    ) -> str:
+        """Effective Courant number of the large-deflection strain: '' or the fault.
+
+        Large slopes raise the longitudinal wave speed: the largest eigenvalue of the
+        segment Hessian [[1, t], [t, eps + t^2]] is about 1 + t^2 (docs/model.md 4.6); the
+        linear model's tangent [[1, 0], [t, N]] keeps the axial wave speed 1.
+        """
+        if not large_deflection:
+            return ""
+        slope, eps = slope_max, strain_max
+        lam = 0.5 * (1 + eps + slope**2 + math.sqrt((1 - eps - slope**2) ** 2 + 4 * slope**2))
+        effective = courant * math.sqrt(lam)
+        if effective > self.stability_limit:
+            return (
+                f"{self.name} stability limit exceeded: transverse slope dv/ds = {slope:.3g} "
+                f"raises the wave speed, effective Courant number {effective:.5f} > "
+                f"{self.stability_limit:g} "
+                f'(use a smaller numerics.courant or numerics.scheme = "imex")'
+            )
+        return ""
+
+
 SCHEMES: dict[str, Scheme] = {}
 
 
@@ -89,7 +188,7 @@ def register(scheme: Scheme) -> Scheme:
 
 
 register(
-    Scheme(
+    ExplicitScheme(
         name="explicit",
         order_time=explicit.ORDER_TIME,
         order_space=explicit.ORDER_SPACE,
@@ -108,6 +207,11 @@ register(
         stability_limit=math.inf,
         description="elastic forces implicit (linearized trapezoidal, full tangent), reel coupled",
         _advance=imex.advance_imex,
+        # the paper's retrieval runs at 2.0 and diverges at 4.1
+        transverse_limit=3.0,
+        transverse_limit_reason="beyond it its Newton iterations stop converging",
+        # up to 1 the paper's headline numbers stay within 2 % of the explicit scheme
+        accurate_transverse_limit=1.0,
     )
 )
 

@@ -1,34 +1,85 @@
-"""Reel drum dynamics, Eq. (2a), and the drum-torque laws, Eqs. (14)-(15).
+"""Reel drum dynamics, Eq. (2a), and the compiled interface of the drum-control laws.
 
-Compiled functions the time steppers call every step.  The law objects users choose
-live in :mod:`tetherdyn.control.laws`; they only fill the control vector (layout
-``C_*``) read here.  Dimensionless: torque unit E_T A_T L, force unit E_T A_T.
+Compiled functions the time steppers call every step.  Dimensionless: torque unit
+E_T A_T L, force unit E_T A_T, length unit L, time unit L / c.
+
+The laws themselves (their settings, parameters and compiled functions) live in
+:mod:`tetherdyn.control`; the steppers see a law only through :class:`ReelControl`:
+
+* ``vector``, a float vector of ``C_SIZE`` entries: a header common to every law
+  (``C_KINEMATIC``, ``C_DISSIPATION``, ``C_TORQUE_LIMIT``) and the law's own parameters
+  from ``C_PARAM`` on;
+* ``functions``, two compiled functions of the one signature :data:`LAW_SIGNATURE`::
+
+      f(c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float
+
+  with ``c`` the vector, ``l`` the deployed length, ``l'`` the reel rate, ``q`` the
+  reel force -dE/dl (the work-conjugate tension at the reel-out point), ``m_r`` the
+  reel mass m_D/2 + 1 - l, ``g_r`` the wound tether's gravity term of Eq. (2a), ``q_e``
+  the equilibrium value of ``q`` at l, ``r_D`` the drum radius, ``t`` the time and
+  ``dt`` the step.  ``functions[0]`` is the drum torque Tr of a dynamic law (the
+  steppers limit it to ``c[C_TORQUE_LIMIT]`` and integrate Eq. (2a)); ``functions[1]``
+  is the deployed length at ``t + dt`` of a kinematic law (l' prescribed, Eq. (2a) not
+  integrated: the torque reported is the one that holds the reel).  The steppers call
+  one or the other as ``c[C_KINEMATIC]`` says and know nothing else of any law.
+
+The functions are numba first-class functions (one indirect call, no recompilation of
+the steppers per law; docs/control.md).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core.errors import NumbaExperimentalFeatureWarning
 
-LOCKED = 0
-PRESCRIBED_RATE = 1
-PRESCRIBED_TORQUE = 2
-MISSION_FUNCTION = 3
+# first-class function values (the laws' compiled functions passed to the steppers) are
+# marked experimental by numba; the feature used here (a tuple of functions of one
+# explicit signature, called by address) is measured and tested (docs/control.md)
+warnings.filterwarnings(
+    "ignore", message="First-class function type", category=NumbaExperimentalFeatureWarning
+)
 
-# layout of the control vector
-C_LAW = 0
-C_A1 = 1
-C_A2 = 2
-C_A3 = 3
-C_P = 4
-C_K = 5
-C_TARGET = 6  # l_m (mission function) or the stop length (prescribed rate)
-C_TORQUE = 7  # prescribed drum torque Tr
-C_RATE = 8  # prescribed reel rate l'
-C_TORQUE_LIMIT = 9  # |Tr| limit (inf: none)
-C_SIZE = 10
+# header of the control vector, common to every law
+C_KINEMATIC = 0  # 1: l' prescribed (functions[1] gives l); 0: torque law (functions[0])
+C_DISSIPATION = 1  # k of dM/dt = -k l'^2 (Eq. 16), integrated by the steppers; 0: no M
+C_TORQUE_LIMIT = 2  # |Tr| limit (inf: none)
+C_PARAM = 3  # first slot of the law's own parameters
+C_SIZE = 16
+
+#: The signature of every law function: (c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float.
+LAW_SIGNATURE = types.float64(types.float64[::1], *([types.float64] * 9))
+
+
+class ReelControl(NamedTuple):
+    """What a stepper needs of a control law: its vector and its two compiled functions."""
+
+    vector: np.ndarray
+    functions: tuple
+
+
+@njit(LAW_SIGNATURE, cache=True)
+def no_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
+    """Torque function of a kinematic law (never called: the reel is not integrated)."""
+    return 0.0
+
+
+@njit(LAW_SIGNATURE, cache=True)
+def held_length(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
+    """Length function of a held reel (and of a dynamic law, where it is never called)."""
+    return length
+
+
+def held_reel() -> ReelControl:
+    """The reel locked at its length (l' = 0): stationkeeping without a law object."""
+    c = np.zeros(C_SIZE)
+    c[C_KINEMATIC] = 1.0
+    c[C_TORQUE_LIMIT] = math.inf
+    return ReelControl(c, (no_torque, held_length))
 
 
 @njit(cache=True)
@@ -57,47 +108,16 @@ def equilibrium_reelout_strain(
 
 
 @njit(cache=True)
-def reel_command(
-    c: np.ndarray,
-    length: float,
-    rate: float,
-    reel_force: float,
-    mass: float,
-    gravity: float,
-    eps_e: float,
-    r_d: float,
+def limited_command(
+    torque: float, limit: float, reel_force: float, mass: float, gravity: float, r_d: float
 ) -> tuple[float, float, bool]:
-    """(drum torque Tr, reel acceleration l'', saturated) for the dynamic laws.
+    """(drum torque Tr, reel acceleration l'', saturated): ``torque`` limited to ``|Tr| <= limit``.
 
     Eq. (2a): ``mass l'' + gravity - reel_force + Tr / r_D = 0`` with ``reel_force`` the
     discrete, work-conjugate tension at the reel-out point (``-dE/dl``, eps_{L-l} to
-    leading order; ERRATA pitfalls) and ``mass = m_D/2 + 1 - l``.  ``eps_e`` is the
-    equilibrium value of the same fed-back quantity (the stepper passes
-    ``eps_e + eps_e^2/2``), so that the closed loop rests exactly at l = l_m.
-
-    Mission function, Eqs. (14)-(15)::
-
-        Tr/r_D = (k/a1) l' mass - gravity + eps_{L-l}
-                 + mass {(a2/a1) l^(p-1) (l - l_m) [(p/2)(l - l_m) + l]
-                         + (a3/a1) (l'^2/2 - eps_{L-l} + eps_{e,L-l})}
+    leading order) and ``mass = m_D/2 + 1 - l``.
     """
-    law = int(c[C_LAW])
-    if law == MISSION_FUNCTION:
-        a1 = c[C_A1]
-        lm = c[C_TARGET]
-        p = c[C_P]
-        shape = (
-            c[C_A2] / a1 * length ** (p - 1.0) * (length - lm) * (0.5 * p * (length - lm) + length)
-        )
-        energy = c[C_A3] / a1 * (0.5 * rate * rate - reel_force + eps_e)
-        free = c[C_K] / a1 * rate * mass  # Eq. (15) divided by r_D
-        torque = r_d * (free - gravity + reel_force + mass * (shape + energy))
-    elif law == PRESCRIBED_TORQUE:
-        torque = c[C_TORQUE]
-    else:
-        torque = 0.0
     saturated = False
-    limit = c[C_TORQUE_LIMIT]
     if torque > limit:
         torque = limit
         saturated = True

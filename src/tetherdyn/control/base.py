@@ -1,0 +1,114 @@
+"""What every reel control law is made of (the interface; docs/control.md).
+
+A law is a class derived from :class:`ControlLaw`, in a module of its own, holding
+
+* ``Settings``: its validated scenario settings (a :class:`LawSettings` model, SI units),
+  the ``[control]`` section of a scenario when ``control.law`` is the law's ``name``;
+* ``from_settings``: the law object with dimensionless parameters (the fields of the
+  dataclass), built through :class:`~tetherdyn.parameters.Scaling` only;
+* ``kinematic`` and either ``length_function`` (a kinematic law prescribes l') or
+  ``torque_function`` (a torque law gives the drum torque Tr, Eq. 2a is integrated): numba
+  functions of the one signature :data:`tetherdyn.physics.reel.LAW_SIGNATURE`;
+* ``_fill``: its parameters into the control vector (from ``reel.C_PARAM`` on), which the
+  compiled function reads.
+
+The time steppers see nothing else (:class:`tetherdyn.physics.reel.ReelControl`).  The
+registry of the laws by name is :mod:`tetherdyn.control.laws`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..errors import ConfigError
+from ..parameters import Real, Scaling
+from ..physics import reel
+
+
+class LawSettings(BaseModel):
+    """Reel control (Sec. III): the keys common to every law; each law's own keys below.
+
+    The base of every law's settings (SI units).  Only the keys of the law that
+    ``control.law`` names are accepted.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    law: str = Field("locked", description="Control law (the registry tetherdyn.control.laws)")
+    torque_limit: Real | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Optional limit on |drum torque| (saturation)",
+        json_schema_extra={"unit": "N m"},
+    )
+
+    @property
+    def goal_length(self) -> float | None:
+        """The deployed length (m) the law steers to or stops at; None if there is none."""
+        return None
+
+    def check(self, *, initial_rate: float, dx: float, tether_length: float) -> None:
+        """Refuse (:class:`~tetherdyn.errors.ConfigError`) settings that do not fit the run:
+        initial reel rate (m/s), node spacing and tether length (m)."""
+
+
+def check_length(key: str, value: float, dx: float, tether_length: float) -> None:
+    """A deployed length (m) must lie in [2 dx, L)."""
+    if not (2 * dx <= value < tether_length):
+        raise ConfigError(
+            key,
+            f"{value:g} m is outside the allowed range [2 dx, tether_length) = "
+            f"[{2 * dx:g}, {tether_length:g}) m",
+        )
+
+
+@dataclass(frozen=True)
+class ControlLaw:
+    """Base of the laws; the dataclass fields are the law's dimensionless parameters."""
+
+    name: ClassVar[str]
+    Settings: ClassVar[type[LawSettings]]
+    #: l' prescribed (``length_function``); otherwise the torque (``torque_function``)
+    kinematic: ClassVar[bool]
+    torque_function: ClassVar[Any] = staticmethod(reel.no_torque)
+    length_function: ClassVar[Any] = staticmethod(reel.held_length)
+    #: the law has a mission function M (recorded as the series ``mission_function``)
+    has_mission_function: ClassVar[bool] = False
+
+    @classmethod
+    def from_settings(cls, settings: Any, scaling: Scaling) -> ControlLaw:
+        """The law with its settings made dimensionless."""
+        raise NotImplementedError
+
+    @property
+    def dissipation_gain(self) -> float:
+        """k of dM/dt = -k l'^2 (Eq. 16) when the law has a mission function, else 0."""
+        return 0.0
+
+    def mission_function(self, length: float, rate: float, excess_energy: float) -> float:
+        """M (dimensionless), for a law with ``has_mission_function``."""
+        raise NotImplementedError(f"law {self.name!r} has no mission function")
+
+    def _fill(self, c: np.ndarray) -> None:
+        """Write the parameters into the control vector (slots from ``reel.C_PARAM``)."""
+
+    def vector(self, torque_limit: float = math.inf) -> np.ndarray:
+        """The control vector (layout ``physics.reel.C_*``); ``torque_limit`` dimensionless."""
+        c = np.zeros(reel.C_SIZE)
+        c[reel.C_KINEMATIC] = 1.0 if self.kinematic else 0.0
+        c[reel.C_DISSIPATION] = self.dissipation_gain
+        c[reel.C_TORQUE_LIMIT] = torque_limit
+        self._fill(c)
+        return c
+
+    def compiled(self, torque_limit: float = math.inf) -> reel.ReelControl:
+        """What the time steppers call: the vector and the two compiled functions."""
+        return reel.ReelControl(
+            self.vector(torque_limit), (self.torque_function, self.length_function)
+        )
