@@ -55,5 +55,6 @@ nav:
       - "Deployment, retrieval, strain models": validation_issue3.md
   - Performance: performance.md
   - Scenario files: scenarios.md
+  - Control laws: control.md
   - Sweeps on Dask: sweeps.md
   - API reference: api.md

@@ -880,11 +880,9 @@ def _metric_long_name(name: str) -> str:
 
 def _field_info(key: str) -> tuple[str, str]:
     """(units, description) of a scenario key."""
-    from .config import Scenario
+    from .config import field_info
 
-    sec, name = key.split(".", 1)
-    model = Scenario.model_fields[sec].annotation
-    info = model.model_fields[name]  # type: ignore[union-attr]
+    info = field_info(key)
     unit = (info.json_schema_extra or {}).get("unit", "1")  # type: ignore[union-attr]
     return str(unit) if unit else "1", info.description or key
 

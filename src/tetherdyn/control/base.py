@@ -31,7 +31,7 @@ from ..physics import reel
 
 
 class LawSettings(BaseModel):
-    """Reel control (Sec. III): the keys common to every law; each law's own keys below.
+    """Reel control (Sec. III): the law and the keys common to every law, then each law's keys.
 
     The base of every law's settings (SI units).  Only the keys of the law that
     ``control.law`` names are accepted.

@@ -26,6 +26,7 @@ from ..physics.tether import (
     P_DX,
     P_MS,
     P_OMEGA,
+    P_RD,
     P_STRAIN,
     elastic_forces_into,
     node_mass,
@@ -38,8 +39,10 @@ from .boundary import (
     finish,
     holding_torque,
     kinematic_length,
+    law_command,
     node_event,
     reel_acceleration,
+    reel_terms,
 )
 from .mesh import (
     I_ACTIVATIONS,
@@ -220,13 +223,20 @@ def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
+            # (the l-dependent inputs of the law once: the law is an opaque call)
+            mass_r, grav_r, q_e = reel_terms(length, prm)
+            r_d = prm[P_RD]
             y = rate_half + half * l_acc
             for _it in range(4):
-                torque, l_acc, sat = reel_acceleration(law, ctrl, length, y, q_l, prm, t_end)
+                torque, l_acc, sat = law_command(
+                    law, ctrl, length, y, q_l, mass_r, grav_r, q_e, r_d, t_end
+                )
                 y = rate_half + half * l_acc
             rate = y
             # l'' at the final rate: what a fresh call would compute from this state
-            torque, l_acc, sat = reel_acceleration(law, ctrl, length, rate, q_l, prm, t_end)
+            torque, l_acc, sat = law_command(
+                law, ctrl, length, rate, q_l, mass_r, grav_r, q_e, r_d, t_end
+            )
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1

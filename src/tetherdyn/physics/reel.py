@@ -41,7 +41,7 @@ from numba.core.errors import NumbaExperimentalFeatureWarning
 # marked experimental by numba; the feature used here (a tuple of functions of one
 # explicit signature, called by address) is measured and tested (docs/control.md)
 warnings.filterwarnings(
-    "ignore", message="First-class function type", category=NumbaExperimentalFeatureWarning
+    "ignore", message=".*First-class function type", category=NumbaExperimentalFeatureWarning
 )
 
 # header of the control vector, common to every law
