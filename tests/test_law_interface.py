@@ -193,7 +193,8 @@ def test_a_law_added_in_a_test_runs_through_the_same_compiled_stepper(pd_law):
     """Critically damped, l(t) = l_t + (l0 - l_t)(1 + w t) e^{-w t} from rest at l0 = 10 km.
 
     The stepper is not compiled again for the new law (one specialization for all), and
-    the length follows the closed form to 1e-6 of the 2 km step (measured 2e-9).
+    the length follows the closed form to 1e-7 of the 2 km step (measured 3.2e-5 m, 1.6e-8;
+    the reel kick is second order in dt = 0.146 s).
     """
     base = [
         "numerics.dx=1000",
@@ -214,7 +215,7 @@ def test_a_law_added_in_a_test_runs_through_the_same_compiled_stepper(pd_law):
     t = r.time
     expected = lt + (l0 - lt) * (1 + w * t) * np.exp(-w * t)
     err = np.max(np.abs(r.series["length"] - expected))
-    assert err < 1e-6 * abs(lt - l0), err
+    assert err < 1e-7 * abs(lt - l0), err
     assert "mission_function" not in to_dataset(r)  # the law has none
 
 
@@ -309,3 +310,27 @@ def test_explicit_state_check_is_the_largest_eigenvalue_of_the_segment_hessian(s
         assert "effective Courant number" in fault and "\n" not in fault
     assert scheme.check_state(0.999, eps, slope, False) == ""  # the linear strain: speed 1
     assert S.SCHEMES["imex"].check_state(10.0, eps, slope, True) == ""
+
+
+def test_a_checkpoint_with_every_laws_keys_still_resumes(tmp_path):
+    """Checkpoints of earlier versions stored one control table with every law's keys
+    (defaults for the other laws); they resume with the chosen law's keys only."""
+    import json
+
+    from tetherdyn.simulate import Run
+
+    sc = load_scenario("deploy", ["numerics.dx=1000", "run.duration=120"])
+    run = Run(sc)
+    run.advance_output()
+    path = run.save_checkpoint(tmp_path / "old.ckpt.npz")
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    data = json.loads(str(arrays["scenario_json"]))
+    data["control"].update({"torque": 0.0, "rate": 0.0})  # the old flat table
+    arrays["scenario_json"] = np.array(json.dumps(data))
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+    again = Run.from_checkpoint(path)
+    assert again.scenario == sc
+    a, b = again.run(), Run(sc).run()
+    np.testing.assert_array_equal(a.series["length"], b.series["length"])

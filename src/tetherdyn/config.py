@@ -130,19 +130,29 @@ def _control_settings(value: Any) -> LawSettings:
         key = "control." + ".".join(str(p) for p in err["loc"] if not isinstance(p, int))
         if err["type"] == "extra_forbidden":
             own = ", ".join(sorted(k for k in model.model_fields if k != "law"))
-            return _raise(key, f"not a setting of law {name!r} (its settings: {own})")
+            raise ConfigError(key, f"not a setting of law {name!r} (its settings: {own})") from None
         if err["type"] == "missing":
             info = model.model_fields[key.split(".", 1)[1]]
             unit = _unit_of(info)
-            return _raise(
-                key,
-                f"required by law {name!r}: {info.description}" + (f" [{unit}]" if unit else ""),
-            )
+            reason = f"required by law {name!r}: {info.description}"
+            raise ConfigError(key, reason + (f" [{unit}]" if unit else "")) from None
         raise _describe(err, "control.") from None
 
 
-def _raise(key: str, reason: str) -> LawSettings:
-    raise ConfigError(key, reason)
+def only_the_laws_keys(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` (TOML layout) without the ``[control]`` keys its law does not have.
+
+    For scenarios stored when one table held every law's settings (checkpoints of
+    earlier versions): their other laws' keys carried only defaults.
+    """
+    control = data.get("control")
+    if not isinstance(control, dict):
+        return data
+    law = control.get("law", DEFAULT_LAW)
+    if not isinstance(law, str) or law not in LAWS:
+        return data
+    own = LAWS[law].Settings.model_fields
+    return {**data, "control": {k: v for k, v in control.items() if k in own}}
 
 
 def _unit_of(info: FieldInfo) -> str:

@@ -508,7 +508,7 @@ class Run:
     @classmethod
     def from_checkpoint(cls, path: str | Path) -> Run:
         """Rebuild a run from a checkpoint; refuses anything that is not one."""
-        from .config import build_scenario
+        from .config import build_scenario, only_the_laws_keys
 
         path = Path(path)
         if not path.exists():
@@ -527,7 +527,7 @@ class Run:
                 "checkpoint",
                 f"{path} has checkpoint version {int(data['version'])}, this tetherdyn reads {CHECKPOINT_VERSION}",
             )
-        scenario = build_scenario(json.loads(str(data["scenario_json"])))
+        scenario = build_scenario(only_the_laws_keys(json.loads(str(data["scenario_json"]))))
         run = cls(scenario, _initialize=False)
         st, rec = run.pb.state, run.rec
         if data["pos"].shape != st.pos.shape:

@@ -76,6 +76,8 @@ class ControlLaw:
     Settings: ClassVar[type[LawSettings]]
     #: l' prescribed (``length_function``); otherwise the torque (``torque_function``)
     kinematic: ClassVar[bool]
+    #: a kinematic law that holds the length (l' = 0): the steppers need not call it
+    held: ClassVar[bool] = False
     torque_function: ClassVar[Any] = staticmethod(reel.no_torque)
     length_function: ClassVar[Any] = staticmethod(reel.held_length)
     #: the law has a mission function M (recorded as the series ``mission_function``)
@@ -102,6 +104,7 @@ class ControlLaw:
         """The control vector (layout ``physics.reel.C_*``); ``torque_limit`` dimensionless."""
         c = np.zeros(reel.C_SIZE)
         c[reel.C_KINEMATIC] = 1.0 if self.kinematic else 0.0
+        c[reel.C_HELD] = 1.0 if self.held else 0.0
         c[reel.C_DISSIPATION] = self.dissipation_gain
         c[reel.C_TORQUE_LIMIT] = torque_limit
         self._fill(c)

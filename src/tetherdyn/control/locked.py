@@ -36,6 +36,7 @@ class Locked(ControlLaw):
     name = "locked"
     Settings = LockedSettings
     kinematic = True
+    held = True
     length_function = staticmethod(reel.held_length)
 
     @classmethod

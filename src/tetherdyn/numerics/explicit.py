@@ -170,6 +170,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps
     inv = 1.0 / (1.0 + a * a)
     half = 0.5 * dt
     kinematic = ctrl[reel.C_KINEMATIC] != 0.0
+    held = ctrl[reel.C_HELD] != 0.0
     k_gain = ctrl[reel.C_DISSIPATION]
     inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
@@ -179,6 +180,8 @@ def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
+    if held:
+        rate = 0.0
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
@@ -202,15 +205,19 @@ def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps
         torque0 = scalars[S_TORQUE]
         t_start = scalars[S_TIME]
         t_end = t_start + dt
-        if kinematic:
+        if held:
+            rate_half = 0.0
+            new_length = length
+        elif kinematic:
             new_length = kinematic_length(law, ctrl, length, rate, prm, t_start, dt)
             rate_half = (new_length - length) / dt
         else:
             rate_half = rate + half * l_acc
             new_length = length + dt * rate_half
         length = new_length
-        # node m's lumped mass (dx + h)/2 follows the reel
-        inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
+        if not held:
+            # node m's lumped mass (dx + h)/2 follows the reel
+            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
         q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
         # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
         for j in range(m + 1):

@@ -562,6 +562,7 @@ def advance_imex(
     model = int(prm[P_STRAIN])
     compression = int(prm[P_COMPRESSION])
     kinematic = ctrl[reel.C_KINEMATIC] != 0.0
+    held = ctrl[reel.C_HELD] != 0.0
     k_gain = ctrl[reel.C_DISSIPATION]
     inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
@@ -597,7 +598,7 @@ def advance_imex(
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
-    rate = scalars[S_RATE]
+    rate = 0.0 if held else scalars[S_RATE]
     h = length - m * dx
     _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
@@ -671,7 +672,9 @@ def advance_imex(
         f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
         t_start = scalars[S_TIME]
         t_end = t_start + dt
-        if kinematic:
+        if held:
+            d_len = 0.0
+        elif kinematic:
             d_len = kinematic_length(law, ctrl, length, rate, prm, t_start, dt) - length
         else:
             f_l, f_r, f_q = _reel_derivatives(

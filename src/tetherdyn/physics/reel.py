@@ -7,8 +7,8 @@ The laws themselves (their settings, parameters and compiled functions) live in
 :mod:`tetherdyn.control`; the steppers see a law only through :class:`ReelControl`:
 
 * ``vector``, a float vector of ``C_SIZE`` entries: a header common to every law
-  (``C_KINEMATIC``, ``C_DISSIPATION``, ``C_TORQUE_LIMIT``) and the law's own parameters
-  from ``C_PARAM`` on;
+  (``C_KINEMATIC``, ``C_HELD``, ``C_DISSIPATION``, ``C_TORQUE_LIMIT``) and the law's own
+  parameters from ``C_PARAM`` on;
 * ``functions``, two compiled functions of the one signature :data:`LAW_SIGNATURE`::
 
       f(c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float
@@ -21,7 +21,8 @@ The laws themselves (their settings, parameters and compiled functions) live in
   steppers limit it to ``c[C_TORQUE_LIMIT]`` and integrate Eq. (2a)); ``functions[1]``
   is the deployed length at ``t + dt`` of a kinematic law (l' prescribed, Eq. (2a) not
   integrated: the torque reported is the one that holds the reel).  The steppers call
-  one or the other as ``c[C_KINEMATIC]`` says and know nothing else of any law.
+  one or the other as ``c[C_KINEMATIC]`` says (none when ``c[C_HELD]``: the length is
+  held) and know nothing else of any law.
 
 The functions are numba first-class functions (one indirect call, no recompilation of
 the steppers per law; docs/control.md).
@@ -46,9 +47,10 @@ warnings.filterwarnings(
 
 # header of the control vector, common to every law
 C_KINEMATIC = 0  # 1: l' prescribed (functions[1] gives l); 0: torque law (functions[0])
-C_DISSIPATION = 1  # k of dM/dt = -k l'^2 (Eq. 16), integrated by the steppers; 0: no M
-C_TORQUE_LIMIT = 2  # |Tr| limit (inf: none)
-C_PARAM = 3  # first slot of the law's own parameters
+C_HELD = 1  # 1: a kinematic law that holds the length (l' = 0): no call, l stays as it is
+C_DISSIPATION = 2  # k of dM/dt = -k l'^2 (Eq. 16), integrated by the steppers; 0: no M
+C_TORQUE_LIMIT = 3  # |Tr| limit (inf: none)
+C_PARAM = 4  # first slot of the law's own parameters
 C_SIZE = 16
 
 #: The signature of every law function: (c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float.
@@ -78,6 +80,7 @@ def held_reel() -> ReelControl:
     """The reel locked at its length (l' = 0): stationkeeping without a law object."""
     c = np.zeros(C_SIZE)
     c[C_KINEMATIC] = 1.0
+    c[C_HELD] = 1.0
     c[C_TORQUE_LIMIT] = math.inf
     return ReelControl(c, (no_torque, held_length))
 
