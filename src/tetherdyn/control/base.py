@@ -112,6 +112,6 @@ class ControlLaw:
 
     def compiled(self, torque_limit: float = math.inf) -> reel.ReelControl:
         """What the time steppers call: the vector and the two compiled functions."""
-        return reel.ReelControl(
-            self.vector(torque_limit), (self.torque_function, self.length_function)
+        return reel.ReelControl.of(
+            self.vector(torque_limit), self.torque_function, self.length_function
         )

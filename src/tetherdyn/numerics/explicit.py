@@ -146,9 +146,11 @@ def _event(
 
 
 @njit(cache=True)
-def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps, acc, jac, jstate):
+def advance(
+    pos, vel, scalars, integers, prm, ctrl, law_addresses, dt, n_steps, force, eps, acc, jac, jstate
+):
     """Advance the state ``n_steps`` steps of ``dt`` in place (any reel law: ``ctrl`` and
-    ``law`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`).
+    ``law_addresses`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`).
 
     ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
 
@@ -169,6 +171,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps
     a = omega * dt
     inv = 1.0 / (1.0 + a * a)
     half = 0.5 * dt
+    law = reel.law_functions(law_addresses)
     kinematic = ctrl[reel.C_KINEMATIC] != 0.0
     held = ctrl[reel.C_HELD] != 0.0
     k_gain = ctrl[reel.C_DISSIPATION]
@@ -292,7 +295,7 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
         integers,
         prm,
         held.vector,
-        held.functions,
+        held.addresses,
         dt,
         n_steps,
         force,

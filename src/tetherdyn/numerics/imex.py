@@ -546,7 +546,7 @@ def _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, out):
 
 @njit(cache=True)
 def advance_imex(
-    pos, vel, scalars, integers, prm, ctrl, law, dt, n_steps, force, eps, acc, jac, jstate
+    pos, vel, scalars, integers, prm, ctrl, law_addresses, dt, n_steps, force, eps, acc, jac, jstate
 ):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
@@ -561,6 +561,7 @@ def advance_imex(
     ms = prm[P_MS]
     model = int(prm[P_STRAIN])
     compression = int(prm[P_COMPRESSION])
+    law = reel.law_functions(law_addresses)
     kinematic = ctrl[reel.C_KINEMATIC] != 0.0
     held = ctrl[reel.C_HELD] != 0.0
     k_gain = ctrl[reel.C_DISSIPATION]

@@ -138,7 +138,7 @@ class Scheme:
                 state.integers,
                 prm,
                 ctrl.vector,
-                ctrl.functions,
+                ctrl.addresses,
                 dt,
                 int(n_steps),
                 work.force,

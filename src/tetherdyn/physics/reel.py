@@ -24,8 +24,10 @@ The laws themselves (their settings, parameters and compiled functions) live in
   one or the other as ``c[C_KINEMATIC]`` says (none when ``c[C_HELD]``: the length is
   held) and know nothing else of any law.
 
-The functions are numba first-class functions (one indirect call, no recompilation of
-the steppers per law; docs/control.md).
+The steppers receive the functions as their addresses (``ReelControl.addresses``, an
+int64 array: as cheap to pass from Python as any array) and turn them into numba
+first-class functions with :func:`law_functions`; a call is one indirect call, and the
+steppers are compiled once (and cached) for every law (docs/control.md).
 """
 
 from __future__ import annotations
@@ -36,7 +38,10 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit, types
+from numba.core import cgutils
 from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
+from numba.extending import intrinsic
 
 # first-class function values (the laws' compiled functions passed to the steppers) are
 # marked experimental by numba; the feature used here (a tuple of functions of one
@@ -55,13 +60,58 @@ C_SIZE = 16
 
 #: The signature of every law function: (c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float.
 LAW_SIGNATURE = types.float64(types.float64[::1], *([types.float64] * 9))
+LAW_FUNCTION = types.FunctionType(LAW_SIGNATURE)
 
 
 class ReelControl(NamedTuple):
-    """What a stepper needs of a control law: its vector and its two compiled functions."""
+    """What a stepper needs of a control law: its vector and its two compiled functions
+    (torque, length), also as their addresses (2, 3) for the steppers."""
 
     vector: np.ndarray
     functions: tuple
+    addresses: np.ndarray
+
+    @classmethod
+    def of(cls, vector: np.ndarray, torque_function, length_function) -> ReelControl:
+        """From the vector and two numba functions compiled with :data:`LAW_SIGNATURE`."""
+        functions = (torque_function, length_function)
+        addresses = np.array([function_address(f) for f in functions], dtype=np.int64)
+        return cls(vector, functions, addresses)
+
+
+def function_address(function) -> tuple[int, int, int]:
+    """(C wrapper, Python object, native) addresses of a numba function of
+    :data:`LAW_SIGNATURE`: what numba's first-class function value holds."""
+    return (
+        _get_wrapper_address(function, LAW_SIGNATURE),
+        id(function),
+        _get_jit_address(function, LAW_SIGNATURE),
+    )
+
+
+@intrinsic
+def _law_function(typingctx, c_addr, py_addr, jit_addr):
+    """A first-class function of :data:`LAW_SIGNATURE` from its three addresses."""
+
+    def codegen(context, builder, signature, args):
+        value = cgutils.create_struct_proxy(LAW_FUNCTION)(context, builder)
+        voidptr = context.get_value_type(types.voidptr)
+        value.c_addr = builder.inttoptr(args[0], voidptr)
+        value.py_addr = builder.inttoptr(args[1], voidptr)
+        value.jit_addr = builder.inttoptr(args[2], voidptr)
+        return value._getvalue()
+
+    return LAW_FUNCTION(types.int64, types.int64, types.int64), codegen
+
+
+@njit(cache=True)
+def law_functions(addresses):
+    """(torque function, length function) of a law from ``ReelControl.addresses``."""
+    a = addresses
+    return (
+        _law_function(a[0, 0], a[0, 1], a[0, 2]),
+        _law_function(a[1, 0], a[1, 1], a[1, 2]),
+    )
 
 
 @njit(LAW_SIGNATURE, cache=True)
@@ -82,7 +132,7 @@ def held_reel() -> ReelControl:
     c[C_KINEMATIC] = 1.0
     c[C_HELD] = 1.0
     c[C_TORQUE_LIMIT] = math.inf
-    return ReelControl(c, (no_torque, held_length))
+    return ReelControl.of(c, no_torque, held_length)
 
 
 @njit(cache=True)
