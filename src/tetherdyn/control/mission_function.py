@@ -35,6 +35,8 @@ from ..physics import reel
 from .base import ControlLaw, LawSettings, check_length
 
 A1, A2, A3, P, K, TARGET = range(reel.C_PARAM, reel.C_PARAM + 6)
+# the ratios a2/a1, a3/a1, k/a1 and p - 1, formed once (the same floats as in every call)
+A2_A1, A3_A1, K_A1, P_1 = range(reel.C_PARAM + 6, reel.C_PARAM + 10)
 
 
 class MissionFunctionSettings(LawSettings):
@@ -95,12 +97,11 @@ class MissionFunctionSettings(LawSettings):
 @njit(reel.LAW_SIGNATURE, cache=True)
 def mission_function_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """Drum torque Tr of Eqs. (14)-(15), dimensionless (``eps_e`` the equilibrium reel force)."""
-    a1 = c[A1]
     lm = c[TARGET]
     p = c[P]
-    shape = c[A2] / a1 * length ** (p - 1.0) * (length - lm) * (0.5 * p * (length - lm) + length)
-    energy = c[A3] / a1 * (0.5 * rate * rate - reel_force + eps_e)
-    free = c[K] / a1 * rate * mass  # Eq. (15) divided by r_D
+    shape = c[A2_A1] * length ** c[P_1] * (length - lm) * (0.5 * p * (length - lm) + length)
+    energy = c[A3_A1] * (0.5 * rate * rate - reel_force + eps_e)
+    free = c[K_A1] * rate * mass  # Eq. (15) divided by r_D
     return r_d * (free - gravity + reel_force + mass * (shape + energy))
 
 
@@ -141,6 +142,8 @@ class MissionFunction(ControlLaw):
         c[A1], c[A2], c[A3] = self.a1, self.a2, self.a3
         c[P], c[K] = self.p, self.k
         c[TARGET] = self.target_length
+        c[A2_A1], c[A3_A1], c[K_A1] = self.a2 / self.a1, self.a3 / self.a1, self.k / self.a1
+        c[P_1] = self.p - 1.0
 
     def mission_function(self, length: float, rate: float, excess_energy: float) -> float:
         """M, Eq. (10); ``excess_energy`` = H_hat - H_hat_e(l) (all dimensionless)."""
