@@ -58,5 +58,6 @@ nav:
       - "Deployment, retrieval, strain models": validation_deploy_retrieve.md
   - Performance: performance.md
   - Scenario files: scenarios.md
+  - Control laws: control.md
   - Sweeps on Dask: sweeps.md
   - API reference: api.md

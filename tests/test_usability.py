@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from tetherdyn.config import (
-    IMEX_DEFAULT_TRANSVERSE_COURANT,
     PAPER_DT,
     PAPER_DX,
     ConfigError,
@@ -62,13 +61,13 @@ def test_a_step_the_user_sets_stays_as_set(tmp_path):
 @pytest.mark.parametrize("dx", [250.0, 1000.0])
 def test_imex_picks_its_own_default_step(name, dx):
     sc = load_scenario(name, ["numerics.scheme=imex", f"numerics.dx={dx}"])
+    own = sc.scheme.default_transverse_courant
+    assert own == 0.5  # the column of the accuracy table where every headline number holds
     # at most the default transverse Courant number, and not needlessly smaller: one more
     # step per output interval would be the next smaller whole fraction
-    assert sc.transverse_courant <= IMEX_DEFAULT_TRANSVERSE_COURANT * (1 + 1e-12)
+    assert sc.transverse_courant <= own * (1 + 1e-12)
     n = round(sc.output.interval / sc.dt)
-    assert sc.output.interval / (n - 1) * sc.transverse_wave_speed / dx > (
-        IMEX_DEFAULT_TRANSVERSE_COURANT
-    )
+    assert sc.output.interval / (n - 1) * sc.transverse_wave_speed / dx > (own)
     # output times on the requested grid, and far above the explicit stability limit
     assert n * sc.dt == pytest.approx(sc.output.interval, rel=1e-12)
     assert sc.courant > 5.0

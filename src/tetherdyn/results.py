@@ -20,6 +20,7 @@ import numpy as np
 from . import __version__
 from .atomic import atomic_write
 from .config import scenario_to_toml
+from .control.laws import law_for
 from .errors import ConfigError
 from .simulate import SERIES, Result
 
@@ -69,8 +70,8 @@ def _contents(
     """Data variables, coordinates and global attributes of the results file of ``result``."""
     data_vars: dict[str, _Variable] = {}
     for name, arr in result.series.items():
-        if name == "mission_function" and result.scenario.control.law != "mission_function":
-            continue  # M (Eq. 10) is defined only for the mission-function law
+        if name == "mission_function" and not law_for(result.scenario.control).has_mission_function:
+            continue  # M (Eq. 10) is defined only for a law that has one
         unit, long_name = SERIES[name]
         if name.endswith("_probe"):
             long_name += f", {result.scenario.output.probe_distance:g} m from the subsatellite"

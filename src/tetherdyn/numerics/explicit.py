@@ -26,6 +26,7 @@ from ..physics.tether import (
     P_DX,
     P_MS,
     P_OMEGA,
+    P_RD,
     P_STRAIN,
     elastic_forces_into,
     node_mass,
@@ -37,9 +38,11 @@ from .boundary import (
     end_of_step,
     finish,
     holding_torque,
+    kinematic_length,
+    law_command,
     node_event,
-    prescribed_length,
     reel_acceleration,
+    reel_terms,
 )
 from .mesh import (
     I_ACTIVATIONS,
@@ -49,6 +52,7 @@ from .mesh import (
     I_STATUS,
     S_LENGTH,
     S_RATE,
+    S_TIME,
     S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
@@ -98,6 +102,7 @@ def _event(
     l_acc,
     prm,
     ctrl,
+    law,
     kinematic,
     inv_mass,
     force,
@@ -135,14 +140,17 @@ def _event(
     if kinematic:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
     else:
-        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(law, ctrl, length, rate, q_l, prm, scalars[S_TIME])
         scalars[S_TORQUE] = torque
     return m, l_acc, q_l
 
 
 @njit(cache=True)
-def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
-    """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
+def advance(
+    pos, vel, scalars, integers, prm, ctrl, law_addresses, dt, n_steps, force, eps, acc, jac, jstate
+):
+    """Advance the state ``n_steps`` steps of ``dt`` in place (any reel law: ``ctrl`` and
+    ``law_addresses`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`).
 
     ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
 
@@ -163,9 +171,10 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     a = omega * dt
     inv = 1.0 / (1.0 + a * a)
     half = 0.5 * dt
-    law = int(ctrl[reel.C_LAW])
-    kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
-    k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
+    law = reel.law_functions(law_addresses)
+    kinematic = ctrl[reel.C_KINEMATIC] != 0.0
+    held = ctrl[reel.C_HELD] != 0.0
+    k_gain = ctrl[reel.C_DISSIPATION]
     inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     inv_mass = np.empty(n_nodes)
@@ -174,13 +183,13 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
-    if law == reel.LOCKED:
+    if held:
         rate = 0.0
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
-        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(law, ctrl, length, rate, q_l, prm, scalars[S_TIME])
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(length, q_l, prm)
@@ -197,17 +206,19 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
-        if law == reel.PRESCRIBED_RATE:
-            new_length = prescribed_length(ctrl, length, dt)
-            rate_half = (new_length - length) / dt
-        elif law == reel.LOCKED:
+        t_start = scalars[S_TIME]
+        t_end = t_start + dt
+        if held:
             rate_half = 0.0
             new_length = length
+        elif kinematic:
+            new_length = kinematic_length(law, ctrl, length, rate, prm, t_start, dt)
+            rate_half = (new_length - length) / dt
         else:
             rate_half = rate + half * l_acc
             new_length = length + dt * rate_half
         length = new_length
-        if law != reel.LOCKED:
+        if not held:
             # node m's lumped mass (dx + h)/2 follows the reel
             inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
         q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
@@ -222,13 +233,20 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             scalars[S_TORQUE] = holding_torque(length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
+            # (the l-dependent inputs of the law once: the law is an opaque call)
+            mass_r, grav_r, q_e = reel_terms(length, prm)
+            r_d = prm[P_RD]
             y = rate_half + half * l_acc
             for _it in range(4):
-                torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
+                torque, l_acc, sat = law_command(
+                    law, ctrl, length, y, q_l, mass_r, grav_r, q_e, r_d, t_end
+                )
                 y = rate_half + half * l_acc
             rate = y
             # l'' at the final rate: what a fresh call would compute from this state
-            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+            torque, l_acc, sat = law_command(
+                law, ctrl, length, rate, q_l, mass_r, grav_r, q_e, r_d, t_end
+            )
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
@@ -249,6 +267,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
                 l_acc,
                 prm,
                 ctrl,
+                law,
                 kinematic,
                 inv_mass,
                 force,
@@ -266,18 +285,17 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     return finish(pos, scalars, integers, m, length, rate)
 
 
-@njit(cache=True)
 def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, acc):
     """Advance with the reel locked (stationkeeping: l fixed, l' = 0)."""
-    ctrl = np.zeros(reel.C_SIZE)
-    ctrl[reel.C_TORQUE_LIMIT] = np.inf
+    held = reel.held_reel()
     return advance(
         pos,
         vel,
         scalars,
         integers,
         prm,
-        ctrl,
+        held.vector,
+        held.addresses,
         dt,
         n_steps,
         force,
