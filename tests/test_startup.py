@@ -61,12 +61,22 @@ def test_importing_the_cli_loads_no_scientific_stack():
     assert {"typer", "pydantic"} <= loaded  # the test sees imports at all
 
 
-@pytest.mark.parametrize(
-    "args", [("--help",), ("scenarios",), ("show", "deploy"), ("run", "--help")]
-)
+@pytest.mark.parametrize("args", [("--help",), ("run", "--help")])
 def test_commands_that_compute_nothing_load_no_scientific_stack(args):
     loaded = _modules(_cli(*args))
     bad = loaded & set(HEAVY + NEVER_AT_START)
+    assert not bad, f"tetherdyn {' '.join(args)} imported {sorted(bad)}"
+
+
+@pytest.mark.parametrize("args", [("scenarios",), ("show", "deploy")])
+def test_commands_that_validate_scenarios_compile_nothing(args):
+    """Validating a scenario needs the control laws' settings, whose modules also define
+    their compiled functions: numba is imported, but nothing is compiled or loaded from its
+    cache (no CPU target, hence no scipy.linalg for its BLAS check), and no I/O stack."""
+    full = _all_modules(_cli(*args))
+    loaded = {name.split(".")[0] for name in full}
+    bad = loaded & {"xarray", "pandas", "dask", "distributed", "matplotlib"}
+    bad |= {name for name in full if name.startswith(("scipy.linalg", "scipy.sparse"))}
     assert not bad, f"tetherdyn {' '.join(args)} imported {sorted(bad)}"
 
 

@@ -257,7 +257,11 @@ def test_show_lists_every_key_and_the_file_runs_as_the_scenario(name, tmp_path):
         elif "=" in line:
             key = line.lstrip("# ").split("=")[0].strip()
             listed.add(f"{section}.{key}" if section else key)
-    assert listed == set(valid_keys())
+    # every key of every section; of [control], every key of the scenario's own law (a key
+    # of another law is refused there)
+    law_keys = {f"control.{k}" for k in type(load_scenario(name).control).model_fields}
+    expected = {k for k in valid_keys() if not k.startswith("control.")} | law_keys
+    assert listed == expected
     path = tmp_path / f"{name}.toml"
     path.write_text(text)
     again = load_scenario(path)

@@ -94,7 +94,7 @@ class MissionFunctionSettings(LawSettings):
         check_length("control.target_length", self.target_length, dx, tether_length)
 
 
-@njit(reel.LAW_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for reel.LAW_SIGNATURE on first use
 def mission_function_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """Drum torque Tr of Eqs. (14)-(15), dimensionless (``eps_e`` the equilibrium reel force)."""
     lm = c[TARGET]

@@ -48,7 +48,7 @@ class PrescribedRateSettings(LawSettings):
             check_length("control.target_length", self.target_length, dx, tether_length)
 
 
-@njit(reel.LAW_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for reel.LAW_SIGNATURE on first use
 def prescribed_rate_length(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """l(t + dt) = l + dt l'_prescribed, not beyond the stop length (dimensionless)."""
     target = c[STOP]

@@ -31,7 +31,7 @@ class PrescribedTorqueSettings(LawSettings):
     )
 
 
-@njit(reel.LAW_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for reel.LAW_SIGNATURE on first use
 def prescribed_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """Tr = the prescribed torque (dimensionless, torque unit E_T A_T L)."""
     return c[TORQUE]

@@ -81,7 +81,11 @@ class ReelControl(NamedTuple):
 
 def function_address(function) -> tuple[int, int, int]:
     """(C wrapper, Python object, native) addresses of a numba function of
-    :data:`LAW_SIGNATURE`: what numba's first-class function value holds."""
+    :data:`LAW_SIGNATURE`: what numba's first-class function value holds.  The function
+    is compiled for the signature here, on first use (from numba's cache), not when its
+    module is imported: validating a scenario needs the laws' settings, not their code."""
+    if LAW_SIGNATURE.args not in function.overloads:
+        function.compile(LAW_SIGNATURE.args)
     return (
         _get_wrapper_address(function, LAW_SIGNATURE),
         id(function),
@@ -114,13 +118,13 @@ def law_functions(addresses):
     )
 
 
-@njit(LAW_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for LAW_SIGNATURE on first use (function_address)
 def no_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """Torque function of a kinematic law (never called: the reel is not integrated)."""
     return 0.0
 
 
-@njit(LAW_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for LAW_SIGNATURE on first use (function_address)
 def held_length(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """Length function of a held reel (and of a dynamic law, where it is never called)."""
     return length
