@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -56,15 +57,17 @@ def machine() -> dict[str, str]:
     }
 
 
-def run_case(name: str, scheme: str, dt: float, extra: list[str]) -> dict:
+def run_case(name: str, scheme: str, dt: float, extra: list[str], src: str | None = None) -> dict:
+    """One case in a fresh process; ``src``: another checkout's ``src`` to run instead."""
     cmd = [sys.executable, str(HERE / "case.py"), name, scheme, str(dt), *extra]
+    env = {**os.environ, "PYTHONPATH": src} if src else None
     # pin to one core, as the targets are stated for one core
     try:
         cmd = ["taskset", "-c", "0", *cmd]
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
     except (FileNotFoundError, subprocess.CalledProcessError):
         cmd = cmd[3:]
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -72,7 +75,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=3, help="runs per case (median reported)")
     ap.add_argument("--only", default="", help="run only cases whose scenario contains this")
+    ap.add_argument(
+        "--before",
+        default="",
+        help="another checkout's src: run each case from it and from this tree in turns, "
+        "and report both medians and their ratio (same rounds, same load)",
+    )
     args = ap.parse_args()
+    if args.before:
+        compare(args.before, args.repeat, args.only)
+        return
     # warm the numba cache once so every measured run is a cached start
     run_case("stationkeep", "explicit", 0.0365, ["run.duration=60"])
     run_case("stationkeep", "imex", 0.5, ["run.duration=60"])
@@ -132,6 +144,33 @@ def main() -> None:
     print(text)
     (HERE / "results.md").write_text(text)
     (HERE / "results.json").write_text(json.dumps({"machine": info, "rows": rows}, indent=1))
+
+
+def compare(before: str, repeat: int, only: str) -> None:
+    """Before/after medians, measured in the same rounds (before, after, before, ...)."""
+    for src in (before, None):
+        run_case("stationkeep", "explicit", 0.0365, ["run.duration=60"], src)
+        run_case("stationkeep", "imex", 0.5, ["run.duration=60"], src)
+    lines = [
+        f"Before: {before}; after: this tree. Median of {repeat} runs each, taken in turns, "
+        "each in a fresh process pinned to one core, warm numba cache.",
+        "",
+        "| case | scheme | dt (s) | before (s) | after (s) | after / before |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for name, scheme, dt, extra in CASES:
+        if only and only not in name:
+            continue
+        walls: dict[str, list[float]] = {"before": [], "after": []}
+        for _ in range(repeat):
+            walls["before"].append(run_case(name, scheme, dt, extra, before)["wall_s"])
+            walls["after"].append(run_case(name, scheme, dt, extra)["wall_s"])
+        b, a = (statistics.median(walls[k]) for k in ("before", "after"))
+        lines.append(f"| {name} | {scheme} | {dt:g} | {b:.3f} | {a:.3f} | {a / b:.3f} |")
+        print(lines[-1], file=sys.stderr)
+    text = "\n".join(lines) + "\n"
+    print(text)
+    (HERE / "comparison.md").write_text(text)
 
 
 if __name__ == "__main__":
