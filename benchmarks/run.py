@@ -151,8 +151,17 @@ def compare(before: str, repeat: int, only: str) -> None:
     for src in (before, None):
         run_case("stationkeep", "explicit", 0.0365, ["run.duration=60"], src)
         run_case("stationkeep", "imex", 0.5, ["run.duration=60"], src)
+    try:  # name the before tree by its commit, not by a path of this machine
+        rev = subprocess.run(
+            ["git", "-C", before, "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        rev = Path(before).resolve().parent.name
     lines = [
-        f"Before: {before}; after: this tree. Median of {repeat} runs each, taken in turns, "
+        f"Before: commit {rev}; after: this tree. Median of {repeat} runs each, taken in turns, "
         "each in a fresh process pinned to one core, warm numba cache.",
         "",
         "| case | scheme | dt (s) | before (s) | after (s) | after / before |",

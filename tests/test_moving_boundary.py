@@ -61,13 +61,13 @@ import itertools
 import numpy as np
 import pytest
 
-from tetherdyn.config import load_scenario
+from tetherdyn.config import PAPER_COURANT, load_scenario
 from tetherdyn.numerics.mesh import ACTIVATION_HYSTERESIS
 from tetherdyn.numerics.schemes import SCHEMES
 from tetherdyn.simulate import Result, simulate
 
 SCHEME_NAMES = sorted(SCHEMES)
-COURANT = 0.9973698745534  # the paper's dt = 0.0365 s at dx = 250 m
+COURANT = PAPER_COURANT  # the paper's dt = 0.0365 s at dx = 250 m
 ORDER_TOL = 0.3
 
 _CACHE: dict[str, Result] = {}

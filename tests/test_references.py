@@ -100,6 +100,7 @@ def _scanned_files() -> list[Path]:
                 path.is_file()
                 and path.suffix in TEXT_SUFFIXES
                 and "__pycache__" not in path.parts
+                and not any(part.endswith(".egg-info") for part in path.parts)  # build output
                 and path.resolve() != Path(__file__).resolve()
             ):
                 files.append(path)

@@ -281,3 +281,13 @@ def test_show_lists_every_key_and_the_file_runs_as_the_scenario(name, tmp_path):
 def test_unknown_key_hint_searches_every_section(key, meant):
     with pytest.raises(ConfigError, match=f"did you mean '{meant}'"):
         load_scenario("deploy", [f"{key}=1"])
+
+
+def test_the_papers_courant_number_is_its_step_on_its_grid():
+    """config.PAPER_COURANT, the one definition the paper's runs use, is PAPER_DT c / PAPER_DX."""
+    from tetherdyn.config import PAPER_COURANT
+    from tetherdyn.parameters import SystemParameters
+
+    c = SystemParameters().wave_speed
+    assert PAPER_COURANT == pytest.approx(PAPER_DT * c / PAPER_DX, rel=1e-12)
+    assert load_scenario("deploy").courant == pytest.approx(PAPER_COURANT, rel=1e-12)

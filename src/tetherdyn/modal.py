@@ -45,8 +45,9 @@ __all__ = [
 PAPER_TABLE2_NUMERICAL = (18.231, 41.621, 54.203, 72.097, 89.907)
 PAPER_TABLE2_ANALYSIS = (18.047, 36.092, 54.137, 72.183, 90.229)
 
-#: The paper's Courant number c dt / dx (dt = 0.0365 s, dx = 250 m; docs/model.md, correction E9).
-PAPER_COURANT = 0.9974
+#: Courant number c dt / dx of the Table 2 runs: the paper's (config.PAPER_COURANT, 0.99737)
+#: rounded to 0.9974, as these runs have always used (dt = 0.036501 s at dx = 250 m).
+TABLE2_COURANT = 0.9974
 
 
 def probe_nodes(m: int, length: float, dx: float, count: int, n_probes: int = 4) -> np.ndarray:
@@ -138,7 +139,7 @@ def transverse_spectrum(
     s = params.scaling
     length = length_m / s.length
     dx = dx_m / s.length
-    dt = PAPER_COURANT * dx if dt_s is None else dt_s / s.time  # wave speed 1
+    dt = TABLE2_COURANT * dx if dt_s is None else dt_s / s.time  # wave speed 1
     if not (0.0 < dt < dx):
         raise ConfigError("dt_s", f"the Courant number must be in (0, 1), got {dt / dx:g}")
     m = last_deployed_node(length, dx)
