@@ -212,7 +212,10 @@ def test_elastic_forces_are_minus_gradient_of_discrete_energy(
     assert e_code == pytest.approx(float(e_num(*pos.ravel(), length)), rel=1e-10)
     # Reel force: -dE/dl at fixed node positions, from the segment at the reel-out point.
     reel = strain_mod.reel_force(
-        eps_o, slope_o, strain_mod.LARGE_DEFLECTION, strain_mod.COMPRESSION_ALLOWED
+        eps_o,
+        strain_mod.half_square_sum(slope_o),
+        strain_mod.LARGE_DEFLECTION,
+        strain_mod.COMPRESSION_ALLOWED,
     )
     assert q_l == pytest.approx(-g[-1], rel=1e-10)
     assert reel == pytest.approx(-g[-1], rel=1e-10)

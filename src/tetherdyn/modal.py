@@ -26,6 +26,7 @@ from .numerics.mesh import initial_state, last_deployed_node
 from .parameters import SystemParameters
 from .physics.modes import continuum_modes, linearized_modes, uniform_string_frequencies
 from .physics.tether import displacements
+from .physics.vector import NDIM
 from .simulate import kernel_parameters
 
 __all__ = [
@@ -150,7 +151,7 @@ def transverse_spectrum(
     state = initial_state(sys, dx, length, v_modes=(amplitude_m / s.length,) * count)
     prm = kernel_parameters(sys, dx)
     n_nodes = state.pos.shape[0]
-    force, eps, acc = np.zeros((n_nodes, 2)), np.zeros(n_nodes), np.zeros((n_nodes, 2))
+    force, eps, acc = np.zeros((n_nodes, NDIM)), np.zeros(n_nodes), np.zeros((n_nodes, NDIM))
     every = max(1, round(sample_s / s.time / dt))
     n_samples = int(duration_s / s.time / (every * dt)) + 1
     u = np.zeros(m + 1)

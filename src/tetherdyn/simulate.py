@@ -39,7 +39,9 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace, get_scheme
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
+from .physics.layout import parameter_vector
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
+from .physics.vector import NDIM
 
 #: Time series recorded at every output time: name -> (unit, long name).
 SERIES: dict[str, tuple[str, str]] = {
@@ -116,18 +118,8 @@ class Result:
 def kernel_parameters(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
 ) -> np.ndarray:
-    """The float parameter vector of the kernels (layout ``tether.P_*``)."""
-    prm = np.zeros(T.P_SIZE)
-    prm[T.P_OMEGA] = sys.omega
-    prm[T.P_DCOSA] = sys.d_cos_alpha
-    prm[T.P_MS] = sys.subsatellite_mass
-    prm[T.P_MD] = sys.drum_mass
-    prm[T.P_RD] = sys.drum_radius
-    prm[T.P_DX] = dx
-    prm[T.P_R0] = sys.orbit_radius
-    prm[T.P_STRAIN] = strain_model
-    prm[T.P_COMPRESSION] = compression
-    return prm
+    """The float parameter vector of the kernels (layout ``physics.layout.P_*``)."""
+    return parameter_vector(sys, dx, strain_model, compression)
 
 
 @dataclass
@@ -232,7 +224,7 @@ class _Recorder:
         self.uv = np.zeros((2, n))
         self.u = self.uv[0]
         self.v = self.uv[1]
-        self.eq_buf = np.zeros((4, n, 2))
+        self.eq_buf = np.zeros((4, n, NDIM))
         self.work = Workspace.for_state(pb.state)
         self.first_slack: tuple[float, float] | None = None
         sc = pb.scaling

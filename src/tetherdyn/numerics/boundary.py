@@ -21,8 +21,10 @@ import math
 
 from numba import njit
 
-from ..physics import reel
-from ..physics.tether import P_DCOSA, P_MD, P_MS, P_OMEGA, P_RD
+from ..physics import environment, reel
+from ..physics.equilibrium import equilibrium_reelout_strain
+from ..physics.layout import P_MD, P_MS, P_RD
+from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .mesh import (
     ACTIVATION_HYSTERESIS,
     I_M,
@@ -53,13 +55,14 @@ activation_thresholds = njit(cache=True)(activation_thresholds)
 def deploy_node(pos, vel, m, h, dx, rate):
     """Deploy node m+1 on the segment O -> m; returns the new m."""
     frac = (h - dx) / h  # reference position of node m+1 on the segment, from O
-    seg = math.sqrt(pos[m, 0] ** 2 + pos[m, 1] ** 2)
-    ox = rate * pos[m, 0] / seg  # material at O moves with the reel along the segment
-    oy = rate * pos[m, 1] / seg
-    pos[m + 1, 0] = frac * pos[m, 0]
-    pos[m + 1, 1] = frac * pos[m, 1]
-    vel[m + 1, 0] = frac * vel[m, 0] + (1.0 - frac) * ox
-    vel[m + 1, 1] = frac * vel[m, 1] + (1.0 - frac) * oy
+    seg2 = pos[m, 0] ** 2
+    for c in range(1, NDIM):
+        seg2 += pos[m, c] ** 2
+    seg = math.sqrt(seg2)
+    for c in range(NDIM):
+        o = rate * pos[m, c] / seg  # material at O moves with the reel along the segment
+        pos[m + 1, c] = frac * pos[m, c]
+        vel[m + 1, c] = frac * vel[m, c] + (1.0 - frac) * o
     return m + 1
 
 
@@ -69,47 +72,49 @@ def wind_node(vel, m, h, dx):
     m_keep = dx
     m_take = 0.5 * h
     wsum = m_keep + m_take
-    vel[m - 1, 0] = (m_keep * vel[m - 1, 0] + m_take * vel[m, 0]) / wsum
-    vel[m - 1, 1] = (m_keep * vel[m - 1, 1] + m_take * vel[m, 1]) / wsum
+    for c in range(NDIM):
+        vel[m - 1, c] = (m_keep * vel[m - 1, c] + m_take * vel[m, c]) / wsum
     return m - 1
 
 
 @njit(cache=True)
-def node_event(kind, pos, vel, acc, m, h, dx, rate, l_acc, omega):
+def node_event(kind, pos, vel, acc, m, h, dx, rate, l_acc, env):
     """Deploy (kind +1) or wind (-1) a node at the end of a step; returns (m, old) where
-    ``old`` holds what ``correct_event`` needs of the old mesh.
+    ``old`` (two NDIM tuples) holds what ``correct_event`` needs of the old mesh.
 
     ``acc``: the non-Coriolis accelerations on the old mesh at the step's end; ``l_acc``
-    the reel's l'' (0 for a kinematic reel).  Deploying: node m's acceleration and the
-    full acceleration of the new node's material point on the old straight segment,
-    r = f r_m with f = 1 - dx/h (h grows with l), f a_m + 2 f' v_m + f'' r_m with
-    f' = dx l'/h^2, f'' = dx l''/h^2 - 2 dx l'^2/h^3 (a_m with its Coriolis part).
+    the reel's l'' (0 for a kinematic reel); ``env`` the environment
+    (:func:`tetherdyn.physics.environment.at`), for the Coriolis term.  Deploying: node m's
+    acceleration and the full acceleration of the new node's material point on the old
+    straight segment, r = f r_m with f = 1 - dx/h (h grows with l), f a_m + 2 f' v_m + f'' r_m
+    with f' = dx l'/h^2, f'' = dx l''/h^2 - 2 dx l'^2/h^3 (a_m with its Coriolis part).
     Winding: the merged node's momentum-weighted acceleration, and the velocity change
     that its momentum share h/2 / (dx + h/2) taken at h = h_lo (where it would have
     merged) makes.  (docs/model.md, section 4.10)
     """
+    a0 = ZERO
+    a1 = ZERO
     if kind == 1:
         frac = (h - dx) / h
         f1 = dx * rate / (h * h)
         f2 = dx * l_acc / (h * h) - 2.0 * dx * rate * rate / (h * h * h)
-        tot_x = frac * (acc[m, 0] + 2.0 * omega * vel[m, 1]) + 2.0 * f1 * vel[m, 0] + f2 * pos[m, 0]
-        tot_y = frac * (acc[m, 1] - 2.0 * omega * vel[m, 0]) + 2.0 * f1 * vel[m, 1] + f2 * pos[m, 1]
-        old = (acc[m, 0], acc[m, 1], tot_x, tot_y)
-        return deploy_node(pos, vel, m, h, dx, rate), old
+        cor = environment.coriolis(env, row(vel, m))
+        for c in range(NDIM):
+            a0 = tuple_setitem(a0, c, acc[m, c])
+            tot = frac * (acc[m, c] + cor[c]) + 2.0 * f1 * vel[m, c] + f2 * pos[m, c]
+            a1 = tuple_setitem(a1, c, tot)
+        return deploy_node(pos, vel, m, h, dx, rate), (a0, a1)
     w = 0.5 * h / (dx + 0.5 * h)
     h_lo = activation_thresholds(dx)[0]
     dw = 0.5 * h_lo / (dx + 0.5 * h_lo) - w
-    old = (
-        (1.0 - w) * acc[m - 1, 0] + w * acc[m, 0],
-        (1.0 - w) * acc[m - 1, 1] + w * acc[m, 1],
-        dw * (vel[m, 0] - vel[m - 1, 0]),
-        dw * (vel[m, 1] - vel[m - 1, 1]),
-    )
-    return wind_node(vel, m, h, dx), old
+    for c in range(NDIM):
+        a0 = tuple_setitem(a0, c, (1.0 - w) * acc[m - 1, c] + w * acc[m, c])
+        a1 = tuple_setitem(a1, c, dw * (vel[m, c] - vel[m - 1, c]))
+    return wind_node(vel, m, h, dx), (a0, a1)
 
 
 @njit(cache=True)
-def correct_event(kind, tau, vel, acc, m, omega, old):
+def correct_event(kind, tau, vel, acc, m, env, old):
     """Make a node event taken at the step's end act as if at its crossing, ``tau`` earlier.
 
     ``acc``: the non-Coriolis accelerations on the new mesh, ``m`` the new last node.  The
@@ -118,17 +123,16 @@ def correct_event(kind, tau, vel, acc, m, omega, old):
     ``tau (a_new - a_old)``; without it the event time is quantized to the step, an
     O(dt) error in their velocities (their positions are O(dt^2) off either way).
     """
-    a0x, a0y, a1x, a1y = old
+    a0, a1 = old
     if kind == 1:
-        vel[m - 1, 0] += tau * (acc[m - 1, 0] - a0x)
-        vel[m - 1, 1] += tau * (acc[m - 1, 1] - a0y)
-        vx = vel[m, 0]
-        vy = vel[m, 1]
-        vel[m, 0] = vx + tau * (acc[m, 0] + 2.0 * omega * vy - a1x)
-        vel[m, 1] = vy + tau * (acc[m, 1] - 2.0 * omega * vx - a1y)
+        for c in range(NDIM):
+            vel[m - 1, c] += tau * (acc[m - 1, c] - a0[c])
+        cor = environment.coriolis(env, row(vel, m))
+        for c in range(NDIM):
+            vel[m, c] = vel[m, c] + tau * (acc[m, c] + cor[c] - a1[c])
     else:
-        vel[m, 0] += a1x + tau * (acc[m, 0] - a0x)
-        vel[m, 1] += a1y + tau * (acc[m, 1] - a0y)
+        for c in range(NDIM):
+            vel[m, c] += a1[c] + tau * (acc[m, c] - a0[c])
 
 
 @njit(cache=True)
@@ -139,22 +143,30 @@ def crossing_time(h_start, h, h_lo, h_hi, dt):
     return dt * min(1.0, max(0.0, (h - threshold) / (h - h_start)))
 
 
-@njit(cache=True)
-def reel_acceleration(ctrl, length, rate, q_l, prm):
-    """(torque, l'', saturated) of the dynamic laws at the current reel state."""
+@njit(cache=True, inline="always")
+def reel_terms(env, length, prm):
+    """The l-dependent inputs of the reel law: (reel mass, G(l), Q_e), Q_e = eps_e + eps_e^2/2.
+
+    The law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
+    equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command).
+    """
     mass = reel.reel_mass(length, prm[P_MD])
-    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
-    eps_e = reel.equilibrium_reelout_strain(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_MS])
-    # the law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
-    # equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command)
-    q_e = eps_e + 0.5 * eps_e * eps_e
+    grav = environment.reel_gravity_force(env, length, prm[P_RD])
+    eps_e = equilibrium_reelout_strain(length, env.omega, env.offset, prm[P_MS])
+    return mass, grav, eps_e + 0.5 * eps_e * eps_e
+
+
+@njit(cache=True)
+def reel_acceleration(ctrl, env, length, rate, q_l, prm):
+    """(torque, l'', saturated) of the dynamic laws at the current reel state."""
+    mass, grav, q_e = reel_terms(env, length, prm)
     return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm[P_RD])
 
 
 @njit(cache=True)
-def holding_torque(length, q_l, prm):
+def holding_torque(env, length, q_l, prm):
     """Torque that holds a kinematic reel (l'' = 0), from Eq. (2a)."""
-    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
+    grav = environment.reel_gravity_force(env, length, prm[P_RD])
     return prm[P_RD] * (q_l - grav)
 
 
@@ -169,14 +181,20 @@ def prescribed_length(ctrl, length, dt):
 
 
 @njit(cache=True)
-def end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot):
-    """Trapezoidal running integrals and counters of one step (layout ``S_*``, ``I_*``)."""
+def end_of_step(
+    scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot0, inflow_pot
+):
+    """Trapezoidal running integrals and counters of one step (layout ``S_*``, ``I_*``).
+
+    ``inflow_pot0``/``inflow_pot``: minus the environment's potential per unit mass at O at
+    the step's start and end (:func:`tetherdyn.physics.environment.inflow_potential`).
+    """
     half = 0.5 * dt
     scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
     scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
     scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
     scalars[S_INFLOW] += half * (
-        rate0 * (0.5 * rate0 * rate0 - inflow_pot) + rate * (0.5 * rate * rate - inflow_pot)
+        rate0 * (0.5 * rate0 * rate0 - inflow_pot0) + rate * (0.5 * rate * rate - inflow_pot)
     )
     integers[I_STEP] += 1
     integers[I_NODE_STEPS] += m + 1
@@ -191,7 +209,10 @@ def finish(pos, scalars, integers, m, length, rate):
     scalars[S_RATE] = rate
     if integers[I_STATUS] == 0:
         for j in range(m + 1):
-            if not (math.isfinite(pos[j, 0]) and math.isfinite(pos[j, 1])):
+            finite = True
+            for c in range(NDIM):
+                finite = finite and math.isfinite(pos[j, c])
+            if not finite:
                 integers[I_STATUS] = STATUS_NONFINITE
                 break
     return integers[I_STATUS] == 0

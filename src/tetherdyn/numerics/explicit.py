@@ -19,17 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..physics import reel
-from ..physics.tether import (
-    P_COMPRESSION,
-    P_DCOSA,
-    P_DX,
-    P_MS,
-    P_OMEGA,
-    P_STRAIN,
-    elastic_forces_into,
-    node_mass,
-)
+from ..physics import environment, reel
+from ..physics.layout import P_COMPRESSION, P_DX, P_MS, P_STRAIN
+from ..physics.tether import elastic_forces_into, node_mass
+from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .boundary import (
     activation_thresholds,
     correct_event,
@@ -49,6 +42,7 @@ from .mesh import (
     I_STATUS,
     S_LENGTH,
     S_RATE,
+    S_TIME,
     S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
@@ -60,9 +54,10 @@ ORDER_SPACE = 2
 
 
 @njit(cache=True)
-def accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch):
-    """Non-Coriolis accelerations (elastic + gravity gradient) of nodes 0..m.
+def accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch):
+    """Non-Coriolis accelerations (elastic + environment) of nodes 0..m.
 
+    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
     Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
     dx = prm[P_DX]
@@ -70,11 +65,13 @@ def accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch):
     out = elastic_forces_into(
         pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps, scratch
     )
-    om2x3 = 3.0 * prm[P_OMEGA] ** 2
-    dca = prm[P_DCOSA]
     for j in range(m + 1):
-        acc[j, 0] = force[j, 0] * inv_mass[j] + om2x3 * (dca + pos[j, 0])
-        acc[j, 1] = force[j, 1] * inv_mass[j]
+        a = ZERO
+        for c in range(NDIM):
+            a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
+        a = environment.add_acceleration(env, row(pos, j), row(vel, j), j, a)
+        for c in range(NDIM):
+            acc[j, c] = a[c]
     return out[3]
 
 
@@ -115,7 +112,7 @@ def _event(
     and leaves the mesh as it was.
     """
     dx = prm[P_DX]
-    omega = prm[P_OMEGA]
+    env = environment.at(scalars[S_TIME], prm)
     if kind == 1 and m + 1 >= pos.shape[0]:
         integers[I_STATUS] = STATUS_REELED_OUT
         return m, l_acc, 0.0
@@ -123,19 +120,19 @@ def _event(
         integers[I_STATUS] = STATUS_REELED_IN
         return m, l_acc, 0.0
     m, old = node_event(
-        kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, omega
+        kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, env
     )
     if kind == 1:
         integers[I_ACTIVATIONS] += 1
     else:
         integers[I_DEACTIVATIONS] += 1
     _fill_inverse_masses(m, length, prm, inv_mass)
-    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-    correct_event(kind, tau, vel, acc, m, omega, old)
+    q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
+    correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
-        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
     else:
-        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(ctrl, env, length, rate, q_l, prm)
         scalars[S_TORQUE] = torque
     return m, l_acc, q_l
 
@@ -158,45 +155,44 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     """
     n_nodes = pos.shape[0]
     dx = prm[P_DX]
-    omega = prm[P_OMEGA]
-    dca = prm[P_DCOSA]
-    a = omega * dt
-    inv = 1.0 / (1.0 + a * a)
     half = 0.5 * dt
     law = int(ctrl[reel.C_LAW])
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
     k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
-    inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     inv_mass = np.empty(n_nodes)
-    scratch = np.empty((n_nodes + 1, 4))
+    scratch = np.empty((n_nodes + 1, 2 * NDIM))
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
     if law == reel.LOCKED:
         rate = 0.0
+    env = environment.at(scalars[S_TIME], prm)
     _fill_inverse_masses(m, length, prm, inv_mass)
-    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
+    q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
-        torque, l_acc, _ = reel_acceleration(ctrl, length, rate, q_l, prm)
+        torque, l_acc, _ = reel_acceleration(ctrl, env, length, rate, q_l, prm)
         scalars[S_TORQUE] = torque
     else:
-        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
-        # kick (half) and drift
+        # kick (half) with the Coriolis term at the current velocity, and drift
         for j in range(m + 1):
-            vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
-            vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
-            vel[j, 0] = vx
-            vel[j, 1] = vy
-            pos[j, 0] += dt * vx
-            pos[j, 1] += dt * vy
+            v = row(vel, j)
+            cor = environment.coriolis(env, v)
+            v_h = ZERO
+            for c in range(NDIM):
+                v_h = tuple_setitem(v_h, c, v[c] + half * (acc[j, c] + cor[c]))
+            for c in range(NDIM):
+                vel[j, c] = v_h[c]
+                pos[j, c] += dt * v_h[c]
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
+        inflow_pot0 = environment.inflow_potential(env)
         if law == reel.PRESCRIBED_RATE:
             new_length = prescribed_length(ctrl, length, dt)
             rate_half = (new_length - length) / dt
@@ -210,29 +206,46 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         if law != reel.LOCKED:
             # node m's lumped mass (dx + h)/2 follows the reel
             inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
-        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-        # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
+        env = environment.at(scalars[S_TIME] + dt, prm)
+        q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
+        # kick (half), Coriolis with the central velocity: the environment's implicit solve
         for j in range(m + 1):
-            bx = vel[j, 0] + half * acc[j, 0]
-            by = vel[j, 1] + half * acc[j, 1]
-            vel[j, 0] = (bx + a * by) * inv
-            vel[j, 1] = (by - a * bx) * inv
+            b = ZERO
+            for c in range(NDIM):
+                b = tuple_setitem(b, c, vel[j, c] + half * acc[j, c])
+            v_new = environment.coriolis_solve(env, half, b)
+            for c in range(NDIM):
+                vel[j, c] = v_new[c]
         if kinematic:
             rate = rate_half
-            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+            scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
             y = rate_half + half * l_acc
             for _it in range(4):
-                torque, l_acc, sat = reel_acceleration(ctrl, length, y, q_l, prm)
+                torque, l_acc, sat = reel_acceleration(ctrl, env, length, y, q_l, prm)
                 y = rate_half + half * l_acc
             rate = y
             # l'' at the final rate: what a fresh call would compute from this state
-            torque, l_acc, sat = reel_acceleration(ctrl, length, rate, q_l, prm)
+            torque, l_acc, sat = reel_acceleration(ctrl, env, length, rate, q_l, prm)
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
-        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
+        inflow_pot = environment.inflow_potential(env)
+        end_of_step(
+            scalars,
+            integers,
+            m,
+            dt,
+            torque0,
+            rate0,
+            rate,
+            q_l0,
+            q_l,
+            k_gain,
+            inflow_pot0,
+            inflow_pot,
+        )
         # moving boundary: deploy or wind a node, at the step's end
         h = length - m * dx
         kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
@@ -260,7 +273,10 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             )
             if integers[I_STATUS] != 0:
                 break
-        if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
+        finite = np.isfinite(rate)
+        for c in range(NDIM):
+            finite = finite and np.isfinite(pos[0, c])
+        if not finite:
             integers[I_STATUS] = STATUS_NONFINITE
             break
     return finish(pos, scalars, integers, m, length, rate)
@@ -283,6 +299,6 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
         force,
         eps,
         acc,
-        np.zeros((4, 1, 4)),
-        np.zeros(6),
+        np.zeros((6, 1, NDIM * NDIM)),
+        np.zeros(2 + NDIM * NDIM),
     )

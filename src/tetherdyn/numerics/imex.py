@@ -12,47 +12,54 @@ Jacobian leaves out (the rotation of the tether frame with the subsatellite and 
 -dE/dTheta/rho force it carries, both soft) is picked up by the second iteration, whose
 residual is exact; this keeps the scheme second order.
 
-Per step: two force evaluations, one block factorization (2x2 blocks, rebuilt every
-``REFACTOR_EVERY`` steps), two substitutions.  The trapezoidal rule is A-stable: the step
+Per step: two force evaluations, one block factorization (NDIM x NDIM blocks, rebuilt
+every ``REFACTOR_EVERY`` steps), two substitutions.  The gravity-gradient and Coriolis
+terms come from :mod:`tetherdyn.physics.environment` (its acceleration, and its Jacobian in
+the local blocks ``M (I - dt^2/4 J_r - dt/2 J_v)``), evaluated at the step's midpoint time.  The trapezoidal rule is A-stable: the step
 is limited by accuracy (transverse waves, libration), not by the acoustic limit.
 
 Speed (docs/performance.md): the force passes are fused with what the step does with the
 forces and run over flat views of the node arrays, so that they vectorize; the
 substitutions, latency-bound recurrences, use explicit fused multiply-adds and advance two
-nodes per link.  No ``fastmath``: the results must not depend on how numba compiled.
+nodes per link.  The fused passes (:func:`_fused_forces`, the tangents of
+:func:`_tangents`) are variants of the reference :func:`tetherdyn.physics.tether.elastic_forces_into`
+and :func:`tetherdyn.physics.strain.segment_tangent`; ``tests/test_kernels.py`` checks that
+they agree to round-off.  The block-tridiagonal elimination and substitutions
+(:func:`block_factorize`, :func:`block_solve`) work for any block size (the length of the
+``proto`` tuple they take; NDIM here).  No ``fastmath``: the results must not depend on how numba compiled.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
 
-from ..physics import reel
+from ..physics import environment, reel
+from ..physics.layout import P_COMPRESSION, P_DX, P_MS, P_RD, P_STRAIN
 from ..physics.strain import (
-    LARGE_DEFLECTION,
+    half_square_sum,
     reel_force,
     reel_force_gradient,
     segment_tangent,
+    segment_tangent_numerators,
     strain,
     tension,
-    tension_slope,
 )
-from ..physics.tether import (
-    P_COMPRESSION,
-    P_DCOSA,
-    P_DX,
-    P_MD,
-    P_MS,
-    P_OMEGA,
-    P_RD,
-    P_STRAIN,
-    axis,
-    elastic_forces_into,
-    node_mass,
+from ..physics.tether import axis_frame, elastic_forces_into, frame_of, node_mass, project
+from ..physics.vector import (
+    NDIM,
+    ZERO,
+    ZERO_MAT,
+    ZERO_T,
+    fma,
+    load,
+    matmul_fma,
+    matvec,
+    matvec_acc,
+    matvec_plain,
+    row,
+    store,
+    tuple_setitem,
 )
 from .boundary import (
     activation_thresholds,
@@ -63,6 +70,7 @@ from .boundary import (
     holding_torque,
     node_event,
     prescribed_length,
+    reel_terms,
 )
 from .mesh import (
     I_ACTIVATIONS,
@@ -72,11 +80,14 @@ from .mesh import (
     I_STATUS,
     S_LENGTH,
     S_RATE,
+    S_TIME,
     S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
 )
+
+__all__ = ["advance_imex", "block_factorize", "block_solve", "fma"]
 
 ORDER_TIME = 2
 ORDER_SPACE = 2
@@ -84,40 +95,48 @@ NEWTON_ITERATIONS = 2
 #: The Jacobian is rebuilt every REFACTOR_EVERY steps, when a node is deployed or wound,
 #: and at the start of each call; in between the simplified-Newton iterations reuse it.
 REFACTOR_EVERY = 4
+#: Rows of the work array ``jac`` (6, n, NDIM^2): segment tangents, block inverses, the
+#: two substitution products and their two-node products.
+JAC_ROWS = 6
 # No fastmath: with contraction or reassociation the machine code (and the last bits of
 # the results) depended on the order in which numba compiled and cached the kernels.
 
 
-@intrinsic
-def _fma_intrinsic(typingctx, a, b, c):
-    """a * b + c rounded once (LLVM's llvm.fma: the FMA instruction where there is one)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        f64 = ir.DoubleType()
-        fnty = ir.FunctionType(f64, [f64, f64, f64])
-        fn = builder.module.declare_intrinsic("llvm.fma", [f64], fnty)
-        return builder.call(fn, args)
-
-    return sig, codegen
+@njit(cache=True, inline="always")
+def _to_cartesian(frame, k):
+    """K = Q k Q^T with Q = [e_x e_y ...] (columns the frame's basis vectors, ``frame`` as
+    in :func:`tetherdyn.physics.tether.frame_of`), for the flat tether-frame tangent k."""
+    a = ZERO_MAT  # Q k
+    for c in range(NDIM):
+        for b in range(NDIM):
+            t = frame[c] * k[b]
+            for i in range(1, NDIM):
+                t += frame[i * NDIM + c] * k[i * NDIM + b]
+            a = tuple_setitem(a, c * NDIM + b, t)
+    out = ZERO_MAT  # (Q k) Q^T
+    for c in range(NDIM):
+        for d in range(NDIM):
+            t = a[c * NDIM] * frame[d]
+            for b in range(1, NDIM):
+                t += a[c * NDIM + b] * frame[b * NDIM + d]
+            out = tuple_setitem(out, c * NDIM + d, t)
+    return out
 
 
 @njit(cache=True, inline="always")
-def fma(a, b, c):
-    """Fused a * b + c.  Explicit, so the machine code (and the last bits) do not depend
-    on the compiler's choices: the substitutions are latency-bound chains, and a fused
-    multiply-add shortens each link by one rounding step."""
-    return _fma_intrinsic(float(a), float(b), float(c))
-
-
-@njit(cache=True, inline="always")
-def _to_cartesian(c, s, kqq, kqv, kvq, kvv):
-    """K = Q k Q^T with Q = [e_x e_y] = [[c, -s], [s, c]]."""
-    a00 = c * kqq - s * kvq
-    a01 = c * kqv - s * kvv
-    a10 = s * kqq + c * kvq
-    a11 = s * kqv + c * kvv
-    return a00 * c - a01 * s, a00 * s + a01 * c, a10 * c - a11 * s, a10 * s + a11 * c
+def _local_block(env, r, v, j, q4, half_dt):
+    """``I - q4 J_r - (dt/2) J_v`` of node j (row-major): the mass-relative local part of the
+    trapezoidal step's matrix, from the environment's Jacobian (mass, gravity gradient,
+    Coriolis)."""
+    jr, jv = environment.jacobian(env, r, v, j)
+    loc = ZERO_MAT
+    for c in range(NDIM):
+        for d in range(NDIM):
+            eye = 1.0 if c == d else 0.0
+            loc = tuple_setitem(
+                loc, c * NDIM + d, (eye - q4 * jr[c * NDIM + d]) - half_dt * jv[c * NDIM + d]
+            )
+    return loc
 
 
 MODE_TRIAL = 0
@@ -126,160 +145,197 @@ MODE_COMMIT = 1
 
 @njit(cache=True, inline="always")
 def _fused_forces(
-    mode, pos, vel, dr, m, h, dx, model, compression, force, eps_out, masses, rhs0, rhs, k, sc
+    mode,
+    pos,
+    vel,
+    dr,
+    m,
+    h,
+    dx,
+    model,
+    compression,
+    force,
+    eps_out,
+    masses,
+    rhs0,
+    rhs,
+    c0,
+    env,
+    half_dt,
+    sc,
 ):
     """Elastic forces at ``pos + dr`` (the arithmetic of
     :func:`tetherdyn.physics.tether.elastic_forces_into` without the strain energy),
     fused with what the step does with them.
 
     ``MODE_TRIAL``: the Newton iterate ``pos + dr``; writes the corrected right-hand side
-    ``rhs`` from ``rhs0`` and the forces at ``pos`` (``force``, unchanged), with
-    ``k = (q4, g3, od)``.  ``MODE_COMMIT``: the step's update: ``pos += dr``,
-    ``vel = k[0] dr - vel`` (trapezoidal velocities), ``force`` and ``eps_out`` at the new
-    state.  Returns the reel force -dE/dl.
+    ``rhs`` from ``rhs0`` and the forces at ``pos`` (``force``, unchanged), with ``c0 = q4``
+    and the local blocks of the environment (``env``, ``half_dt``).  ``MODE_COMMIT``: the
+    step's update: ``pos += dr``, ``vel = c0 dr - vel`` (trapezoidal velocities, c0 = 2/dt),
+    ``force`` and ``eps_out`` at the new state.  Returns the reel force -dE/dl.
 
     The node arrays are read through flat views and the per-node quantities kept in the
-    rows of ``sc`` (5, >= m + 2), so that the passes are plain loops over contiguous
-    memory that the compiler vectorizes; the moment sum dE/dTheta is split into four
-    partial sums (so the forces agree with elastic_forces_into to rounding).
+    rows of ``sc`` (3 NDIM - 1, >= m + 2: q, v..., N, N t..., moment terms...), so that the
+    passes are plain loops over contiguous memory that the compiler vectorizes; the moment
+    sums dE/dTheta are split into four partial sums (so the forces agree with
+    elastic_forces_into to rounding).
     """
     commit = mode == MODE_COMMIT
-    c0, c1, c2 = k
+    q4 = c0
     p = pos.reshape(-1)
     w = vel.reshape(-1)
     d = dr.reshape(-1)
     f = force.reshape(-1)
     q = sc[0]  # projections on the tether frame: q = pos . e_x, v = pos . e_y
-    v = sc[1]
-    n_seg = sc[2]  # segment tension N and N t
-    p_seg = sc[3]
-    tq = sc[4]  # moment terms of the nodes
+    n_seg = sc[NDIM]  # segment tension N (rows NDIM + k: N t_k)
+    r_0 = ZERO
     if commit:
-        p[0] += d[0]
-        p[1] += d[1]
-        x = p[0]
-        y = p[1]
+        for c in range(NDIM):
+            p[c] += d[c]
+            r_0 = tuple_setitem(r_0, c, p[c])
     else:
-        x = p[0] + d[0]
-        y = p[1] + d[1]
-    rho = math.sqrt(x * x + y * y)
-    cth = x / rho
-    sth = y / rho
+        for c in range(NDIM):
+            r_0 = tuple_setitem(r_0, c, p[c] + d[c])
+    frame, rho = frame_of(r_0)
     if commit:
-        for i in range(2 * (m + 1)):
+        for i in range(NDIM * (m + 1)):
             w[i] = c0 * d[i] - w[i]
         for j in range(1, m + 1):
-            p[2 * j] += d[2 * j]
-            p[2 * j + 1] += d[2 * j + 1]
-            x = p[2 * j]
-            y = p[2 * j + 1]
-            q[j] = x * cth + y * sth
-            v[j] = -x * sth + y * cth
+            r_j = ZERO
+            for c in range(NDIM):
+                p[NDIM * j + c] += d[NDIM * j + c]
+                r_j = tuple_setitem(r_j, c, p[NDIM * j + c])
+            for k in range(NDIM):
+                t = r_j[0] * frame[k * NDIM]
+                for c in range(1, NDIM):
+                    t += r_j[c] * frame[k * NDIM + c]
+                sc[k, j] = t
     else:
         for j in range(1, m + 1):
-            x = p[2 * j] + d[2 * j]
-            y = p[2 * j + 1] + d[2 * j + 1]
-            q[j] = x * cth + y * sth
-            v[j] = -x * sth + y * cth
+            r_j = ZERO
+            for c in range(NDIM):
+                r_j = tuple_setitem(r_j, c, p[NDIM * j + c] + d[NDIM * j + c])
+            for k in range(NDIM):
+                t = r_j[0] * frame[k * NDIM]
+                for c in range(1, NDIM):
+                    t += r_j[c] * frame[k * NDIM + c]
+                sc[k, j] = t
     q[0] = rho
-    v[0] = 0.0
+    for k in range(1, NDIM):
+        sc[k, 0] = 0.0
     inv = 1.0 / dx
     for j in range(m):  # interior segments, reference length dx
         a_s = (q[j] - q[j + 1]) * inv - 1.0
-        t_s = (v[j] - v[j + 1]) * inv
-        e = strain(a_s, t_s, model)
+        t_s = ZERO_T
+        for k in range(1, NDIM):
+            t_s = tuple_setitem(t_s, k - 1, (sc[k, j] - sc[k, j + 1]) * inv)
+        e = strain(a_s, half_square_sum(t_s), model)
         n_j = tension(e, compression)
         n_seg[j] = n_j
-        p_seg[j] = n_j * t_s
+        for k in range(1, NDIM):
+            sc[NDIM + k, j] = n_j * t_s[k - 1]
         if commit:
             eps_out[j] = e
     # the reel-out segment, reference length h
     a_s = q[m] / h - 1.0
-    t_o = v[m] / h
-    eps_o = strain(a_s, t_o, model)
+    t_o = ZERO_T
+    for k in range(1, NDIM):
+        t_o = tuple_setitem(t_o, k - 1, sc[k, m] / h)
+    half_o = half_square_sum(t_o)
+    eps_o = strain(a_s, half_o, model)
     n_o = tension(eps_o, compression)
     n_seg[m] = n_o
-    p_seg[m] = n_o * t_o
+    for k in range(1, NDIM):
+        sc[NDIM + k, m] = n_o * t_o[k - 1]
     if commit:
         eps_out[m] = eps_o
     # node forces: dE/dq_j = N_j - N_{j-1}, dE/dv_j = N_j t_j - N_{j-1} t_{j-1}
-    if commit:
-        for j in range(1, m + 1):
-            g = n_seg[j] - n_seg[j - 1]
-            pt = p_seg[j] - p_seg[j - 1]
-            f[2 * j] = -(g * cth - pt * sth)
-            f[2 * j + 1] = -(g * sth + pt * cth)
-            tq[j] = g * v[j] - pt * q[j]
-    else:
-        # Newton correction with the exact residual at the trial state.  Since
-        # A dr = rhs0 held for the last solve, q4 (K dr - fh dl) = rhs0 - M_loc dr
-        # (M_loc: mass, gravity-gradient and Coriolis terms), so the new
-        # right-hand side needs only local terms.
-        r0 = rhs0.reshape(-1)
-        r = rhs.reshape(-1)
-        for j in range(1, m + 1):
-            g = n_seg[j] - n_seg[j - 1]
-            pt = p_seg[j] - p_seg[j - 1]
-            f0 = -(g * cth - pt * sth)
-            f1 = -(g * sth + pt * cth)
-            tq[j] = g * v[j] - pt * q[j]
-            mj = masses[j]
-            ml0 = mj * ((1.0 - c0 * c1) * d[2 * j] - c2 * d[2 * j + 1])
-            ml1 = mj * (c2 * d[2 * j] + d[2 * j + 1])
-            r[2 * j] = 2.0 * r0[2 * j] - ml0 + c0 * (f0 - f[2 * j])
-            r[2 * j + 1] = 2.0 * r0[2 * j + 1] - ml1 + c0 * (f1 - f[2 * j + 1])
+    r = rhs.reshape(-1)
+    r0 = rhs0.reshape(-1)
+    for j in range(1, m + 1):
+        g = n_seg[j] - n_seg[j - 1]
+        pt = ZERO_T
+        for k in range(1, NDIM):
+            pt = tuple_setitem(pt, k - 1, sc[NDIM + k, j] - sc[NDIM + k, j - 1])
+        fj = ZERO
+        for c in range(NDIM):
+            t = g * frame[c]
+            for k in range(1, NDIM):
+                t += pt[k - 1] * frame[k * NDIM + c]
+            fj = tuple_setitem(fj, c, -t)
+        for k in range(1, NDIM):
+            sc[2 * NDIM + k - 1, j] = g * sc[k, j] - pt[k - 1] * q[j]
+        if commit:
+            for c in range(NDIM):
+                f[NDIM * j + c] = fj[c]
+        else:
+            # Newton correction with the exact residual at the trial state.  Since
+            # A dr = rhs0 held for the last solve, q4 (K dr - fh dl) = rhs0 - M_loc dr
+            # (M_loc: mass, gravity-gradient and Coriolis terms), so the new
+            # right-hand side needs only local terms.
+            _trial_rhs(env, p, w, j, q4, half_dt, masses[j], d, fj, f, r0, r)
     # dE/dTheta at fixed node positions: four interleaved partial sums (independent
     # add chains; a single running sum is the longest chain of the pass)
-    t0 = t1 = t2 = t3 = 0.0
-    j = 1
-    while j + 3 <= m:
-        t0 += tq[j]
-        t1 += tq[j + 1]
-        t2 += tq[j + 2]
-        t3 += tq[j + 3]
-        j += 4
-    while j <= m:
-        t0 += tq[j]
-        j += 1
-    torque = (t0 + t1) + (t2 + t3)
+    torque = ZERO_T
+    for k in range(1, NDIM):
+        tq = sc[2 * NDIM + k - 1]
+        t0 = t1 = t2 = t3 = 0.0
+        j = 1
+        while j + 3 <= m:
+            t0 += tq[j]
+            t1 += tq[j + 1]
+            t2 += tq[j + 2]
+            t3 += tq[j + 3]
+            j += 4
+        while j <= m:
+            t0 += tq[j]
+            j += 1
+        torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
     # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
     g0 = n_seg[0]
-    f0 = -g0 * cth + torque / rho * sth
-    f1 = -g0 * sth - torque / rho * cth
+    f0 = ZERO
+    for c in range(NDIM):
+        t = -g0 * frame[c]
+        for k in range(1, NDIM):
+            t -= torque[k - 1] / rho * frame[k * NDIM + c]
+        f0 = tuple_setitem(f0, c, t)
     if commit:
-        f[0] = f0
-        f[1] = f1
+        for c in range(NDIM):
+            f[c] = f0[c]
     else:
-        mj = masses[0]
-        ml0 = mj * ((1.0 - c0 * c1) * d[0] - c2 * d[1])
-        ml1 = mj * (c2 * d[0] + d[1])
-        r[0] = 2.0 * r0[0] - ml0 + c0 * (f0 - f[0])
-        r[1] = 2.0 * r0[1] - ml1 + c0 * (f1 - f[1])
-    return reel_force(eps_o, t_o, model, compression)
+        _trial_rhs(env, p, w, 0, q4, half_dt, masses[0], d, f0, f, r0, r)
+    return reel_force(eps_o, half_o, model, compression)
 
 
 @njit(cache=True, inline="always")
-def _reel_terms(length, prm):
-    """The l-dependent inputs of the reel law, as :func:`boundary.reel_acceleration` forms them."""
-    mass = reel.reel_mass(length, prm[P_MD])
-    grav = reel.gravity_reel_force(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_RD])
-    eps_e = reel.equilibrium_reelout_strain(length, prm[P_OMEGA], prm[P_DCOSA], prm[P_MS])
-    return mass, grav, eps_e + 0.5 * eps_e * eps_e
+def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
+    """Node j's corrected right-hand side ``2 rhs0 - M_loc dr + q4 (F(pos + dr) - F(pos))``
+    (all arrays flat views; ``p``, ``w`` the positions and velocities at the step's start)."""
+    loc = _local_block(env, load(p, NDIM * j, ZERO), load(w, NDIM * j, ZERO), j, q4, half_dt)
+    dj = load(d, NDIM * j, ZERO)
+    f_old = load(f, NDIM * j, ZERO)
+    r0j = load(r0, NDIM * j, ZERO)
+    for c in range(NDIM):
+        t = loc[c * NDIM] * dj[0]
+        for e in range(1, NDIM):
+            t += loc[c * NDIM + e] * dj[e]
+        ml = mj * t
+        r[NDIM * j + c] = 2.0 * r0j[c] - ml + q4 * (fj[c] - f_old[c])
 
 
 @njit(cache=True)
-def _reel_derivatives(ctrl, length, rate, q_l, prm, f0, terms):
+def _reel_derivatives(ctrl, env, length, rate, q_l, prm, f0, terms):
     """Partial derivatives of l'' in l, l' and the reel force (forward differences).
 
-    ``f0``: l'' at (l, l', reel force); ``terms``: :func:`_reel_terms` at l (both from the
-    evaluation that ended the previous step, so only the shifted points are evaluated).
+    ``f0``: l'' at (l, l', reel force); ``terms``: ``boundary.reel_terms`` at l (both from
+    the evaluation that ended the previous step, so only the shifted points are evaluated).
     """
     rd = prm[P_RD]
     mass, grav, q_e = terms
     dl = 1e-7
     dr = 1e-9 + 1e-7 * abs(rate)
     dq = 1e-10 + 1e-7 * abs(q_l)
-    mass_l, grav_l, q_e_l = _reel_terms(length + dl, prm)
+    mass_l, grav_l, q_e_l = reel_terms(env, length + dl, prm)
     _, fl, _ = reel.reel_command(ctrl, length + dl, rate, q_l, mass_l, grav_l, q_e_l, rd)
     _, fr, _ = reel.reel_command(ctrl, length, rate + dr, q_l, mass, grav, q_e, rd)
     _, fq, _ = reel.reel_command(ctrl, length, rate, q_l + dq, mass, grav, q_e, rd)
@@ -287,172 +343,221 @@ def _reel_derivatives(ctrl, length, rate, q_l, prm, f0, terms):
 
 
 @njit(cache=True)
-def _factorize(
-    pos, m, h, dx, eps, model, compression, masses, q4, g3, od, kc, dinv, fw, bw, gp, hp, plast
-):
-    """Block LU of A = M (1 - q4 G + Omega dt J) + q4 K, eliminating from node 0 to m.
+def _tangents(pos, vel, m, h, dx, eps, model, compression, masses, env, q4, half_dt, kc, lb):
+    """The per-node inputs of :func:`block_factorize`: the Cartesian tangent ``kc[j]``
+    (row-major NDIM x NDIM) of every segment j = 0..m and the local blocks
+    ``lb[j] = m_j (I - q4 J_r - dt/2 J_v)`` (:func:`_local_block`); returns the tether frame.
 
-    Stores the Cartesian tangent ``kc[j]`` of segment j, the inverse ``dinv[j]`` of the
-    eliminated diagonal block, and the negated products ``fw[j] = -B_j dinv[j]`` and
-    ``bw[j] = -dinv[j] B_j`` (``B_j = -q4 kc[j]``) that the substitutions need, and their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``.
-
-    Two passes: the segment tangents (independent per segment, over flat views so that
-    they vectorize), then the elimination, a recurrence through the Schur complement
-    ``P_j = B dinv_j B`` kept short: ``B adj(D) B`` is formed while the determinant's
-    reciprocal is computed.
+    The interior segments in one pass (independent per segment, so it vectorizes): the
+    numerators of :func:`tetherdyn.physics.strain.segment_tangent` times ``1/dx`` (a variant
+    of dividing by dx, equal to round-off); the reel-out segment with segment_tangent itself.
     """
-    cth, sth, _ = axis(pos)
-    p = pos.reshape(-1)
+    frame, _ = axis_frame(pos)
+    p = pos.reshape(-1)  # flat views: contiguous loads and stores, so the pass vectorizes
+    w = vel.reshape(-1)
     k = kc.reshape(-1)
+    lbf = lb.reshape(-1)
     inv_dx = 1.0 / dx
-    large = model == LARGE_DEFLECTION
-    v_j = 0.0
-    for j in range(m):  # interior segments, reference length dx (the tangent of strain.py)
-        v_n = -p[2 * j + 2] * sth + p[2 * j + 3] * cth
-        t = (v_j - v_n) * inv_dx
-        e = eps[j]
-        n = tension(e, compression)
-        w2 = tension_slope(e, compression)
-        tl = t if large else 0.0
-        kqq = w2 * inv_dx
-        kqv = w2 * tl * inv_dx
-        kvq = w2 * t * inv_dx
-        kvv = (w2 * t * tl + n) * inv_dx
-        k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
-        k[4 * j] = k00
-        k[4 * j + 1] = k01
-        k[4 * j + 2] = k10
-        k[4 * j + 3] = k11
-        v_j = v_n
-    kqq, kqv, kvq, kvv = segment_tangent(eps[m], v_j / h, h, model, compression)
-    k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
-    kc[m, 0] = k00
-    kc[m, 1] = k01
-    kc[m, 2] = k10
-    kc[m, 3] = k11
-    a00_loc = 1.0 - q4 * g3
-    p00 = p01 = p10 = p11 = 0.0
-    c00 = c01 = c10 = c11 = 0.0  # q4 kc[j - 1]: the segment towards the subsatellite
-    g00 = g01 = g10 = g11 = 0.0  # fw[j - 1] and bw[j - 1]
-    h00 = h01 = h10 = h11 = 0.0
-    for j in range(m + 1):
+    nn = NDIM * NDIM
+    v_j = ZERO_T  # transverse coordinates of node j (node 0: on the axis)
+    for j in range(m):  # interior segments, reference length dx
+        v_n = ZERO_T
+        t = ZERO_T
+        for kk in range(1, NDIM):
+            vk = p[NDIM * (j + 1)] * frame[kk * NDIM]
+            for c in range(1, NDIM):
+                vk += p[NDIM * (j + 1) + c] * frame[kk * NDIM + c]
+            v_n = tuple_setitem(v_n, kk - 1, vk)
+            t = tuple_setitem(t, kk - 1, (v_j[kk - 1] - vk) * inv_dx)
+        num = segment_tangent_numerators(eps[j], t, model, compression)
+        kl = num
+        for i in range(nn):
+            kl = tuple_setitem(kl, i, num[i] * inv_dx)
+        kj = _to_cartesian(frame, kl)
+        loc = _local_block(env, load(p, NDIM * j, ZERO), load(w, NDIM * j, ZERO), j, q4, half_dt)
         mj = masses[j]
-        k00 = q4 * kc[j, 0]
-        k01 = q4 * kc[j, 1]
-        k10 = q4 * kc[j, 2]
-        k11 = q4 * kc[j, 3]
-        d00 = (mj * a00_loc + (k00 + c00)) - p00
-        d01 = (-mj * od + (k01 + c01)) - p01
-        d10 = (mj * od + (k10 + c10)) - p10
-        d11 = (mj + (k11 + c11)) - p11
-        if j == m:
-            plast[0] = p00
-            plast[1] = p01
-            plast[2] = p10
-            plast[3] = p11
-        rdet = 1.0 / fma(d00, d11, -(d01 * d10))
-        i00 = d11 * rdet
-        i01 = -d01 * rdet
-        i10 = -d10 * rdet
-        i11 = d00 * rdet
-        dinv[j, 0] = i00
-        dinv[j, 1] = i01
-        dinv[j, 2] = i10
-        dinv[j, 3] = i11
-        if j < m:
-            b00 = -k00
-            b01 = -k01
-            b10 = -k10
-            b11 = -k11
-            # a = adj(D) B, then P = B a / det (the next block's Schur term), bw = a / det
-            a00 = fma(d11, b00, -(d01 * b10))
-            a01 = fma(d11, b01, -(d01 * b11))
-            a10 = fma(d00, b10, -(d10 * b00))
-            a11 = fma(d00, b11, -(d10 * b01))
-            p00 = fma(b00, a00, b01 * a10) * rdet
-            p01 = fma(b00, a01, b01 * a11) * rdet
-            p10 = fma(b10, a00, b11 * a10) * rdet
-            p11 = fma(b10, a01, b11 * a11) * rdet
-            w00 = -a00 * rdet
-            w01 = -a01 * rdet
-            w10 = -a10 * rdet
-            w11 = -a11 * rdet
-            f00 = -fma(b00, i00, b01 * i10)
-            f01 = -fma(b00, i01, b01 * i11)
-            f10 = -fma(b10, i00, b11 * i10)
-            f11 = -fma(b10, i01, b11 * i11)
-            bw[j, 0] = w00
-            bw[j, 1] = w01
-            bw[j, 2] = w10
-            bw[j, 3] = w11
-            fw[j, 0] = f00
-            fw[j, 1] = f01
-            fw[j, 2] = f10
-            fw[j, 3] = f11
-            if j > 0:  # the two-node products with the previous segment (off the chain)
-                gp[j - 1, 0] = fma(f00, g00, f01 * g10)
-                gp[j - 1, 1] = fma(f00, g01, f01 * g11)
-                gp[j - 1, 2] = fma(f10, g00, f11 * g10)
-                gp[j - 1, 3] = fma(f10, g01, f11 * g11)
-                hp[j - 1, 0] = fma(h00, w00, h01 * w10)
-                hp[j - 1, 1] = fma(h00, w01, h01 * w11)
-                hp[j - 1, 2] = fma(h10, w00, h11 * w10)
-                hp[j - 1, 3] = fma(h10, w01, h11 * w11)
-            g00, g01, g10, g11 = f00, f01, f10, f11
-            h00, h01, h10, h11 = w00, w01, w10, w11
-            c00 = k00
-            c01 = k01
-            c10 = k10
-            c11 = k11
-    return cth, sth
+        for i in range(nn):
+            k[nn * j + i] = kj[i]
+            lbf[nn * j + i] = mj * loc[i]
+        v_j = v_n
+    t = ZERO_T
+    for kk in range(1, NDIM):
+        t = tuple_setitem(t, kk - 1, v_j[kk - 1] / h)
+    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    loc = _local_block(env, row(pos, m), row(vel, m), m, q4, half_dt)
+    for i in range(nn):
+        kc[m, i] = km[i]
+        lb[m, i] = masses[m] * loc[i]
+    return frame
+
+
+@njit(cache=True, inline="always")
+def _block_inverse(d, proto_mat, n, work):
+    """``(adj, rdet, inv)`` of the n x n block ``d`` (flat tuple): for n = 2 the adjugate, the
+    reciprocal determinant (``fma(d00, d11, -d01 d10)``) and the inverse ``adj * rdet``; for
+    other n Gauss-Jordan elimination with partial pivoting in ``work`` (n, 2n), returning
+    ``(inv, 1.0, inv)``."""
+    if n == 2:
+        rdet = 1.0 / fma(d[0], d[3], -(d[1] * d[2]))
+        inv = proto_mat
+        inv = tuple_setitem(inv, 0, d[3] * rdet)
+        inv = tuple_setitem(inv, 1, -d[1] * rdet)
+        inv = tuple_setitem(inv, 2, -d[2] * rdet)
+        inv = tuple_setitem(inv, 3, d[0] * rdet)
+        adj = proto_mat
+        adj = tuple_setitem(adj, 0, d[3])
+        adj = tuple_setitem(adj, 1, -d[1])
+        adj = tuple_setitem(adj, 2, -d[2])
+        adj = tuple_setitem(adj, 3, d[0])
+        return adj, rdet, inv
+    for a in range(n):
+        for b in range(n):
+            work[a, b] = d[a * n + b]
+            work[a, n + b] = 1.0 if a == b else 0.0
+    for col in range(n):
+        piv = col
+        for a in range(col + 1, n):
+            if abs(work[a, col]) > abs(work[piv, col]):
+                piv = a
+        if piv != col:
+            for b in range(2 * n):
+                tmp = work[col, b]
+                work[col, b] = work[piv, b]
+                work[piv, b] = tmp
+        pinv = 1.0 / work[col, col]
+        for b in range(2 * n):
+            work[col, b] *= pinv
+        for a in range(n):
+            if a != col:
+                fac = work[a, col]
+                for b in range(2 * n):
+                    work[a, b] -= fac * work[col, b]
+    inv = proto_mat
+    for a in range(n):
+        for b in range(n):
+            inv = tuple_setitem(inv, a * n + b, work[a, n + b])
+    return inv, 1.0, inv
+
+
+@njit(cache=True, inline="always")
+def _adj_times(adj, d, bm, proto_mat, n):
+    """``adj(D) B``: for n = 2 in the closed form ``fma(d11, b00, -(d01 b10))``, ... (the
+    diagonal term fused); otherwise the fused product of :func:`matmul_fma`."""
+    if n == 2:
+        a = proto_mat
+        a = tuple_setitem(a, 0, fma(d[3], bm[0], -(d[1] * bm[2])))
+        a = tuple_setitem(a, 1, fma(d[3], bm[1], -(d[1] * bm[3])))
+        a = tuple_setitem(a, 2, fma(d[0], bm[2], -(d[2] * bm[0])))
+        a = tuple_setitem(a, 3, fma(d[0], bm[3], -(d[2] * bm[1])))
+        return a
+    return matmul_fma(adj, bm, proto_mat, n)
 
 
 @njit(cache=True)
-def _refresh_last(
-    pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast
-):
-    """Rebuild the last block (node m and the reel-out segment, which change with h every step)."""
-    v_m = -pos[m, 0] * sth + pos[m, 1] * cth
-    kqq, kqv, kvq, kvv = segment_tangent(eps[m], v_m / h, h, model, compression)
-    k00, k01, k10, k11 = _to_cartesian(cth, sth, kqq, kqv, kvq, kvv)
-    kc[m, 0] = k00
-    kc[m, 1] = k01
-    kc[m, 2] = k10
-    kc[m, 3] = k11
-    mj = masses[m]
-    c00 = c01 = c10 = c11 = 0.0
-    if m > 0:
-        c00 = q4 * kc[m - 1, 0]
-        c01 = q4 * kc[m - 1, 1]
-        c10 = q4 * kc[m - 1, 2]
-        c11 = q4 * kc[m - 1, 3]
-    # the expressions of _factorize
-    d00 = (mj * (1.0 - q4 * g3) + (q4 * k00 + c00)) - plast[0]
-    d01 = (-mj * od + (q4 * k01 + c01)) - plast[1]
-    d10 = (mj * od + (q4 * k10 + c10)) - plast[2]
-    d11 = (mj + (q4 * k11 + c11)) - plast[3]
-    rdet = 1.0 / fma(d00, d11, -(d01 * d10))
-    dinv[m, 0] = d11 * rdet
-    dinv[m, 1] = -d01 * rdet
-    dinv[m, 2] = -d10 * rdet
-    dinv[m, 3] = d00 * rdet
+def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat):
+    """Block LU of the block-tridiagonal ``A``, eliminating from node 0 to m; blocks of
+    n = len(proto) (``proto``/``proto_mat``: zero tuples of n and n^2), stored row-major in
+    the rows of the (>= m + 1, n^2) arrays.
 
+    ``A[j, j] = lb[j] + q4 (kc[j] + kc[j-1])`` (``kc[-1] = 0``; ``kc[m]`` the reel-out
+    segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
+    the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
+    ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
+    ``plast`` the Schur term of node m (for :func:`_refresh_last`).
 
-@njit(cache=True)
-def _solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh0, fh1, border):
-    """Solve A dr = rhs with the stored factorization; the reel bordered at node m.
-
-    ``border = (active, qr0, qr1, alpha, reel_rhs, f_q)``: when active, the reel row
-    ``alpha dl - q4 f_q (qr . dr_m) = reel_rhs`` and the node-m column ``-q4 fh dl`` are
-    included and dl is returned; otherwise dl = reel_rhs is imposed (kinematic reel).
-    On return ``bp`` holds dinv * (eliminated rhs).
-
-    Both substitutions are recurrences through one 2x2 product per node; they advance two
-    nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with ``hp``
-    going back), computing the node in between off the chain, which halves the
-    latency-bound chain.
+    The elimination is a recurrence through the Schur complement ``P_j = B dinv_j B`` kept
+    short: ``B adj(D) B`` is formed while the determinant's reciprocal is computed.  The
+    carried blocks are tuples (in registers).
     """
+    n = len(proto)
+    nn = n * n
+    pm = proto_mat
+    work = np.empty((n, 2 * n))
+    p_s = pm  # Schur term of the current node
+    c_p = pm  # q4 kc[j - 1]: the segment towards the subsatellite
+    g_p = pm  # fw[j - 1] and bw[j - 1]
+    h_p = pm
+    # row-wise (2-D) indexing: with the row the loop counter, no index arithmetic per entry
+    for j in range(m + 1):
+        kq = pm
+        for i in range(nn):
+            kq = tuple_setitem(kq, i, q4 * kc[j, i])
+        d = pm
+        for i in range(nn):
+            d = tuple_setitem(d, i, (lb[j, i] + (kq[i] + c_p[i])) - p_s[i])
+        if j == m:
+            for i in range(nn):
+                plast[i] = p_s[i]
+        adj, rdet, inv = _block_inverse(d, pm, n, work)
+        for i in range(nn):
+            dinv[j, i] = inv[i]
+        if j < m:
+            bm = pm
+            for i in range(nn):
+                bm = tuple_setitem(bm, i, -kq[i])
+            # a = adj(D) B, then P = B a / det (the next block's Schur term), bw = a / det
+            a = _adj_times(adj, d, bm, pm, n)
+            bma = matmul_fma(bm, a, pm, n)
+            bmi = matmul_fma(bm, inv, pm, n)
+            w_j = pm
+            f_j = pm
+            for i in range(nn):
+                p_s = tuple_setitem(p_s, i, bma[i] * rdet)
+                w_j = tuple_setitem(w_j, i, -a[i] * rdet)
+                f_j = tuple_setitem(f_j, i, -bmi[i])
+            for i in range(nn):
+                bw[j, i] = w_j[i]
+                fw[j, i] = f_j[i]
+            if j > 0:  # the two-node products with the previous segment (off the chain)
+                gpj = matmul_fma(f_j, g_p, pm, n)
+                hpj = matmul_fma(h_p, w_j, pm, n)
+                for i in range(nn):
+                    gp[j - 1, i] = gpj[i]
+                    hp[j - 1, i] = hpj[i]
+            g_p = f_j
+            h_p = w_j
+            c_p = kq
+
+
+@njit(cache=True)
+def _refresh_last(pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast):
+    """Rebuild the last block (node m and the reel-out segment, which change with h every
+    step) with the expressions of :func:`_tangents` and :func:`block_factorize`; ``lb_m``
+    node m's local block (flat tuple)."""
+    nn = NDIM * NDIM
+    t = ZERO_T
+    for kk in range(1, NDIM):
+        t = tuple_setitem(t, kk - 1, project(pos, m, frame, kk) / h)
+    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    for i in range(nn):
+        kc[m, i] = km[i]
+    d = ZERO_MAT
+    for i in range(nn):
+        c_p = q4 * kc[m - 1, i] if m > 0 else 0.0
+        d = tuple_setitem(d, i, (lb_m[i] + (q4 * km[i] + c_p)) - plast[i])
+    _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, np.empty((NDIM, 2 * NDIM)))
+    for i in range(nn):
+        dinv[m, i] = inv[i]
+
+
+@njit(cache=True)
+def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
+    """Solve A dr = rhs with the stored factorization (:func:`block_factorize`, blocks of
+    n = len(proto)); the reel bordered at node m.
+
+    ``border = (active, qr, alpha, reel_rhs, f_q)`` (``qr`` an n tuple): when active, the
+    reel row ``alpha dl - q4 f_q (qr . dr_m) = reel_rhs`` and the node-m column
+    ``-q4 fh dl`` are included and dl is returned; otherwise dl = reel_rhs is imposed
+    (kinematic reel).  On return ``bp`` holds dinv * (eliminated rhs).
+
+    Both substitutions are recurrences through one block product per node; they advance
+    two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
+    ``hp`` going back), computing the node in between off the chain, which halves the
+    latency-bound chain.  The carried vectors are tuples (in registers).
+    """
+    n = len(proto)
+    nn = n * n
     r = rhs.reshape(-1)
     y = bp.reshape(-1)
     x = dr.reshape(-1)
@@ -461,110 +566,96 @@ def _solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh0, fh1, border):
     g = gp.reshape(-1)
     hh = hp.reshape(-1)
     di = dinv.reshape(-1)
-    b0 = r[0]
-    b1 = r[1]
+    b = load(r, 0, proto)
     j = 0
     while j + 2 <= m:
-        i = 4 * j
-        n = i + 4
-        ra0 = r[2 * j + 2]
-        ra1 = r[2 * j + 3]
-        rb0 = r[2 * j + 4]
-        rb1 = r[2 * j + 5]
+        i = nn * j
+        ra = load(r, n * j + n, proto)
+        rb = load(r, n * j + 2 * n, proto)
         # node j + 1, off the chain
-        c0 = fma(f[i], b0, fma(f[i + 1], b1, ra0))
-        c1 = fma(f[i + 2], b0, fma(f[i + 3], b1, ra1))
-        y[2 * j] = fma(di[i], b0, di[i + 1] * b1)
-        y[2 * j + 1] = fma(di[i + 2], b0, di[i + 3] * b1)
-        y[2 * j + 2] = fma(di[n], c0, di[n + 1] * c1)
-        y[2 * j + 3] = fma(di[n + 2], c0, di[n + 3] * c1)
+        c = matvec_acc(f, i, b, ra)
+        store(y, n * j, matvec(di, i, b))
+        store(y, n * j + n, matvec(di, i + nn, c))
         # node j + 2: the chain
-        s0 = fma(f[n], ra0, fma(f[n + 1], ra1, rb0))
-        s1 = fma(f[n + 2], ra0, fma(f[n + 3], ra1, rb1))
-        nb0 = fma(g[i], b0, fma(g[i + 1], b1, s0))
-        b1 = fma(g[i + 2], b0, fma(g[i + 3], b1, s1))
-        b0 = nb0
+        s = matvec_acc(f, i + nn, ra, rb)
+        b = matvec_acc(g, i, b, s)
         j += 2
     if j + 1 <= m:
-        i = 4 * j
-        y[2 * j] = fma(di[i], b0, di[i + 1] * b1)
-        y[2 * j + 1] = fma(di[i + 2], b0, di[i + 3] * b1)
-        nb0 = fma(f[i], b0, fma(f[i + 1], b1, r[2 * j + 2]))
-        b1 = fma(f[i + 2], b0, fma(f[i + 3], b1, r[2 * j + 3]))
-        b0 = nb0
-    y0 = fma(dinv[m, 0], b0, dinv[m, 1] * b1)
-    y1 = fma(dinv[m, 2], b0, dinv[m, 3] * b1)
-    active, qr0, qr1, alpha, reel_rhs, f_q = border
-    z0 = q4 * (dinv[m, 0] * fh0 + dinv[m, 1] * fh1)
-    z1 = q4 * (dinv[m, 2] * fh0 + dinv[m, 3] * fh1)
+        i = nn * j
+        store(y, n * j, matvec(di, i, b))
+        b = matvec_acc(f, i, b, load(r, n * j + n, proto))
+    ym = matvec(di, nn * m, b)
+    active, qr, alpha, reel_rhs, f_q = border
+    zm = matvec_plain(di, nn * m, fh)
+    for a in range(n):
+        zm = tuple_setitem(zm, a, q4 * zm[a])
     if active:
-        c_y = q4 * f_q * (qr0 * y0 + qr1 * y1)
-        c_z = q4 * f_q * (qr0 * z0 + qr1 * z1)
+        sy = qr[0] * ym[0]
+        sz = qr[0] * zm[0]
+        for a in range(1, n):
+            sy += qr[a] * ym[a]
+            sz += qr[a] * zm[a]
+        c_y = q4 * f_q * sy
+        c_z = q4 * f_q * sz
         d_len = (reel_rhs + c_y) / (alpha - c_z)
     else:
         d_len = reel_rhs
-    x0 = y0 + z0 * d_len
-    x1 = y1 + z1 * d_len
-    x[2 * m] = x0
-    x[2 * m + 1] = x1
+    xv = proto
+    for a in range(n):
+        xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
+    store(x, n * m, xv)
     k = m
     while k >= 2:
         j = k - 2
-        i = 4 * j
-        n = i + 4
-        ya0 = y[2 * j + 2]
-        ya1 = y[2 * j + 3]
+        i = nn * j
+        ya = load(y, n * j + n, proto)
         # node k - 1, off the chain
-        x[2 * j + 2] = fma(w[n], x0, fma(w[n + 1], x1, ya0))
-        x[2 * j + 3] = fma(w[n + 2], x0, fma(w[n + 3], x1, ya1))
+        store(x, n * j + n, matvec_acc(w, i + nn, xv, ya))
         # node k - 2: the chain
-        s0 = fma(w[i], ya0, fma(w[i + 1], ya1, y[2 * j]))
-        s1 = fma(w[i + 2], ya0, fma(w[i + 3], ya1, y[2 * j + 1]))
-        nx0 = fma(hh[i], x0, fma(hh[i + 1], x1, s0))
-        x1 = fma(hh[i + 2], x0, fma(hh[i + 3], x1, s1))
-        x0 = nx0
-        x[2 * j] = x0
-        x[2 * j + 1] = x1
+        s = matvec_acc(w, i, ya, load(y, n * j, proto))
+        xv = matvec_acc(hh, i, xv, s)
+        store(x, n * j, xv)
         k = j
     if k == 1:
-        x[0] = fma(w[0], x0, fma(w[1], x1, y[0]))
-        x[1] = fma(w[2], x0, fma(w[3], x1, y[1]))
+        store(x, 0, matvec_acc(w, 0, xv, load(y, 0, proto)))
     return d_len
 
 
 @njit(cache=True)
-def _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, out):
-    """Non-Coriolis accelerations of nodes m-1 and m (elastic + gravity gradient), for
+def _edge_accelerations(pos, vel, force, m, h, dx, ms, env, out):
+    """Non-Coriolis accelerations of nodes m-1 and m (elastic + environment), for
     ``boundary.node_event`` and ``boundary.correct_event``."""
     for j in range(max(0, m - 1), m + 1):
         mj = node_mass(j, m, h, dx, ms)
-        out[j, 0] = force[j, 0] / mj + g3 * (dca + pos[j, 0])
-        out[j, 1] = force[j, 1] / mj
+        a = ZERO
+        for c in range(NDIM):
+            a = tuple_setitem(a, c, force[j, c] / mj)
+        a = environment.add_acceleration(env, row(pos, j), row(vel, j), j, a)
+        for c in range(NDIM):
+            out[j, c] = a[c]
 
 
 @njit(cache=True)
 def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
-    ``jac`` (6, n, 4): segment tangents, block inverses, the two substitution products
-    and their two-node products of the last factorization; ``jstate``: [node count it was built for, steps since,
-    the last block's Schur term (4)]; ``jstate[0] = -1`` forces a rebuild.
+    ``jac`` (6, n, NDIM^2): segment tangents, block inverses, the two substitution products
+    and their two-node products of the last factorization; ``jstate``: [node count it was
+    built for, steps since, the last block's Schur term (NDIM^2)]; ``jstate[0] = -1``
+    forces a rebuild.
     """
     n_nodes = pos.shape[0]
+    nn = NDIM * NDIM
     dx = prm[P_DX]
-    omega = prm[P_OMEGA]
-    dca = prm[P_DCOSA]
     ms = prm[P_MS]
     model = int(prm[P_STRAIN])
     compression = int(prm[P_COMPRESSION])
     law = int(ctrl[reel.C_LAW])
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
     k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
-    inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     q4 = 0.25 * dt * dt
-    g3 = 3.0 * omega * omega
-    od = omega * dt
+    half_dt = 0.5 * dt
     # the Jacobian factorization persists across calls (and checkpoints), so the
     # solution does not depend on where the run is cut into output intervals
     kc = jac[0]
@@ -573,40 +664,45 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     bw = jac[3]
     gp = jac[4]
     hp = jac[5]
-    plast = jstate[2:6]
+    plast = jstate[2 : 2 + nn]
     fact_m = int(jstate[0])
     since = int(jstate[1])
     mass_m = -1  # node count the local mass array was filled for
-    bp = np.empty((n_nodes, 2))
-    dr = np.empty((n_nodes, 2))
-    rhs0 = np.empty((n_nodes, 2))
-    rhs = np.empty((n_nodes, 2))
+    bp = np.empty((n_nodes, NDIM))
+    dr = np.empty((n_nodes, NDIM))
+    rhs0 = np.empty((n_nodes, NDIM))
+    rhs = np.empty((n_nodes, NDIM))
     masses = np.empty(n_nodes)
-    scratch = np.empty((n_nodes + 1, 4))
-    sc = np.empty((5, n_nodes + 1))
-    acc_ev = np.zeros((n_nodes, 2))  # accelerations next to a node event
+    lb = np.empty((n_nodes, nn))  # local blocks masses * (I - q4 J_r - dt/2 J_v)
+    scratch = np.empty((n_nodes + 1, 2 * NDIM))
+    sc = np.empty((3 * NDIM - 1, n_nodes + 1))
+    acc_ev = np.zeros((n_nodes, NDIM))  # accelerations next to a node event
     # The event-time correction is an explicit kick tau (a_new - a_old) with the stiff
     # elastic accelerations: beyond the acoustic limit (c dt/dx > 1, c = 1 here) it is
     # unstable (the retrieval diverged at dt >= 1.25 s), so there the event stays at the
     # step's end (first order in time at fixed dx, below the step's other errors there).
     event_correction = dt <= dx
-    k_trial = (q4, g3, od)
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = 0.0 if law == reel.LOCKED else scalars[S_RATE]
     h = length - m * dx
+    env1 = environment.at(scalars[S_TIME], prm)
     _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
     terms = (0.0, 0.0, 0.0)
     if not kinematic:
-        terms = _reel_terms(length, prm)
+        terms = reel_terms(env1, length, prm)
         torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
         scalars[S_TORQUE] = torque
     else:
-        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
 
     for _ in range(n_steps):
+        t_start = scalars[S_TIME]
+        env0 = env1
+        env = environment.at(t_start + half_dt, prm)  # the step's midpoint
+        env1 = environment.at(t_start + dt, prm)
         h = length - m * dx
         h_start = h
         if m != mass_m:
@@ -616,50 +712,48 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         else:
             masses[m] = node_mass(m, m, h, dx, ms)  # the reel-out segment's half follows h
         if m != fact_m or since >= REFACTOR_EVERY:
-            cth, sth = _factorize(
-                pos,
-                m,
-                h,
-                dx,
-                eps,
-                model,
-                compression,
-                masses,
-                q4,
-                g3,
-                od,
-                kc,
-                dinv,
-                fw,
-                bw,
-                gp,
-                hp,
-                plast,
+            frame = _tangents(
+                pos, vel, m, h, dx, eps, model, compression, masses, env, q4, half_dt, kc, lb
             )
+            block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, ZERO, ZERO_MAT)
             fact_m = m
             since = 0
         else:
-            cth, sth, _ = axis(pos)
-            _refresh_last(
-                pos, m, h, cth, sth, eps, model, compression, masses, q4, g3, od, kc, dinv, plast
-            )
+            frame, _ = axis_frame(pos)
+            loc = _local_block(env, row(pos, m), row(vel, m), m, q4, half_dt)
+            lb_m = ZERO_MAT
+            for i in range(nn):
+                lb_m = tuple_setitem(lb_m, i, masses[m] * loc[i])
+            _refresh_last(pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast)
         since += 1
         # reel-out segment: coupling of the reel force and node m
-        v_m = -pos[m, 0] * sth + pos[m, 1] * cth
-        dq_q, dq_v, dq_h, df_q, df_v = reel_force_gradient(eps[m], v_m / h, h, model, compression)
-        qr0 = cth * dq_q - sth * dq_v
-        qr1 = sth * dq_q + cth * dq_v
-        fh0 = cth * df_q - sth * df_v
-        fh1 = sth * df_q + cth * df_v
+        t_m = ZERO_T
+        for kk in range(1, NDIM):
+            t_m = tuple_setitem(t_m, kk - 1, project(pos, m, frame, kk) / h)
+        dq_f, dq_h, df_f = reel_force_gradient(eps[m], t_m, h, model, compression)
+        qr = ZERO  # the frame-coordinate gradients in Cartesian components
+        fh = ZERO
+        for c in range(NDIM):
+            sq = frame[c] * dq_f[0]
+            sf = frame[c] * df_f[0]
+            for kk in range(1, NDIM):
+                sq += frame[kk * NDIM + c] * dq_f[kk]
+                sf += frame[kk * NDIM + c] * df_f[kk]
+            qr = tuple_setitem(qr, c, sq)
+            fh = tuple_setitem(fh, c, sf)
         # right-hand side of the linearized trapezoidal step
-        p = pos.reshape(-1)
+        p = pos.reshape(-1)  # flat views, so that the pass vectorizes
         w = vel.reshape(-1)
         f = force.reshape(-1)
         r0 = rhs0.reshape(-1)
         for j in range(m + 1):
             mj = masses[j]
-            r0[2 * j] = dt * mj * w[2 * j] + 0.5 * dt * dt * (f[2 * j] + mj * g3 * (dca + p[2 * j]))
-            r0[2 * j + 1] = dt * mj * w[2 * j + 1] + 0.5 * dt * dt * f[2 * j + 1]
+            vj = load(w, NDIM * j, ZERO)
+            fj = environment.add_predictor_force(
+                env, load(p, NDIM * j, ZERO), vj, j, mj, load(f, NDIM * j, ZERO)
+            )
+            for c in range(NDIM):
+                r0[NDIM * j + c] = dt * mj * vj[c] + 0.5 * dt * dt * fj[c]
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
@@ -669,7 +763,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
         elif law == reel.PRESCRIBED_RATE:
             d_len = prescribed_length(ctrl, length, dt) - length
         else:
-            f_l, f_r, f_q = _reel_derivatives(ctrl, length, rate, q_l, prm, l_acc, terms)
+            f_l, f_r, f_q = _reel_derivatives(ctrl, env0, length, rate, q_l, prm, l_acc, terms)
             alpha = 1.0 - q4 * (f_l + f_q * dq_h) - 0.5 * dt * f_r
             reel_rhs0 = dt * rate + 0.5 * dt * dt * l_acc - 0.5 * dt * dt * f_r * rate
             d_len = 0.0
@@ -694,23 +788,28 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                     masses,
                     rhs0,
                     rhs,
-                    k_trial,
+                    q4,
+                    env,
+                    half_dt,
                     sc,
                 )
                 src = rhs
                 if not kinematic:
                     rate1 = 2.0 * d_len / dt - rate
-                    mass1, grav1, q_e1 = _reel_terms(length + d_len, prm)
+                    mass1, grav1, q_e1 = reel_terms(env1, length + d_len, prm)
                     _, acc1, _ = reel.reel_command(
                         ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm[P_RD]
                     )
-                    dq_lin = qr0 * dr[m, 0] + qr1 * dr[m, 1] + dq_h * d_len
+                    dq_lin = qr[0] * dr[m, 0]
+                    for c in range(1, NDIM):
+                        dq_lin += qr[c] * dr[m, c]
+                    dq_lin += dq_h * d_len
                     lin = l_acc + f_l * d_len + f_r * (rate1 - rate) + f_q * dq_lin
                     reel_rhs = reel_rhs0 + q4 * (acc1 - lin)
             if kinematic:
                 reel_rhs = d_len
-            border = (not kinematic, qr0, qr1, alpha, reel_rhs, f_q)
-            d_len = _solve(m, q4, dinv, fw, bw, gp, hp, src, bp, dr, fh0, fh1, border)
+            border = (not kinematic, qr, alpha, reel_rhs, f_q)
+            d_len = block_solve(m, q4, dinv, fw, bw, gp, hp, src, bp, dr, fh, border, ZERO)
         # --- update: trapezoidal velocities, the moving boundary, the forces
         inv_half = 2.0 / dt
         length += d_len
@@ -735,15 +834,16 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 masses,
                 rhs0,
                 rhs,
-                (inv_half, 0.0, 0.0),
+                inv_half,
+                env,
+                half_dt,
                 sc,
             )
         else:
             for j in range(m + 1):
-                pos[j, 0] += dr[j, 0]
-                pos[j, 1] += dr[j, 1]
-                vel[j, 0] = inv_half * dr[j, 0] - vel[j, 0]
-                vel[j, 1] = inv_half * dr[j, 1] - vel[j, 1]
+                for c in range(NDIM):
+                    pos[j, c] += dr[j, c]
+                    vel[j, c] = inv_half * dr[j, c] - vel[j, c]
             # (a NaN h takes neither branch; the finiteness check stops)
             kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
             if kind == 1 and m + 1 >= n_nodes:
@@ -753,13 +853,14 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 integers[I_STATUS] = STATUS_REELED_IN
                 break
             tau = 0.0
+            old = (ZERO, ZERO)
             if kind != 0:
                 if event_correction:  # the event corrected to its crossing time (as explicit)
                     elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
-                    _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
+                    _edge_accelerations(pos, vel, force, m, h, dx, ms, env1, acc_ev)
                     tau = crossing_time(h_start, h, h_lo, h_hi, dt)
                 lacc = 0.0 if kinematic else l_acc
-                m, old = node_event(kind, pos, vel, acc_ev, m, h, dx, rate, lacc, omega)
+                m, old = node_event(kind, pos, vel, acc_ev, m, h, dx, rate, lacc, env1)
                 if kind == 1:
                     integers[I_ACTIVATIONS] += 1
                 else:
@@ -769,18 +870,34 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                 pos, m, h, dx, model, compression, force, eps, scratch
             )
             if kind != 0 and event_correction:
-                _edge_accelerations(pos, force, m, h, dx, ms, g3, dca, acc_ev)
-                correct_event(kind, tau, vel, acc_ev, m, omega, old)
+                _edge_accelerations(pos, vel, force, m, h, dx, ms, env1, acc_ev)
+                correct_event(kind, tau, vel, acc_ev, m, env1, old)
         if kinematic:
-            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+            scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
         else:
-            terms = _reel_terms(length, prm)
+            terms = reel_terms(env1, length, prm)
             torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
-        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
-        if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
+        end_of_step(
+            scalars,
+            integers,
+            m,
+            dt,
+            torque0,
+            rate0,
+            rate,
+            q_l0,
+            q_l,
+            k_gain,
+            environment.inflow_potential(env0),
+            environment.inflow_potential(env1),
+        )
+        finite = np.isfinite(rate)
+        for c in range(NDIM):
+            finite = finite and np.isfinite(pos[0, c])
+        if not finite:
             integers[I_STATUS] = STATUS_NONFINITE
             break
     jstate[0] = fact_m

@@ -16,6 +16,7 @@ import numpy as np
 from ..parameters import DimensionlessSystem
 from ..physics.equilibrium import discrete_equilibrium
 from ..physics.tether import last_deployed_node, node_count
+from ..physics.vector import NDIM
 
 # layout of State.scalars
 S_TIME = 0
@@ -57,7 +58,7 @@ ACTIVATION_HYSTERESIS = 0.05
 class State:
     """State of the discrete system at one time level (dimensionless).
 
-    ``pos``/``vel``: (n_nodes, 2) node positions relative to O and velocities in the
+    ``pos``/``vel``: (n_nodes, NDIM) node positions relative to O and velocities in the
     orbital frame; ``scalars`` (layout ``S_*``: time, deployed length l, reel rate l',
     running integrals, last torque); ``integers`` (layout ``I_*``: m = last deployed
     node, step count, node activations/deactivations, saturated steps, status).
@@ -124,15 +125,16 @@ def initial_state(
     v[0] = 0.0
     q = x + u
     c, s = math.cos(libration), math.sin(libration)
-    pos = np.zeros((n, 2))
-    vel = np.zeros((n, 2))
-    pos[: m + 1, 0] = q * c - v * s
-    pos[: m + 1, 1] = q * s + v * c
+    e_x = (c, s)  # the tether frame at the libration angle (in the orbit plane)
+    e_y = (-s, c)
+    pos = np.zeros((n, NDIM))
+    vel = np.zeros((n, NDIM))
     # relative velocity (l' + u_t - v Theta') e_x + (v_t + (x + u) Theta') e_y, Eq. (8)
     va = length_rate - v * libration_rate
     vt = q * libration_rate
-    vel[: m + 1, 0] = va * c - vt * s
-    vel[: m + 1, 1] = va * s + vt * c
+    for k in range(2):
+        pos[: m + 1, k] = q * e_x[k] + v * e_y[k]
+        vel[: m + 1, k] = va * e_x[k] + vt * e_y[k]
     state = State(pos=pos, vel=vel)
     state.scalars[S_LENGTH] = length
     state.scalars[S_RATE] = length_rate

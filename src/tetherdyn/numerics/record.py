@@ -19,7 +19,8 @@ from numba import njit
 
 from ..physics import tether as T
 from ..physics.equilibrium import _discrete_equilibrium
-from ..physics.strain import COMPRESSION_NONE
+from ..physics.strain import tension
+from ..physics.vector import NDIM
 from .mesh import (
     I_M,
     S_DISSIPATION,
@@ -113,12 +114,13 @@ def _equilibrium_hamiltonian(length, m, prm, memo, eq_q, eq_pos, eq_vel, eq_forc
     """H_hat_e of the discrete equilibrium at l on m + 1 nodes (recomputed when (m, l) changes)."""
     if memo[M_EQ_M] == m and memo[M_EQ_LENGTH] == length:
         return memo[M_EQ_H]
-    _discrete_equilibrium(length, m, prm[T.P_DX], prm[T.P_OMEGA], prm[T.P_DCOSA], prm[T.P_MS], eq_q)
+    _discrete_equilibrium(length, m, prm, eq_q)
     for j in range(m + 1):
         eq_pos[j, 0] = eq_q[j]
-        eq_pos[j, 1] = 0.0
-        eq_vel[j, 0] = 0.0
-        eq_vel[j, 1] = 0.0
+        for c in range(1, NDIM):
+            eq_pos[j, c] = 0.0
+        for c in range(NDIM):
+            eq_vel[j, c] = 0.0
     # own buffers: the work arrays hold the current state's strains
     T.diagnostics(eq_pos, eq_vel, m, length, 0.0, prm, eq_force, eq_eps, eq_d)
     memo[M_EQ_M] = m
@@ -133,7 +135,7 @@ def record_output(
 ):
     """Fill column ``k`` of ``table`` (rows ``R_*``, SI) from the state; see the module doc.
 
-    ``uv`` (2, n): u and v of every node (NaN beyond m); ``eq_buf`` (4, n, 2): work space
+    ``uv`` (2, n): u and v of every node (NaN beyond m); ``eq_buf`` (4, n, NDIM): work space
     of the equilibrium (positions, velocities, forces; the last slot its q_e and strains);
     ``d``: the state's diagnostics (layout ``tether.D_*``); ``memo``: layout ``M_*``.
     Returns ``(H_hat_e, q_e[0])``.
@@ -168,16 +170,15 @@ def record_output(
     # segment's own tension is used: the static tension gradient there is
     # 3 Omega^2 (d cos(alpha) + x), nearly zero, so the midpoint value is closer to the
     # point value than a linear extrapolation through the curvature would be.
-    none = int(prm[T.P_COMPRESSION]) == COMPRESSION_NONE
-    n0 = max(eps[0], 0.0) if none else eps[0]
+    law = int(prm[T.P_COMPRESSION])
+    n0 = tension(eps[0], law)
     if m >= 1:
-        n1 = max(eps[1], 0.0) if none else eps[1]
+        n1 = tension(eps[1], law)
         t_sub = n0 + 0.5 * (n0 - n1)
     else:
         t_sub = n0
-    if none:
-        t_sub = max(t_sub, 0.0)  # the extrapolation must not invent compression
-    t_reel = max(eps[m], 0.0) if none else eps[m]
+    t_sub = tension(t_sub, law)  # the extrapolation must not invent compression
+    t_reel = tension(eps[m], law)
     table[R_TENSION_REELOUT, k] = t_reel * units[U_FORCE]
     table[R_TENSION_SUBSATELLITE, k] = t_sub * units[U_FORCE]
     # probe: linear interpolation in the material coordinate

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics.layout import P_SIZE
 from ..physics.reel import C_SIZE
-from ..physics.tether import P_SIZE
+from ..physics.vector import NDIM
 from . import explicit, imex
 from .mesh import State
 
@@ -31,9 +32,15 @@ class Workspace:
     @classmethod
     def for_state(cls, state: State) -> Workspace:
         n = state.pos.shape[0]
-        jstate = np.zeros(6)
+        jstate = np.zeros(2 + NDIM * NDIM)
         jstate[0] = -1.0
-        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((6, n, 4)), jstate)
+        return cls(
+            np.zeros((n, NDIM)),
+            np.zeros(n),
+            np.zeros((n, NDIM)),
+            np.zeros((imex.JAC_ROWS, n, NDIM * NDIM)),
+            jstate,
+        )
 
 
 @dataclass(frozen=True)

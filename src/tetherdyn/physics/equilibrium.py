@@ -20,18 +20,37 @@ import numpy as np
 from numba import njit
 
 from ..parameters import DimensionlessSystem
+from . import environment
+from .layout import P_DX, P_MS, parameter_vector
 from .tether import node_mass
+from .vector import ZERO
+
+
+@njit(cache=True)
+def _f_terms(length, omega, d_cos_alpha, m_s):
+    """``(k, num, den)`` of Eq. (7): ``k = sqrt(3) Omega`` and ``f(l) = num / den``; the one
+    place the closed form is written (:func:`_f`, :func:`equilibrium_reelout_strain`)."""
+    k = math.sqrt(3.0) * omega
+    kl = k * length
+    num = -k * d_cos_alpha * (k * m_s * math.cos(kl) + math.sin(kl)) - 1.0
+    den = k * (k * m_s * math.sin(kl) - math.cos(kl))
+    return k, num, den
 
 
 def _f(length: float, sys: DimensionlessSystem) -> float:
     """f(l) of Eq. (7)."""
-    k = math.sqrt(3.0) * sys.omega
-    ms = sys.subsatellite_mass
-    dca = sys.d_cos_alpha
-    kl = k * length
-    num = -k * dca * (k * ms * math.cos(kl) + math.sin(kl)) - 1.0
-    den = k * (k * ms * math.sin(kl) - math.cos(kl))
-    return num / den
+    _, num, den = _f_terms(length, sys.omega, sys.d_cos_alpha, sys.subsatellite_mass)
+    return float(num / den)
+
+
+@njit(cache=True)
+def equilibrium_reelout_strain(
+    length: float, omega: float, d_cos_alpha: float, m_s: float
+) -> float:
+    """eps_e at the reel-out point: du_e/dx at x = 0 from Eqs. (6)-(7), sqrt(3) Omega f(l) - 1
+    (the reel law's equilibrium value, evaluated every step)."""
+    k, num, den = _f_terms(length, omega, d_cos_alpha, m_s)
+    return k * num / den - 1.0
 
 
 def static_elongation(length: float, x, sys: DimensionlessSystem):
@@ -92,17 +111,27 @@ def equilibrium_hamiltonian_continuous(length: float, sys: DimensionlessSystem) 
 
 
 @njit(cache=True)
-def _discrete_equilibrium(length, m, dx, omega, d_cos_alpha, m_s, q):
-    """Thomas algorithm for the lumped-mass static equations (symmetric negative definite)."""
+def _discrete_equilibrium(length, m, prm, q):
+    """Thomas algorithm for the lumped-mass static equations (symmetric negative definite).
+
+    The environment (:mod:`tetherdyn.physics.environment`) enters through its force at O and
+    its radial gradient ``d a_X/d X`` on each node, both along the local vertical: exact for
+    a term affine in X (today's gravity gradient).
+    """
+    dx = prm[P_DX]
+    m_s = prm[P_MS]
+    env = environment.at(0.0, prm)
     h = length - m * dx
-    om2x3 = 3.0 * omega * omega
     n = m + 1
     cp = np.empty(n)  # modified super-diagonal
     for j in range(n):
         d_right = h if j == m else dx
         mj = node_mass(j, m, h, dx, m_s)
-        diag = -1.0 / d_right + om2x3 * mj
-        rhs = -om2x3 * mj * d_cos_alpha - (1.0 if j == 0 else 0.0)
+        # the environment's force at O (q = 0) and its radial gradient
+        jr, _ = environment.jacobian(env, ZERO, ZERO, j)
+        f_o = environment.add_force(env, ZERO, ZERO, j, mj, ZERO)
+        diag = -1.0 / d_right + jr[0] * mj
+        rhs = -f_o[0] - (1.0 if j == 0 else 0.0)
         lower = 0.0
         if j > 0:
             diag -= 1.0 / dx
@@ -124,7 +153,7 @@ def discrete_equilibrium(length: float, m: int, dx: float, sys: DimensionlessSys
     ``-(N_j - N_{j-1}) + 3 Omega^2 m_j (d cos(alpha) + q_j) = 0``, ``N_j = (q_j - q_{j+1})/Delta_j - 1``.
     """
     q = np.empty(m + 1)
-    _discrete_equilibrium(length, m, dx, sys.omega, sys.d_cos_alpha, sys.subsatellite_mass, q)
+    _discrete_equilibrium(length, m, parameter_vector(sys, dx), q)
     return q
 
 

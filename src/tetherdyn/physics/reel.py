@@ -1,13 +1,13 @@
 """Reel drum dynamics, Eq. (2a), and the drum-torque laws, Eqs. (14)-(15).
 
-Compiled functions the time steppers call every step.  The law objects users choose
+Compiled functions the time steppers call every step (the gravity-gradient force G(l) of
+the wound tether is :func:`tetherdyn.physics.environment.reel_gravity_force`, the
+equilibrium strain at O :func:`tetherdyn.physics.equilibrium.equilibrium_reelout_strain`).  The law objects users choose
 live in :mod:`tetherdyn.control.laws`; they only fill the control vector (layout
 ``C_*``) read here.  Dimensionless: torque unit E_T A_T L, force unit E_T A_T.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
@@ -35,25 +35,6 @@ C_SIZE = 10
 def reel_mass(length: float, drum_mass: float) -> float:
     """Inertia of drum and wound tether on the reel coordinate, m_D/2 + 1 - l (Eq. 2a)."""
     return 0.5 * drum_mass + 1.0 - length
-
-
-@njit(cache=True)
-def gravity_reel_force(length: float, omega: float, d_cos_alpha: float, r_d: float) -> float:
-    """3 r_D Omega^2 sin(l/r_D) [d cos(alpha) + r_D sin(l/r_D)/2], the wound tether's term of (2a)."""
-    s = math.sin(length / r_d)
-    return 3.0 * r_d * omega * omega * s * (d_cos_alpha + 0.5 * r_d * s)
-
-
-@njit(cache=True)
-def equilibrium_reelout_strain(
-    length: float, omega: float, d_cos_alpha: float, m_s: float
-) -> float:
-    """eps_e at the reel-out point: du_e/dx at x = 0 from Eqs. (6)-(7), sqrt(3) Omega f(l) - 1."""
-    k = math.sqrt(3.0) * omega
-    kl = k * length
-    num = -k * d_cos_alpha * (k * m_s * math.cos(kl) + math.sin(kl)) - 1.0
-    den = k * (k * m_s * math.sin(kl) - math.cos(kl))
-    return k * num / den - 1.0
 
 
 @njit(cache=True)

@@ -3,6 +3,10 @@
 Dimensionless: the force unit is E_T A_T, so the tension of a segment equals
 ``N(strain)`` and the strain energy per unit unstretched length is ``W(strain)``.
 
+A segment's slopes in the tether frame are the axial slope ``a = du/ds`` and the
+transverse slopes ``t = (dv/ds, ...)`` (NDIM - 1 of them, a tuple); the strain sees the
+transverse slopes through ``half_sq = |t|^2 / 2`` (:func:`half_square_sum`).
+
 Strain models (``model`` code):
 
 * ``LARGE_DEFLECTION`` (0), Eq. (1): ``eps = du/ds + (1/2) (dv/ds)^2``.
@@ -20,6 +24,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from .vector import NDIM, ZERO, ZERO_MAT, tuple_setitem
+
 LARGE_DEFLECTION = 0
 LINEAR = 1
 STRAIN_MODELS = {"large_deflection": LARGE_DEFLECTION, "linear": LINEAR}
@@ -30,11 +36,20 @@ COMPRESSION_LAWS = {"allowed": COMPRESSION_ALLOWED, "none": COMPRESSION_NONE}
 
 
 @njit(cache=True, inline="always")
-def strain(axial_slope: float, transverse_slope: float, model: int) -> float:
-    """Strain from du/ds (``axial_slope``) and dv/ds (``transverse_slope``), Eq. (1)."""
+def half_square_sum(t):
+    """``|t|^2 / 2`` of the transverse slopes ``t`` (a tuple), summed as ``0.5 t_1 t_1 + ...``."""
+    s = 0.5 * t[0] * t[0]
+    for k in range(1, len(t)):
+        s += 0.5 * t[k] * t[k]
+    return s
+
+
+@njit(cache=True, inline="always")
+def strain(axial_slope: float, half_sq: float, model: int) -> float:
+    """Strain from du/ds (``axial_slope``) and ``half_sq = |dv/ds|^2 / 2``, Eq. (1)."""
     if model == LINEAR:
         return axial_slope
-    return axial_slope + 0.5 * transverse_slope * transverse_slope
+    return axial_slope + half_sq
 
 
 @njit(cache=True, inline="always")
@@ -54,19 +69,19 @@ def energy_density(eps: float, compression: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def reel_force(eps: float, transverse_slope: float, model: int, compression: int) -> float:
+def reel_force(eps: float, half_sq: float, model: int, compression: int) -> float:
     """Generalized force on the deployed length l from the segment at the reel-out point.
 
     ``-dE/dl`` at fixed node positions, for a segment of reference length ``h = l - m dx``
-    whose strain is ``eps = q/h - 1 (+ (v/h)^2/2)``: the tension at the reel-out point
-    ``eps_{L-l}`` of Eq. (2a) plus the terms of second order in the strain that Eq. (2a)
-    drops (ERRATA 7).
+    whose strain is ``eps = q/h - 1 (+ |v/h|^2/2)`` (``half_sq = |v/h|^2/2``): the tension at
+    the reel-out point ``eps_{L-l}`` of Eq. (2a) plus the terms of second order in the
+    strain that Eq. (2a) drops (ERRATA 7).
     """
     n = tension(eps, compression)
     w = energy_density(eps, compression)
     if model == LINEAR:
         return n * (1.0 + eps) - w
-    return n * (1.0 + eps + 0.5 * transverse_slope * transverse_slope) - w
+    return n * (1.0 + eps + half_sq) - w
 
 
 @njit(cache=True, inline="always")
@@ -78,43 +93,80 @@ def tension_slope(eps: float, compression: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def segment_tangent(
-    eps: float, transverse_slope: float, delta: float, model: int, compression: int
-) -> tuple[float, float, float, float]:
-    """Tangent stiffness of one segment in the tether frame.
+def segment_tangent_numerators(eps, t, model, compression):
+    """``delta`` times :func:`segment_tangent` (the tangent of a segment of reference length
+    ``delta`` is these over ``delta``): a flat NDIM x NDIM tuple in the tether frame,
+    index 0 axial, 1.. transverse.
 
-    Derivatives of the segment's pull on its subsatellite-side node, (N, N dv/ds), with
-    respect to that node's (q, v), for a segment of reference length ``delta``:
-    ``(dN/dq, dN/dv, d(N t)/dq, d(N t)/dv)``; the other node enters with the opposite
-    sign.  For the large-deflection strain this is the Hessian of W(eps) delta.
+    Entry (a, b) is the derivative of the segment's pull ``(N, N t_1, ...)`` on its
+    subsatellite-side node, component a, with respect to that node's frame coordinate b
+    (``q`` for 0, ``v_b`` otherwise): ``dN/deps s_a sl_b + N [a = b > 0]`` with ``s = (1, t)``
+    and ``sl = (1, t)`` for the large-deflection strain (``(1, 0)`` for the linear one,
+    whose strain does not see v).
     """
     n = tension(eps, compression)
     w2 = tension_slope(eps, compression)
-    t = transverse_slope
-    tl = t if model == LARGE_DEFLECTION else 0.0
-    return w2 / delta, w2 * tl / delta, w2 * t / delta, (w2 * t * tl + n) / delta
+    large = model == LARGE_DEFLECTION
+    k = ZERO_MAT
+    k = tuple_setitem(k, 0, w2)
+    for b in range(1, NDIM):
+        tl = t[b - 1] if large else 0.0
+        k = tuple_setitem(k, b, w2 * tl)
+    for a in range(1, NDIM):
+        ta = t[a - 1]
+        k = tuple_setitem(k, a * NDIM, w2 * ta)
+        for b in range(1, NDIM):
+            tl = t[b - 1] if large else 0.0
+            if a == b:
+                k = tuple_setitem(k, a * NDIM + b, w2 * ta * tl + n)
+            else:
+                k = tuple_setitem(k, a * NDIM + b, w2 * ta * tl)
+    return k
 
 
 @njit(cache=True, inline="always")
-def reel_force_gradient(
-    eps: float, transverse_slope: float, h: float, model: int, compression: int
-) -> tuple[float, float, float, float, float]:
+def segment_tangent(eps, t, delta, model, compression):
+    """Tangent stiffness of one segment in the tether frame (flat NDIM x NDIM tuple).
+
+    Derivatives of the segment's pull on its subsatellite-side node, ``(N, N t)``, with
+    respect to that node's ``(q, v)``, for a segment of reference length ``delta`` with
+    transverse slopes ``t``; the other node enters with the opposite sign.  For the
+    large-deflection strain this is the Hessian of W(eps) delta:
+    ``(1/delta) [[1, t], [t, t^2 + N]]`` for N = eps.
+    """
+    num = segment_tangent_numerators(eps, t, model, compression)
+    k = num
+    for i in range(NDIM * NDIM):
+        k = tuple_setitem(k, i, num[i] / delta)
+    return k
+
+
+@njit(cache=True, inline="always")
+def reel_force_gradient(eps, t, h, model, compression):
     """Derivatives of the reel-out segment's forces (node m at (q, v), O fixed, length h).
 
-    Returns ``(dQ/dq, dQ/dv, dQ/dh, dFq/dh, dFv/dh)``: ``Q = reel_force`` and
-    ``(Fq, Fv) = -(N, N t)`` the force on node m in the tether frame.
+    Returns ``(dQ, dQ/dh, dF/dh)``: ``Q = reel_force``, ``dQ = (dQ/dq, dQ/dv_1, ...)`` and
+    ``F = -(N, N t)`` the force on node m, in the tether frame (tuples of NDIM).
     """
     n = tension(eps, compression)
     w2 = tension_slope(eps, compression)
-    t = transverse_slope
+    dq = ZERO
+    df = ZERO
     if model == LINEAR:
         g = w2 * (1.0 + eps)
-        return g / h, 0.0, -g * (1.0 + eps) / h, g / h, (g + n) * t / h
-    g = w2 * (1.0 + eps + 0.5 * t * t)
-    return (
-        g / h,
-        (g + n) * t / h,
-        -(g * (1.0 + eps + 0.5 * t * t) + n * t * t) / h,
-        g / h,
-        (g + n) * t / h,
-    )
+        dq = tuple_setitem(dq, 0, g / h)
+        df = tuple_setitem(df, 0, g / h)
+        for k in range(1, NDIM):
+            df = tuple_setitem(df, k, (g + n) * t[k - 1] / h)
+        return dq, -g * (1.0 + eps) / h, df
+    stretch = 1.0 + eps + half_square_sum(t)
+    g = w2 * stretch
+    nt2 = n * t[0] * t[0]
+    for k in range(2, NDIM):
+        nt2 += n * t[k - 1] * t[k - 1]
+    dq = tuple_setitem(dq, 0, g / h)
+    df = tuple_setitem(df, 0, g / h)
+    for k in range(1, NDIM):
+        dq = tuple_setitem(dq, k, (g + n) * t[k - 1] / h)
+        df = tuple_setitem(df, k, (g + n) * t[k - 1] / h)
+    return dq, -(g * stretch + nt2) / h, df

@@ -9,11 +9,14 @@ unstretched distance ``l`` from the subsatellite, so the segment between node ``
 and O has reference length ``h = l - m dx`` (kept in ``[dx, 2 dx)`` by the mesh).
 
 ``pos[j] = (X_j, Y_j)`` is the position of node ``j`` relative to O in the orbital
-(Hill) frame: X along the local vertical (radially out), Y along the orbital velocity.
+(Hill) frame: X along the local vertical (radially out), Y along the orbital velocity
+(the component axis has length ``vector.NDIM``; every per-node loop runs over it).
 The frame rotates at Omega from X towards Y.  The tether axis x runs from O to the
 subsatellite at the libration angle Theta from the local vertical:
-``e_x = (cos Theta, sin Theta)``, ``e_y = (-sin Theta, cos Theta)``, and the paper's
-displacements are ``x + u = pos . e_x``, ``v = pos . e_y`` (so ``v_L = 0``, Eq. 3c).
+``e_x = (cos Theta, sin Theta)``, ``e_y = (-sin Theta, cos Theta)`` (:func:`axis_frame`), and
+the paper's displacements are ``x + u = pos . e_x``, ``v = pos . e_y`` (so ``v_L = 0``, Eq. 3c).
+What the orbit puts on the nodes (gravity gradient, Coriolis) is
+:mod:`tetherdyn.physics.environment`.
 
 The model is the paper's Lagrangian (kinetic and potential parts of Eq. 9, strain of
 Eq. 1) discretised by lumped masses.  The elastic forces are the exact gradient of the
@@ -30,19 +33,24 @@ import math
 import numpy as np
 from numba import njit
 
-from .strain import energy_density, reel_force, strain, tension
+from . import environment as env_mod
+from .layout import (  # noqa: F401  (re-exported: the parameter layout)
+    P_COMPRESSION,
+    P_DCOSA,
+    P_DX,
+    P_MD,
+    P_MS,
+    P_OMEGA,
+    P_R0,
+    P_RD,
+    P_SIZE,
+    P_STRAIN,
+)
+from .strain import energy_density, half_square_sum, reel_force, strain, tension
+from .vector import NDIM, ZERO, ZERO_T, row, tuple_setitem
 
-# Layout of the float parameter vector passed to the kernels.
-P_OMEGA = 0  # Omega
-P_DCOSA = 1  # d cos(alpha): radial coordinate of O relative to the centre of mass
-P_MS = 2  # m_S
-P_MD = 3  # m_D
-P_RD = 4  # r_D
-P_DX = 5  # dx (unstretched node spacing)
-P_R0 = 6  # R_0 (constant terms of Eq. 8 only)
-P_STRAIN = 7  # strain model code (strain.py)
-P_COMPRESSION = 8  # tension law code (strain.py)
-P_SIZE = 9
+if NDIM != 2:  # pragma: no cover - the out-of-plane angle of the frame is not written yet
+    raise NotImplementedError("axis_frame defines the tether frame for NDIM = 2 only")
 
 # Layout of the diagnostics vector returned by :func:`diagnostics`.
 D_LIBRATION = 0  # Theta
@@ -102,11 +110,44 @@ def node_masses(m: int, h: float, dx: float, m_s: float, out: np.ndarray) -> Non
         out[j] = node_mass(j, m, h, dx, m_s)
 
 
+@njit(cache=True, inline="always")
+def frame_of(r):
+    """The tether frame for the subsatellite at ``r`` (an NDIM tuple): ``(E, rho)`` with
+    ``rho = |r|`` and ``E`` the flat NDIM x NDIM tuple of the basis vectors as rows,
+    ``E[k * NDIM + c]`` component c of e_k: ``e_x = r / rho``, ``e_y`` = e_x turned by
+    +90 deg in the orbit plane (``E = (cos, sin, -sin, cos)`` of Theta)."""
+    r2 = r[0] * r[0]
+    for c in range(1, NDIM):
+        r2 += r[c] * r[c]
+    rho = math.sqrt(r2)
+    c = r[0] / rho
+    s = r[1] / rho
+    return (c, s, -s, c), rho
+
+
+@njit(cache=True, inline="always")
+def axis_frame(pos):
+    """:func:`frame_of` the subsatellite position ``pos[0]``."""
+    r = ZERO
+    for c in range(NDIM):
+        r = tuple_setitem(r, c, pos[0, c])
+    return frame_of(r)
+
+
+@njit(cache=True, inline="always")
+def project(pos, j, frame, k):
+    """Frame coordinate k of node j, ``pos[j] . e_k`` (k = 0: q = x + u; k >= 1: v)."""
+    s = pos[j, 0] * frame[k * NDIM]
+    for c in range(1, NDIM):
+        s += pos[j, c] * frame[k * NDIM + c]
+    return s
+
+
 @njit(cache=True)
 def axis(pos: np.ndarray) -> tuple[float, float, float]:
-    """(cos Theta, sin Theta, |OS|) from the subsatellite position."""
-    rho = math.sqrt(pos[0, 0] * pos[0, 0] + pos[0, 1] * pos[0, 1])
-    return pos[0, 0] / rho, pos[0, 1] / rho, rho
+    """(cos Theta, sin Theta, |OS|) from the subsatellite position (:func:`axis_frame`)."""
+    frame, rho = axis_frame(pos)
+    return frame[0], frame[1], rho
 
 
 @njit(cache=True)
@@ -119,71 +160,92 @@ def elastic_forces(
     compression: int,
     force: np.ndarray,
     eps_out: np.ndarray,
-) -> tuple[float, float, float, float]:
+):
     """Elastic forces ``force[j] = -dE/dpos[j]`` on nodes 0..m, Eqs. (2b)-(2e), (3b).
 
     Fills ``eps_out[j]`` with the strain of segment j (node j to node j+1, or to O).
-    Returns ``(strain_energy, eps_reelout, transverse_slope_reelout, reel_force)``.
-    Allocates its scratch space; the time steppers call :func:`elastic_forces_into`.
+    Returns ``(strain_energy, eps_reelout, transverse_slopes_reelout, reel_force)`` (the
+    slopes a tuple of NDIM - 1).  Allocates its scratch space; the time steppers call
+    :func:`elastic_forces_into`.
     """
-    scratch = np.empty((pos.shape[0] + 1, 4))
+    scratch = np.empty((pos.shape[0] + 1, 2 * NDIM))
     return elastic_forces_into(pos, m, h, dx, model, compression, force, eps_out, scratch)
 
 
 @njit(cache=True)
 def elastic_forces_into(pos, m, h, dx, model, compression, force, eps_out, scratch):
-    """:func:`elastic_forces` with caller-provided ``scratch`` of shape (>= m + 2, 4).
+    """:func:`elastic_forces` with caller-provided ``scratch`` of shape (>= m + 2, 2 NDIM).
 
-    Three vectorizable passes: projections on the tether frame, segment strains and
-    tensions, node forces and the moment dE/dTheta.
+    Three vectorizable passes: projections on the tether frame (columns 0..NDIM-1 of
+    ``scratch``: q, v), segment strains and pulls (columns NDIM..: N, N t), node forces
+    and the moments dE/dTheta (one per transverse direction).
     """
-    cth, sth, rho = axis(pos)
+    frame, rho = axis_frame(pos)
     for j in range(1, m + 1):  # q = pos . e_x, v = pos . e_y
-        scratch[j, 0] = pos[j, 0] * cth + pos[j, 1] * sth
-        scratch[j, 1] = -pos[j, 0] * sth + pos[j, 1] * cth
+        r_j = ZERO
+        for c in range(NDIM):
+            r_j = tuple_setitem(r_j, c, pos[j, c])
+        for k in range(NDIM):
+            t = r_j[0] * frame[k * NDIM]
+            for c in range(1, NDIM):
+                t += r_j[c] * frame[k * NDIM + c]
+            scratch[j, k] = t
     scratch[0, 0] = rho
-    scratch[0, 1] = 0.0
-    scratch[m + 1, 0] = 0.0  # the reel-out point O
-    scratch[m + 1, 1] = 0.0
+    for k in range(1, NDIM):
+        scratch[0, k] = 0.0
+    for k in range(NDIM):
+        scratch[m + 1, k] = 0.0  # the reel-out point O
     energy = 0.0
     inv = 1.0 / dx
     for j in range(m):  # interior segments, reference length dx
         a_s = (scratch[j, 0] - scratch[j + 1, 0]) * inv - 1.0
-        t_s = (scratch[j, 1] - scratch[j + 1, 1]) * inv
-        eps = strain(a_s, t_s, model)
+        t_s = ZERO_T
+        for k in range(1, NDIM):
+            t_s = tuple_setitem(t_s, k - 1, (scratch[j, k] - scratch[j + 1, k]) * inv)
+        eps = strain(a_s, half_square_sum(t_s), model)
         eps_out[j] = eps
         n_j = tension(eps, compression)
-        scratch[j, 2] = n_j
-        scratch[j, 3] = n_j * t_s
+        scratch[j, NDIM] = n_j
+        for k in range(1, NDIM):
+            scratch[j, NDIM + k] = n_j * t_s[k - 1]
         energy += energy_density(eps, compression) * dx
     # the reel-out segment, reference length h
     a_s = scratch[m, 0] / h - 1.0
-    t_o = scratch[m, 1] / h
-    eps_o = strain(a_s, t_o, model)
+    t_o = ZERO_T
+    for k in range(1, NDIM):
+        t_o = tuple_setitem(t_o, k - 1, scratch[m, k] / h)
+    half_o = half_square_sum(t_o)
+    eps_o = strain(a_s, half_o, model)
     eps_out[m] = eps_o
     n_o = tension(eps_o, compression)
-    scratch[m, 2] = n_o
-    scratch[m, 3] = n_o * t_o
+    scratch[m, NDIM] = n_o
+    for k in range(1, NDIM):
+        scratch[m, NDIM + k] = n_o * t_o[k - 1]
     energy += energy_density(eps_o, compression) * h
     # node forces: dE/dq_j = N_j - N_{j-1}, dE/dv_j = N_j t_j - N_{j-1} t_{j-1}
-    g0 = scratch[0, 2]
-    torque = 0.0  # dE/dTheta at fixed node positions
+    g0 = scratch[0, NDIM]
+    torque = ZERO_T  # dE/dTheta at fixed node positions, per transverse direction
     for j in range(1, m + 1):
-        g = scratch[j, 2] - scratch[j - 1, 2]
-        p = scratch[j, 3] - scratch[j - 1, 3]
-        force[j, 0] = -(g * cth - p * sth)
-        force[j, 1] = -(g * sth + p * cth)
-        torque += g * scratch[j, 1] - p * scratch[j, 0]
+        g = scratch[j, NDIM] - scratch[j - 1, NDIM]
+        p = ZERO_T
+        for k in range(1, NDIM):
+            p = tuple_setitem(p, k - 1, scratch[j, NDIM + k] - scratch[j - 1, NDIM + k])
+        for k in range(1, NDIM):
+            torque = tuple_setitem(
+                torque, k - 1, torque[k - 1] + (g * scratch[j, k] - p[k - 1] * scratch[j, 0])
+            )
+        for c in range(NDIM):
+            f = g * frame[c]
+            for k in range(1, NDIM):
+                f += p[k - 1] * frame[k * NDIM + c]
+            force[j, c] = -f
     # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
-    force[0, 0] = -g0 * cth + torque / rho * sth
-    force[0, 1] = -g0 * sth - torque / rho * cth
-    return energy, eps_o, t_o, reel_force(eps_o, t_o, model, compression)
-
-
-@njit(cache=True)
-def external_acceleration(x_rel: float, omega: float, d_cos_alpha: float) -> float:
-    """Radial gravity-gradient acceleration 3 Omega^2 X, X = d cos(alpha) + x_rel (Hill)."""
-    return 3.0 * omega * omega * (d_cos_alpha + x_rel)
+    for c in range(NDIM):
+        f = -g0 * frame[c]
+        for k in range(1, NDIM):
+            f -= torque[k - 1] / rho * frame[k * NDIM + c]
+        force[0, c] = f
+    return energy, eps_o, t_o, reel_force(eps_o, half_o, model, compression)
 
 
 @njit(cache=True)
@@ -198,24 +260,26 @@ def modified_hamiltonian(
 ) -> float:
     """Discrete modified Hamiltonian H_hat, Eq. (9), of the deployed tether and subsatellite.
 
-    Kinetic energy relative to the orbital frame, gravity-gradient potential
-    ``-(3/2) Omega^2 X^2`` and strain energy.  The half segment at the reel-out point
-    (mass h/2, at O, moving with the reel at l') is included so the deployed mass is l.
+    Kinetic energy relative to the orbital frame, the environment's potential
+    (``-(3/2) Omega^2 X^2``, :func:`tetherdyn.physics.environment.potential_energy`) and strain
+    energy.  The half segment at the reel-out point (mass h/2, at O, moving with the reel
+    at l') is included so the deployed mass is l.
     """
-    omega = prm[P_OMEGA]
-    dca = prm[P_DCOSA]
+    env = env_mod.at(0.0, prm)
     dx = prm[P_DX]
     h = first_segment_length(length, m, dx)
     kinetic = 0.0
-    potential = 0.0
+    potential = env_mod.POTENTIAL_ZERO
     for j in range(m + 1):
         mj = node_mass(j, m, h, dx, prm[P_MS])
-        kinetic += 0.5 * mj * (vel[j, 0] ** 2 + vel[j, 1] ** 2)
-        x = dca + pos[j, 0]
-        potential += mj * x * x
+        v2 = vel[j, 0] ** 2
+        for c in range(1, NDIM):
+            v2 += vel[j, c] ** 2
+        kinetic += 0.5 * mj * v2
+        potential = env_mod.potential_accumulate(env, row(pos, j), j, mj, potential)
     kinetic += 0.25 * h * length_rate * length_rate
-    potential += 0.5 * h * dca * dca
-    return kinetic - 1.5 * omega * omega * potential + strain_energy
+    potential = env_mod.potential_accumulate(env, ZERO, -1, 0.5 * h, potential)
+    return kinetic + env_mod.potential_energy(env, potential) + strain_energy
 
 
 @njit(cache=True)
@@ -260,8 +324,8 @@ def diagnostics(
     energy, eps_o, _, q_l = elastic_forces(
         pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps
     )
-    cth, sth, rho = axis(pos)
-    out[D_LIBRATION] = math.atan2(sth, cth)
+    frame, rho = axis_frame(pos)
+    out[D_LIBRATION] = math.atan2(frame[1], frame[0])
     out[D_LIBRATION_RATE] = (pos[0, 0] * vel[0, 1] - pos[0, 1] * vel[0, 0]) / (rho * rho)
     out[D_DISTANCE] = rho
     hh = modified_hamiltonian(pos, vel, m, length, length_rate, prm, energy)
@@ -269,7 +333,7 @@ def diagnostics(
     out[D_H] = hh + reel_hamiltonian(length, length_rate, prm)
     out[D_STRAIN_ENERGY] = energy
     out[D_EPS_REELOUT] = eps_o
-    out[D_TENSION_REELOUT] = eps_o if (eps_o > 0.0 or prm[P_COMPRESSION] == 0) else 0.0
+    out[D_TENSION_REELOUT] = tension(eps_o, int(prm[P_COMPRESSION]))
     jmin = 0
     jmax = 0
     for j in range(m + 1):
@@ -291,12 +355,11 @@ def displacements(
 
     Undeployed nodes get NaN.
     """
-    cth, sth, _ = axis(pos)
+    frame, _ = axis_frame(pos)
     for j in range(u.shape[0]):
         if j <= m:
-            q = pos[j, 0] * cth + pos[j, 1] * sth
-            u[j] = q - (length - j * dx)
-            v[j] = -pos[j, 0] * sth + pos[j, 1] * cth
+            u[j] = project(pos, j, frame, 0) - (length - j * dx)
+            v[j] = project(pos, j, frame, 1)
         else:
             u[j] = np.nan
             v[j] = np.nan

@@ -1,0 +1,170 @@
+"""The number of space dimensions and small fixed-size vector helpers for the kernels.
+
+Every node array of the kernels (positions, velocities, forces, accelerations) has a
+component axis of length :data:`NDIM` (today 2: X along the local vertical, Y along the
+orbital velocity), and every per-node operation loops over it.  Adding the out-of-plane
+component Z is a change of ``NDIM`` plus the out-of-plane physics (the tether frame in
+:func:`tetherdyn.physics.tether.axis_frame`, the out-of-plane terms in
+:mod:`tetherdyn.physics.environment`), not an edit of every loop.
+
+Vectors and small matrices that a kernel carries from one node to the next (the block
+recurrences of the IMEX factorization and substitutions) are numba tuples: a tuple's
+length is part of its type, so numba compiles a specialization per size, the loops over
+its components have constant trip counts and are unrolled, and the components live in
+registers (``tuple_setitem`` returns the tuple with one component replaced).  A function
+that takes a ``proto`` tuple (:data:`ZERO`, or any tuple of zeros of the wanted length)
+works for that length: this is how the block solver is tested with blocks of 3 while the
+model runs with 2.  Matrices are flat tuples or array rows in row-major order,
+``M[a * n + b]``.
+
+The dot products are summed from the first term, ``x[0] y[0] + x[1] y[1] + ...``, and the
+fused ones nest from the last column in, ``fma(x[0], y[0], fma(x[1], y[1], ...))``: the
+order of the hand-written two-component code they replaced, so results are unchanged.
+"""
+
+from __future__ import annotations
+
+from llvmlite import ir
+from numba import njit, types
+from numba.cpython.unsafe.tuple import tuple_setitem
+from numba.extending import intrinsic
+
+#: Number of space dimensions of the node arrays (the component axis).
+NDIM = 2
+#: Zero vector and zero NDIM x NDIM matrix (flat, row-major) as tuples.
+ZERO = (0.0,) * NDIM
+ZERO_MAT = (0.0,) * (NDIM * NDIM)
+#: Zero tuple for the transverse components of the tether frame (NDIM - 1 of them).
+ZERO_T = (0.0,) * (NDIM - 1)
+
+__all__ = [
+    "NDIM",
+    "ZERO",
+    "ZERO_MAT",
+    "ZERO_T",
+    "dot_fma",
+    "fma",
+    "load",
+    "matmul_fma",
+    "matvec",
+    "matvec_acc",
+    "matvec_plain",
+    "row",
+    "store",
+    "tuple_setitem",
+]
+
+
+@intrinsic
+def _fma_intrinsic(typingctx, a, b, c):
+    """a * b + c rounded once (LLVM's llvm.fma: the FMA instruction where there is one)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        f64 = ir.DoubleType()
+        fnty = ir.FunctionType(f64, [f64, f64, f64])
+        fn = builder.module.declare_intrinsic("llvm.fma", [f64], fnty)
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def fma(a, b, c):
+    """Fused a * b + c.  Explicit, so the machine code (and the last bits) do not depend
+    on the compiler's choices: the substitutions are latency-bound chains, and a fused
+    multiply-add shortens each link by one rounding step."""
+    return _fma_intrinsic(float(a), float(b), float(c))
+
+
+@njit(cache=True, inline="always")
+def load(arr, i, proto):
+    """The tuple ``(arr[i], arr[i + 1], ...)`` of the length of ``proto`` (a flat array)."""
+    out = proto
+    for a in range(len(proto)):
+        out = tuple_setitem(out, a, arr[i + a])
+    return out
+
+
+@njit(cache=True, inline="always")
+def row(arr, j):
+    """Row j of an (n, NDIM) node array as an NDIM tuple."""
+    out = ZERO
+    for c in range(NDIM):
+        out = tuple_setitem(out, c, arr[j, c])
+    return out
+
+
+@njit(cache=True, inline="always")
+def store(arr, i, x):
+    """``arr[i + a] = x[a]`` for every component of the tuple ``x`` (a flat array)."""
+    for a in range(len(x)):
+        arr[i + a] = x[a]
+
+
+@njit(cache=True, inline="always")
+def matvec(mat, i, x):
+    """``M x`` for the n x n matrix stored row-major at ``mat[i:]``, n = len(x), fused:
+    row a is ``fma(M[a,0], x[0], fma(M[a,1], x[1], ... M[a,n-1] x[n-1]))``."""
+    n = len(x)
+    out = x
+    for a in range(n):
+        t = mat[i + a * n + n - 1] * x[n - 1]
+        for bb in range(1, n):
+            b = n - 1 - bb
+            t = fma(mat[i + a * n + b], x[b], t)
+        out = tuple_setitem(out, a, t)
+    return out
+
+
+@njit(cache=True, inline="always")
+def matvec_plain(mat, i, x):
+    """``M x`` (M as in :func:`matvec`) with separate roundings: ``M[a,0] x[0] + M[a,1] x[1] + ...``."""
+    n = len(x)
+    out = x
+    for a in range(n):
+        t = mat[i + a * n] * x[0]
+        for b in range(1, n):
+            t += mat[i + a * n + b] * x[b]
+        out = tuple_setitem(out, a, t)
+    return out
+
+
+@njit(cache=True, inline="always")
+def matvec_acc(mat, i, x, acc):
+    """``acc + M x`` (M as in :func:`matvec`), fused: ``fma(M[a,0], x[0], fma(..., acc[a]))``."""
+    n = len(x)
+    out = acc
+    for a in range(n):
+        t = acc[a]
+        for bb in range(n):
+            b = n - 1 - bb
+            t = fma(mat[i + a * n + b], x[b], t)
+        out = tuple_setitem(out, a, t)
+    return out
+
+
+@njit(cache=True, inline="always")
+def matmul_fma(x, y, proto_mat, n):
+    """The n x n product ``X Y`` of two flat row-major tuples, each entry fused as
+    ``fma(X[a,0], Y[0,b], fma(X[a,1], Y[1,b], ... X[a,n-1] Y[n-1,b]))``."""
+    out = proto_mat
+    for a in range(n):
+        for b in range(n):
+            t = x[a * n + n - 1] * y[(n - 1) * n + b]
+            for kk in range(1, n):
+                k = n - 1 - kk
+                t = fma(x[a * n + k], y[k * n + b], t)
+            out = tuple_setitem(out, a * n + b, t)
+    return out
+
+
+@njit(cache=True, inline="always")
+def dot_fma(x, y):
+    """``fma(x[0], y[0], fma(x[1], y[1], ... x[n-1] y[n-1]))`` for two tuples."""
+    n = len(x)
+    t = x[n - 1] * y[n - 1]
+    for kk in range(1, n):
+        k = n - 1 - kk
+        t = fma(x[k], y[k], t)
+    return t
