@@ -87,7 +87,7 @@ def test_block_solver_matches_dense_solve(n, m, active):
     jac = np.zeros((5, rows, n * n))
     plast = np.zeros(n * n)
     proto, proto_mat = (0.0,) * n, (0.0,) * (n * n)
-    imex.block_factorize(m, q4, lb, kc, *jac, plast, proto, proto_mat)
+    imex.block_factorize(m, q4, lb, kc, *jac, plast, proto, proto_mat, np.empty((n, 2 * n)))
     rhs = rng.normal(size=(rows, n))
     fh = tuple(rng.normal(size=n))
     qr = tuple(rng.normal(size=n))
@@ -158,14 +158,15 @@ def test_refresh_of_last_block_equals_full_factorization():
     m = st.m
     jac = np.zeros((5, m + 2, NDIM * NDIM))
     plast = np.zeros(NDIM * NDIM)
-    imex.block_factorize(m, q4, lb, kc, *jac, plast, ZERO, ZERO_MAT)
+    work2 = np.empty((NDIM, 2 * NDIM))
+    imex.block_factorize(m, q4, lb, kc, *jac, plast, ZERO, ZERO_MAT, work2)
     new_length = st.length + 0.3 * pb.prm[P_DX]
     _, _, kc2, lb2, _, h2, _, _ = _factorization(pb, st, work, new_length)
     imex._refresh_last(
-        st.pos, m, h2, frame, work.eps, model, law, tuple(lb2[m]), q4, kc, jac[0], plast
+        st.pos, m, h2, frame, work.eps, model, law, tuple(lb2[m]), q4, kc, jac[0], plast, work2
     )
     full = np.zeros((5, m + 2, NDIM * NDIM))
-    imex.block_factorize(m, q4, lb2, kc2, *full, np.zeros(NDIM * NDIM), ZERO, ZERO_MAT)
+    imex.block_factorize(m, q4, lb2, kc2, *full, np.zeros(NDIM * NDIM), ZERO, ZERO_MAT, work2)
     np.testing.assert_allclose(kc[m], kc2[m], rtol=1e-14)
     np.testing.assert_allclose(jac[0][m], full[0][m], rtol=1e-13)
 

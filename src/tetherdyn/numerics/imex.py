@@ -454,7 +454,7 @@ def _adj_times(adj, d, bm, proto_mat, n):
 
 
 @njit(cache=True)
-def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat):
+def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat, work):
     """Block LU of the block-tridiagonal ``A``, eliminating from node 0 to m; blocks of
     n = len(proto) (``proto``/``proto_mat``: zero tuples of n and n^2), stored row-major in
     the rows of the (>= m + 1, n^2) arrays.
@@ -464,7 +464,8 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
     products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
-    ``plast`` the Schur term of node m (for :func:`_refresh_last`).
+    ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
+    of the block inverse for n != 2.
 
     The elimination is a recurrence through the Schur complement ``P_j = B dinv_j B`` kept
     short: ``B adj(D) B`` is formed while the determinant's reciprocal is computed.  The
@@ -473,7 +474,6 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     n = len(proto)
     nn = n * n
     pm = proto_mat
-    work = np.empty((n, 2 * n))
     p_s = pm  # Schur term of the current node
     c_p = pm  # q4 kc[j - 1]: the segment towards the subsatellite
     g_p = pm  # fw[j - 1] and bw[j - 1]
@@ -521,7 +521,7 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
 
 
 @njit(cache=True)
-def _refresh_last(pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast):
+def _refresh_last(pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast, work):
     """Rebuild the last block (node m and the reel-out segment, which change with h every
     step) with the expressions of :func:`_tangents` and :func:`block_factorize`; ``lb_m``
     node m's local block (flat tuple)."""
@@ -536,7 +536,7 @@ def _refresh_last(pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv,
     for i in range(nn):
         c_p = q4 * kc[m - 1, i] if m > 0 else 0.0
         d = tuple_setitem(d, i, (lb_m[i] + (q4 * km[i] + c_p)) - plast[i])
-    _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, np.empty((NDIM, 2 * NDIM)))
+    _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, work)
     for i in range(nn):
         dinv[m, i] = inv[i]
 
@@ -570,16 +570,18 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     j = 0
     while j + 2 <= m:
         i = nn * j
-        ra = load(r, n * j + n, proto)
-        rb = load(r, n * j + 2 * n, proto)
+        j1 = j + 1  # (indices of node j + 1 and j + 2 from their own node numbers)
+        j2 = j + 2
+        ra = load(r, n * j1, proto)
+        rb = load(r, n * j2, proto)
         # node j + 1, off the chain
         c = matvec_acc(f, i, b, ra)
         store(y, n * j, matvec(di, i, b))
-        store(y, n * j + n, matvec(di, i + nn, c))
+        store(y, n * j1, matvec(di, nn * j1, c))
         # node j + 2: the chain
-        s = matvec_acc(f, i + nn, ra, rb)
+        s = matvec_acc(f, nn * j1, ra, rb)
         b = matvec_acc(g, i, b, s)
-        j += 2
+        j = j2
     if j + 1 <= m:
         i = nn * j
         store(y, n * j, matvec(di, i, b))
@@ -608,9 +610,10 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     while k >= 2:
         j = k - 2
         i = nn * j
-        ya = load(y, n * j + n, proto)
+        j1 = k - 1  # node k - 1
+        ya = load(y, n * j1, proto)
         # node k - 1, off the chain
-        store(x, n * j + n, matvec_acc(w, i + nn, xv, ya))
+        store(x, n * j1, matvec_acc(w, nn * j1, xv, ya))
         # node k - 2: the chain
         s = matvec_acc(w, i, ya, load(y, n * j, proto))
         xv = matvec_acc(hh, i, xv, s)
@@ -677,6 +680,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
     sc = np.empty((3 * NDIM - 1, n_nodes + 1))
     acc_ev = np.zeros((n_nodes, NDIM))  # accelerations next to a node event
+    work = np.empty((NDIM, 2 * NDIM))  # block inverses other than 2 x 2
     # The event-time correction is an explicit kick tau (a_new - a_old) with the stiff
     # elastic accelerations: beyond the acoustic limit (c dt/dx > 1, c = 1 here) it is
     # unstable (the retrieval diverged at dt >= 1.25 s), so there the event stays at the
@@ -715,7 +719,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             frame = _tangents(
                 pos, vel, m, h, dx, eps, model, compression, masses, env, q4, half_dt, kc, lb
             )
-            block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, ZERO, ZERO_MAT)
+            block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, ZERO, ZERO_MAT, work)
             fact_m = m
             since = 0
         else:
@@ -724,7 +728,9 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             lb_m = ZERO_MAT
             for i in range(nn):
                 lb_m = tuple_setitem(lb_m, i, masses[m] * loc[i])
-            _refresh_last(pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast)
+            _refresh_last(
+                pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast, work
+            )
         since += 1
         # reel-out segment: coupling of the reel force and node m
         t_m = ZERO_T
