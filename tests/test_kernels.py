@@ -31,7 +31,6 @@ from tetherdyn.numerics.mesh import I_ACTIVATIONS, I_DEACTIVATIONS, S_LENGTH, S_
 from tetherdyn.numerics.schemes import SCHEMES, Workspace
 from tetherdyn.physics import environment, reel, strain, tether
 from tetherdyn.physics.equilibrium import equilibrium_reelout_strain, equilibrium_strain
-from tetherdyn.physics.layout import P_DX, P_MS
 from tetherdyn.physics.vector import NDIM, ZERO, ZERO_MAT
 from tetherdyn.simulate import Problem
 
@@ -133,12 +132,12 @@ def test_block_solver_matches_dense_solve(n, m, active):
 def _factorization(pb, st, work, length):
     """The IMEX stepper's factorization inputs at ``length`` (its expressions)."""
     prm, dt = pb.prm, 0.5
-    m, dx = st.m, prm[P_DX]
+    m, dx = st.m, prm.dx
     h = length - m * dx
-    model, law = int(prm[tether.P_STRAIN]), int(prm[tether.P_COMPRESSION])
+    model, law = prm.strain_model, prm.compression
     q4, half = 0.25 * dt * dt, 0.5 * dt
     env = environment.at(0.0, prm)
-    masses = np.array([tether.node_mass(j, m, h, dx, prm[P_MS]) for j in range(m + 1)])
+    masses = np.array([tether.node_mass(j, m, h, dx, prm.subsatellite_mass) for j in range(m + 1)])
     tether.elastic_forces(st.pos, m, h, dx, model, law, work.force, work.eps)
     kc = np.zeros((m + 2, NDIM * NDIM))
     lb = np.zeros((m + 2, NDIM * NDIM))
@@ -160,7 +159,7 @@ def test_refresh_of_last_block_equals_full_factorization():
     plast = np.zeros(NDIM * NDIM)
     work2 = np.empty((NDIM, 2 * NDIM))
     imex.block_factorize(m, q4, lb, kc, *jac, plast, ZERO, ZERO_MAT, work2)
-    new_length = st.length + 0.3 * pb.prm[P_DX]
+    new_length = st.length + 0.3 * pb.prm.dx
     _, _, kc2, lb2, _, h2, _, _ = _factorization(pb, st, work, new_length)
     imex._refresh_last(
         st.pos, m, h2, frame, work.eps, model, law, tuple(lb2[m]), q4, kc, jac[0], plast, work2
@@ -181,14 +180,14 @@ def test_fused_force_pass_equals_reference(model, law, seed):
     rng = np.random.default_rng(seed)
     pb = _problem("deploy")
     st = _random_state(rng, pb)
-    m, dx = st.m, pb.prm[P_DX]
+    m, dx = st.m, pb.prm.dx
     h = st.length - m * dx
     n = st.pos.shape[0]
     dr = np.zeros((n, NDIM))
     dr[: m + 1] = rng.normal(size=(m + 1, NDIM)) * 1e-5
     force, eps = np.zeros((n, NDIM)), np.zeros(n)
     tether.elastic_forces(st.pos, m, h, dx, model, law, force, eps)
-    masses = np.array([tether.node_mass(j, m, h, dx, pb.prm[P_MS]) for j in range(n)])
+    masses = np.array([tether.node_mass(j, m, h, dx, pb.prm.subsatellite_mass) for j in range(n)])
     rhs0 = rng.normal(size=(n, NDIM))
     rhs = np.zeros((n, NDIM))
     sc = np.zeros((3 * NDIM - 1, n + 1))
@@ -226,7 +225,7 @@ def test_fused_force_pass_equals_reference(model, law, seed):
     assert q_t == pytest.approx(q_ref, rel=1e-12)
     # the corrected right-hand side 2 rhs0 - M_loc dr + q4 (F(pos + dr) - F(pos)), with the
     # local block written out: I - q4 diag(3 Omega^2, 0) - dt/2 * 2 Omega [[0, 1], [-1, 0]]
-    om = pb.prm[tether.P_OMEGA]
+    om = pb.prm.omega
     loc = np.array([[1.0 - q4 * 3.0 * om * om, -half * 2.0 * om], [half * 2.0 * om, 1.0]])
     want = 2.0 * rhs0 - masses[:, None] * (dr @ loc.T) + q4 * (f_ref - force)
     np.testing.assert_allclose(
@@ -280,13 +279,15 @@ def _tangent_reference(pos, m, h, dx, eps, model, law):
 def test_tangent_pass_equals_reference(model, law):
     pb = _problem("retrieve")
     st = _random_state(np.random.default_rng(3), pb)
-    m, dx = st.m, pb.prm[P_DX]
+    m, dx = st.m, pb.prm.dx
     h = st.length - m * dx
     eps = np.zeros(st.pos.shape[0])
     tether.elastic_forces(st.pos, m, h, dx, model, law, np.zeros_like(st.pos), eps)
     kc = np.zeros((m + 1, NDIM * NDIM))
     lb = np.zeros((m + 1, NDIM * NDIM))
-    masses = np.array([tether.node_mass(j, m, h, dx, pb.prm[P_MS]) for j in range(m + 1)])
+    masses = np.array(
+        [tether.node_mass(j, m, h, dx, pb.prm.subsatellite_mass) for j in range(m + 1)]
+    )
     env = environment.at(0.0, pb.prm)
     q4, half = 0.25 * 0.25, 0.25
     imex._tangents(st.pos, st.vel, m, h, dx, eps, model, law, masses, env, q4, half, kc, lb)
@@ -442,7 +443,7 @@ def _momentum(pos, vel, m, length, dx, ms, rate):
 def test_deploy_event_conserves_momentum_and_strain_energy():
     pb = _problem("deploy")
     st = _random_state(np.random.default_rng(31), pb)
-    dx, ms = pb.prm[P_DX], pb.prm[P_MS]
+    dx, ms = pb.prm.dx, pb.prm.subsatellite_mass
     m = st.m
     h_hi = boundary.activation_thresholds(dx)[1]
     length = m * dx + h_hi * (1 + 1e-6)  # just past the threshold
@@ -474,7 +475,7 @@ def test_deploy_event_conserves_momentum_and_strain_energy():
 def test_wind_event_hands_mass_and_momentum_share_to_the_next_node():
     pb = _problem("retrieve")
     st = _random_state(np.random.default_rng(32), pb)
-    dx, ms = pb.prm[P_DX], pb.prm[P_MS]
+    dx, ms = pb.prm.dx, pb.prm.subsatellite_mass
     m = st.m
     h = boundary.activation_thresholds(dx)[0] * (1 - 1e-6)  # just past the threshold
     length = m * dx + h
@@ -503,7 +504,7 @@ def test_one_step_across_the_threshold_deploys_or_winds_one_node(scheme, directi
         [f'numerics.scheme="{scheme}"', 'control.law="prescribed_rate"', f"control.rate={rate_si}"],
     )
     st = pb.state.copy()
-    dx = pb.prm[P_DX]
+    dx = pb.prm.dx
     h_lo, h_hi = boundary.activation_thresholds(dx)
     dt = pb.dt
     step = dt * pb.ctrl[reel.C_RATE]  # l' of the prescribed-rate law, dimensionless

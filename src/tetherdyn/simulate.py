@@ -39,7 +39,7 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace, get_scheme
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.layout import parameter_vector
+from .physics.layout import Parameters, parameter_vector
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
 from .physics.vector import NDIM
 
@@ -117,8 +117,8 @@ class Result:
 
 def kernel_parameters(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
-) -> np.ndarray:
-    """The float parameter vector of the kernels (layout ``physics.layout.P_*``)."""
+) -> Parameters:
+    """The kernels' parameters (:class:`tetherdyn.physics.layout.Parameters`)."""
     return parameter_vector(sys, dx, strain_model, compression)
 
 
@@ -132,7 +132,7 @@ class Problem:
     scheme: Scheme
     dx: float
     dt: float
-    prm: np.ndarray
+    prm: Parameters
     law: ControlLaw
     ctrl: np.ndarray
     state: State

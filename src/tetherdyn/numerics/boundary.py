@@ -23,7 +23,6 @@ from numba import njit
 
 from ..physics import environment, reel
 from ..physics.equilibrium import equilibrium_reelout_strain
-from ..physics.layout import P_MD, P_MS, P_RD
 from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .mesh import (
     ACTIVATION_HYSTERESIS,
@@ -150,9 +149,9 @@ def reel_terms(env, length, prm):
     The law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
     equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command).
     """
-    mass = reel.reel_mass(length, prm[P_MD])
-    grav = environment.reel_gravity_force(env, length, prm[P_RD])
-    eps_e = equilibrium_reelout_strain(length, env.omega, env.offset, prm[P_MS])
+    mass = reel.reel_mass(length, prm.drum_mass)
+    grav = environment.reel_gravity_force(env, length, prm.drum_radius)
+    eps_e = equilibrium_reelout_strain(length, env.omega, env.offset, prm.subsatellite_mass)
     return mass, grav, eps_e + 0.5 * eps_e * eps_e
 
 
@@ -160,14 +159,14 @@ def reel_terms(env, length, prm):
 def reel_acceleration(ctrl, env, length, rate, q_l, prm):
     """(torque, l'', saturated) of the dynamic laws at the current reel state."""
     mass, grav, q_e = reel_terms(env, length, prm)
-    return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm[P_RD])
+    return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm.drum_radius)
 
 
 @njit(cache=True)
 def holding_torque(env, length, q_l, prm):
     """Torque that holds a kinematic reel (l'' = 0), from Eq. (2a)."""
-    grav = environment.reel_gravity_force(env, length, prm[P_RD])
-    return prm[P_RD] * (q_l - grav)
+    grav = environment.reel_gravity_force(env, length, prm.drum_radius)
+    return prm.drum_radius * (q_l - grav)
 
 
 @njit(cache=True)

@@ -20,7 +20,6 @@ import numpy as np
 from numba import njit
 
 from ..physics import environment, reel
-from ..physics.layout import P_COMPRESSION, P_DX, P_MS, P_STRAIN
 from ..physics.tether import elastic_forces_into, node_mass
 from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .boundary import (
@@ -60,11 +59,9 @@ def accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scra
     ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
     Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
-    dx = prm[P_DX]
+    dx = prm.dx
     h = length - m * dx
-    out = elastic_forces_into(
-        pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps, scratch
-    )
+    out = elastic_forces_into(pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch)
     for j in range(m + 1):
         a = ZERO
         for c in range(NDIM):
@@ -77,10 +74,10 @@ def accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scra
 
 @njit(cache=True)
 def _fill_inverse_masses(m, length, prm, inv_mass):
-    dx = prm[P_DX]
+    dx = prm.dx
     h = length - m * dx
     for j in range(m + 1):
-        inv_mass[j] = 1.0 / node_mass(j, m, h, dx, prm[P_MS])
+        inv_mass[j] = 1.0 / node_mass(j, m, h, dx, prm.subsatellite_mass)
 
 
 @njit(cache=True)
@@ -111,7 +108,7 @@ def _event(
     Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
     and leaves the mesh as it was.
     """
-    dx = prm[P_DX]
+    dx = prm.dx
     env = environment.at(scalars[S_TIME], prm)
     if kind == 1 and m + 1 >= pos.shape[0]:
         integers[I_STATUS] = STATUS_REELED_OUT
@@ -154,7 +151,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
     n_nodes = pos.shape[0]
-    dx = prm[P_DX]
+    dx = prm.dx
     half = 0.5 * dt
     law = int(ctrl[reel.C_LAW])
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
@@ -205,7 +202,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         length = new_length
         if law != reel.LOCKED:
             # node m's lumped mass (dx + h)/2 follows the reel
-            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
+            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
         env = environment.at(scalars[S_TIME] + dt, prm)
         q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
         # kick (half), Coriolis with the central velocity: the environment's implicit solve

@@ -35,7 +35,6 @@ import numpy as np
 from numba import njit
 
 from ..physics import environment, reel
-from ..physics.layout import P_COMPRESSION, P_DX, P_MS, P_RD, P_STRAIN
 from ..physics.strain import (
     half_square_sum,
     reel_force,
@@ -330,7 +329,7 @@ def _reel_derivatives(ctrl, env, length, rate, q_l, prm, f0, terms):
     ``f0``: l'' at (l, l', reel force); ``terms``: ``boundary.reel_terms`` at l (both from
     the evaluation that ended the previous step, so only the shifted points are evaluated).
     """
-    rd = prm[P_RD]
+    rd = prm.drum_radius
     mass, grav, q_e = terms
     dl = 1e-7
     dr = 1e-9 + 1e-7 * abs(rate)
@@ -649,10 +648,10 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     """
     n_nodes = pos.shape[0]
     nn = NDIM * NDIM
-    dx = prm[P_DX]
-    ms = prm[P_MS]
-    model = int(prm[P_STRAIN])
-    compression = int(prm[P_COMPRESSION])
+    dx = prm.dx
+    ms = prm.subsatellite_mass
+    model = prm.strain_model
+    compression = prm.compression
     law = int(ctrl[reel.C_LAW])
     kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
     k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
@@ -697,7 +696,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     terms = (0.0, 0.0, 0.0)
     if not kinematic:
         terms = reel_terms(env1, length, prm)
-        torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
+        torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm.drum_radius)
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
@@ -804,7 +803,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
                     rate1 = 2.0 * d_len / dt - rate
                     mass1, grav1, q_e1 = reel_terms(env1, length + d_len, prm)
                     _, acc1, _ = reel.reel_command(
-                        ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm[P_RD]
+                        ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm.drum_radius
                     )
                     dq_lin = qr[0] * dr[m, 0]
                     for c in range(1, NDIM):
@@ -882,7 +881,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
             scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
         else:
             terms = reel_terms(env1, length, prm)
-            torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm[P_RD])
+            torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm.drum_radius)
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1

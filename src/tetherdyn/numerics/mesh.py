@@ -71,23 +71,23 @@ class State:
 
     @property
     def time(self) -> float:
-        return float(self.scalars[0])
+        return float(self.scalars[S_TIME])
 
     @property
     def length(self) -> float:
-        return float(self.scalars[1])
+        return float(self.scalars[S_LENGTH])
 
     @property
     def length_rate(self) -> float:
-        return float(self.scalars[2])
+        return float(self.scalars[S_RATE])
 
     @property
     def m(self) -> int:
-        return int(self.integers[0])
+        return int(self.integers[I_M])
 
     @property
     def step(self) -> int:
-        return int(self.integers[1])
+        return int(self.integers[I_STEP])
 
     def copy(self) -> State:
         return State(self.pos.copy(), self.vel.copy(), self.scalars.copy(), self.integers.copy())

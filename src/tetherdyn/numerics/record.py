@@ -143,7 +143,7 @@ def record_output(
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
-    dx = prm[T.P_DX]
+    dx = prm.dx
     L = units[U_LENGTH]
     u = uv[0]
     v = uv[1]
@@ -170,7 +170,7 @@ def record_output(
     # segment's own tension is used: the static tension gradient there is
     # 3 Omega^2 (d cos(alpha) + x), nearly zero, so the midpoint value is closer to the
     # point value than a linear extrapolation through the curvature would be.
-    law = int(prm[T.P_COMPRESSION])
+    law = prm.compression
     n0 = tension(eps[0], law)
     if m >= 1:
         n1 = tension(eps[1], law)

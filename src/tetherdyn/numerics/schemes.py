@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics.layout import P_SIZE
+from ..physics.layout import Parameters
 from ..physics.reel import C_SIZE
 from ..physics.vector import NDIM
 from . import explicit, imex
@@ -55,7 +55,7 @@ class Scheme:
     def advance(
         self,
         state: State,
-        prm: np.ndarray,
+        prm: Parameters,
         ctrl: np.ndarray,
         dt: float,
         n_steps: int,
@@ -66,7 +66,7 @@ class Scheme:
         ``ctrl`` is the control vector of a :mod:`tetherdyn.control.laws` law.  Returns
         False when the run stopped on a fault (``state.integers[I_STATUS]`` says which).
         """
-        assert prm.shape == (P_SIZE,)
+        assert isinstance(prm, Parameters)
         assert ctrl.shape == (C_SIZE,)
         return bool(
             self._advance(

@@ -13,8 +13,9 @@ velocity, rotating at Omega.  Today's terms (Sec. II, Eq. 8):
 
 Design
 ------
-**Parameters.**  The environment's parameters are the ``P_OMEGA``, ``P_DCOSA`` slots of the
-kernel parameter vector (:mod:`tetherdyn.physics.layout`); only this module reads them.
+**Parameters.**  The environment's parameters are the ``omega``, ``d_cos_alpha`` fields of
+the kernel parameters (:class:`tetherdyn.physics.layout.Parameters`); only this module reads
+them.
 :func:`at` turns them, at a time ``t``, into an :class:`Environment` (a numba named tuple
 of scalars) that the kernels evaluate once per force pass and hand to the per-node
 functions, so a time-dependent term (an orbit rate that varies along an elliptic orbit)
@@ -65,7 +66,6 @@ from collections import namedtuple
 
 from numba import njit
 
-from .layout import P_DCOSA, P_OMEGA
 from .vector import NDIM, ZERO, ZERO_MAT, tuple_setitem
 
 #: The environment at one time (a numba named tuple of scalars): ``time``; ``omega`` the
@@ -80,14 +80,14 @@ POTENTIAL_ZERO = (0.0,)
 @njit(cache=True, inline="always")
 def orbit_rate(t, prm):
     """Orbit rate Omega at time ``t`` (constant: a circular orbit)."""
-    return prm[P_OMEGA]
+    return prm.omega
 
 
 @njit(cache=True, inline="always")
 def at(t, prm):
     """The :class:`Environment` at time ``t`` from the kernel parameters ``prm``."""
     omega = orbit_rate(t, prm)
-    return Environment(t, omega, 3.0 * omega * omega, prm[P_DCOSA])
+    return Environment(t, omega, 3.0 * omega * omega, prm.d_cos_alpha)
 
 
 @njit(cache=True, inline="always")

@@ -21,7 +21,7 @@ from numba import njit
 
 from ..parameters import DimensionlessSystem
 from . import environment
-from .layout import P_DX, P_MS, parameter_vector
+from .layout import parameter_vector
 from .tether import node_mass
 from .vector import ZERO
 
@@ -118,8 +118,8 @@ def _discrete_equilibrium(length, m, prm, q):
     its radial gradient ``d a_X/d X`` on each node, both along the local vertical: exact for
     a term affine in X (today's gravity gradient).
     """
-    dx = prm[P_DX]
-    m_s = prm[P_MS]
+    dx = prm.dx
+    m_s = prm.subsatellite_mass
     env = environment.at(0.0, prm)
     h = length - m * dx
     n = m + 1

@@ -1,41 +1,45 @@
-"""Layout of the float parameter vector that every compiled kernel receives (``prm``).
+"""The parameters that every compiled kernel receives: one named tuple, defined here once.
 
-One flat float64 vector, built once per run by :func:`parameter_vector` (SI converted to the
-paper's dimensionless units beforehand), indexed by the ``P_*`` constants below.  The
-environment's parameters (``P_OMEGA``, ``P_DCOSA``) are read only by
-:mod:`tetherdyn.physics.environment`.
+:class:`Parameters` holds the dimensionless constants of a run (SI converted to the paper's
+units beforehand) by name; numba passes it by value (its fields in registers) and the
+kernels read ``prm.omega``, ``prm.dx``, ... .  :func:`parameter_vector` builds it from the
+dimensionless system.  The environment's parameters (``omega``, ``d_cos_alpha``) are read
+only by :mod:`tetherdyn.physics.environment`; a new physical term adds its field here.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from typing import NamedTuple
 
 from ..parameters import DimensionlessSystem
 
-P_OMEGA = 0  # Omega, the orbit rate (environment)
-P_DCOSA = 1  # d cos(alpha): radial coordinate of O relative to the centre of mass (environment)
-P_MS = 2  # m_S
-P_MD = 3  # m_D
-P_RD = 4  # r_D
-P_DX = 5  # dx (unstretched node spacing)
-P_R0 = 6  # R_0 (constant terms of Eq. 8 only)
-P_STRAIN = 7  # strain model code (strain.py)
-P_COMPRESSION = 8  # tension law code (strain.py)
-P_SIZE = 9
+
+class Parameters(NamedTuple):
+    """Dimensionless constants of the kernels (symbols of Eq. 2 and the numerics)."""
+
+    omega: float  # Omega, the orbit rate (environment)
+    d_cos_alpha: float  # d cos(alpha): radial coordinate of O from the centre of mass (environment)
+    subsatellite_mass: float  # m_S
+    drum_mass: float  # m_D
+    drum_radius: float  # r_D
+    dx: float  # unstretched node spacing
+    orbit_radius: float  # R_0 (constant terms of Eq. 8 only)
+    strain_model: int  # strain model code (strain.py)
+    compression: int  # tension law code (strain.py)
 
 
 def parameter_vector(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
-) -> np.ndarray:
-    """The float parameter vector of the kernels (layout ``P_*``), dimensionless."""
-    prm = np.zeros(P_SIZE)
-    prm[P_OMEGA] = sys.omega
-    prm[P_DCOSA] = sys.d_cos_alpha
-    prm[P_MS] = sys.subsatellite_mass
-    prm[P_MD] = sys.drum_mass
-    prm[P_RD] = sys.drum_radius
-    prm[P_DX] = dx
-    prm[P_R0] = sys.orbit_radius
-    prm[P_STRAIN] = strain_model
-    prm[P_COMPRESSION] = compression
-    return prm
+) -> Parameters:
+    """The kernel parameters of a run (dimensionless)."""
+    return Parameters(
+        omega=float(sys.omega),
+        d_cos_alpha=float(sys.d_cos_alpha),
+        subsatellite_mass=float(sys.subsatellite_mass),
+        drum_mass=float(sys.drum_mass),
+        drum_radius=float(sys.drum_radius),
+        dx=float(dx),
+        orbit_radius=float(sys.orbit_radius),
+        strain_model=int(strain_model),
+        compression=int(compression),
+    )

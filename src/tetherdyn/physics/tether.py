@@ -34,18 +34,7 @@ import numpy as np
 from numba import njit
 
 from . import environment as env_mod
-from .layout import (  # noqa: F401  (re-exported: the parameter layout)
-    P_COMPRESSION,
-    P_DCOSA,
-    P_DX,
-    P_MD,
-    P_MS,
-    P_OMEGA,
-    P_R0,
-    P_RD,
-    P_SIZE,
-    P_STRAIN,
-)
+from .layout import Parameters
 from .strain import energy_density, half_square_sum, reel_force, strain, tension
 from .vector import NDIM, ZERO, ZERO_T, row, tuple_setitem
 
@@ -58,14 +47,10 @@ D_LIBRATION_RATE = 1  # Theta'
 D_DISTANCE = 2  # |OS| = l + u_L
 D_HAT_H = 3  # modified Hamiltonian, Eq. (9)
 D_H = 4  # Hamiltonian, Eq. (8)
-D_STRAIN_ENERGY = 5
-D_EPS_REELOUT = 6  # strain of the segment at the reel-out point
-D_TENSION_REELOUT = 7  # tension of that segment
-D_EPS_MIN = 8  # smallest strain on the deployed tether
-D_EPS_MIN_NODE = 9  # segment index where it occurs
-D_REEL_FORCE = 10  # -dE/dl
-D_EPS_MAX = 11
-D_SIZE = 12
+D_EPS_MIN = 5  # smallest strain on the deployed tether
+D_EPS_MIN_NODE = 6  # segment index where it occurs
+D_EPS_MAX = 7  # largest strain
+D_SIZE = 8
 
 
 _MESH_TOL = 1e-9
@@ -255,7 +240,7 @@ def modified_hamiltonian(
     m: int,
     length: float,
     length_rate: float,
-    prm: np.ndarray,
+    prm: Parameters,
     strain_energy: float,
 ) -> float:
     """Discrete modified Hamiltonian H_hat, Eq. (9), of the deployed tether and subsatellite.
@@ -266,12 +251,12 @@ def modified_hamiltonian(
     at l') is included so the deployed mass is l.
     """
     env = env_mod.at(0.0, prm)
-    dx = prm[P_DX]
+    dx = prm.dx
     h = first_segment_length(length, m, dx)
     kinetic = 0.0
     potential = env_mod.POTENTIAL_ZERO
     for j in range(m + 1):
-        mj = node_mass(j, m, h, dx, prm[P_MS])
+        mj = node_mass(j, m, h, dx, prm.subsatellite_mass)
         v2 = vel[j, 0] ** 2
         for c in range(1, NDIM):
             v2 += vel[j, c] ** 2
@@ -283,18 +268,18 @@ def modified_hamiltonian(
 
 
 @njit(cache=True)
-def reel_hamiltonian(length: float, length_rate: float, prm: np.ndarray) -> float:
+def reel_hamiltonian(length: float, length_rate: float, prm: Parameters) -> float:
     """Drum and undeployed-tether part of Eq. (8) plus the R_0 constants of the deployed part.
 
     ``H = H_hat + reel_hamiltonian``.  Drum as a solid disc, the wound tether as a thin
     ring at r_D (ERRATA 13).  The ``R_0`` terms add up to a constant.
     """
-    om2 = prm[P_OMEGA] ** 2
-    md = prm[P_MD]
-    rd = prm[P_RD]
-    dca = prm[P_DCOSA]
-    r0 = prm[P_R0]
-    ms = prm[P_MS]
+    om2 = prm.omega**2
+    md = prm.drum_mass
+    rd = prm.drum_radius
+    dca = prm.d_cos_alpha
+    r0 = prm.orbit_radius
+    ms = prm.subsatellite_mass
     und = 1.0 - length
     h = 0.25 * md * length_rate**2
     h -= 1.5 * md * r0 * r0 * om2 + 1.5 * md * dca * dca * om2 + 0.375 * md * rd * rd * om2
@@ -313,17 +298,15 @@ def diagnostics(
     m: int,
     length: float,
     length_rate: float,
-    prm: np.ndarray,
+    prm: Parameters,
     force: np.ndarray,
     eps: np.ndarray,
     out: np.ndarray,
 ) -> None:
     """Fill ``out`` (layout ``D_*``) with the scalar diagnostics of the current state."""
-    dx = prm[P_DX]
+    dx = prm.dx
     h = first_segment_length(length, m, dx)
-    energy, eps_o, _, q_l = elastic_forces(
-        pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps
-    )
+    energy, _, _, _ = elastic_forces(pos, m, h, dx, prm.strain_model, prm.compression, force, eps)
     frame, rho = axis_frame(pos)
     out[D_LIBRATION] = math.atan2(frame[1], frame[0])
     out[D_LIBRATION_RATE] = (pos[0, 0] * vel[0, 1] - pos[0, 1] * vel[0, 0]) / (rho * rho)
@@ -331,9 +314,6 @@ def diagnostics(
     hh = modified_hamiltonian(pos, vel, m, length, length_rate, prm, energy)
     out[D_HAT_H] = hh
     out[D_H] = hh + reel_hamiltonian(length, length_rate, prm)
-    out[D_STRAIN_ENERGY] = energy
-    out[D_EPS_REELOUT] = eps_o
-    out[D_TENSION_REELOUT] = tension(eps_o, int(prm[P_COMPRESSION]))
     jmin = 0
     jmax = 0
     for j in range(m + 1):
@@ -343,7 +323,6 @@ def diagnostics(
             jmax = j
     out[D_EPS_MIN] = eps[jmin]
     out[D_EPS_MIN_NODE] = jmin
-    out[D_REEL_FORCE] = q_l
     out[D_EPS_MAX] = eps[jmax]
 
 
