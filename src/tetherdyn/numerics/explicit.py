@@ -34,15 +34,6 @@ from .boundary import (
     reel_acceleration,
 )
 from .mesh import (
-    I_ACTIVATIONS,
-    I_DEACTIVATIONS,
-    I_M,
-    I_SATURATED,
-    I_STATUS,
-    S_LENGTH,
-    S_RATE,
-    S_TIME,
-    S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -105,32 +96,32 @@ def _event(
     at one time level), ``tau`` after the threshold was crossed (``boundary.node_event``,
     ``boundary.correct_event``); refresh the masses, accelerations, torque and l''.
 
-    Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
+    Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[0].status``
     and leaves the mesh as it was.
     """
     dx = prm.dx
-    env = environment.at(scalars[S_TIME], prm)
+    env = environment.at(scalars[0].time, prm)
     if kind == 1 and m + 1 >= pos.shape[0]:
-        integers[I_STATUS] = STATUS_REELED_OUT
+        integers[0].status = STATUS_REELED_OUT
         return m, l_acc, 0.0
     if kind == -1 and m <= 1:
-        integers[I_STATUS] = STATUS_REELED_IN
+        integers[0].status = STATUS_REELED_IN
         return m, l_acc, 0.0
     m, old = node_event(
         kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, env
     )
     if kind == 1:
-        integers[I_ACTIVATIONS] += 1
+        integers[0].activations += 1
     else:
-        integers[I_DEACTIVATIONS] += 1
+        integers[0].deactivations += 1
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
     correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
-        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
+        scalars[0].torque = holding_torque(env, length, q_l, prm)
     else:
         torque, l_acc, _ = reel_acceleration(ctrl, env, length, rate, q_l, prm)
-        scalars[S_TORQUE] = torque
+        scalars[0].torque = torque
     return m, l_acc, q_l
 
 
@@ -147,7 +138,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     but is unstable at the paper's Courant number: two kick-drift-kick maps of different
     steps near the stability limit do not compose to a stable one.)
 
-    Stops early, setting ``integers[I_STATUS]``, on a non-finite state or when the
+    Stops early, setting ``integers[0].status``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
     n_nodes = pos.shape[0]
@@ -160,20 +151,20 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     inv_mass = np.empty(n_nodes)
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
 
-    m = integers[I_M]
-    length = scalars[S_LENGTH]
-    rate = scalars[S_RATE]
+    m = integers[0].m
+    length = scalars[0].length
+    rate = scalars[0].rate
     if law == reel.LOCKED:
         rate = 0.0
-    env = environment.at(scalars[S_TIME], prm)
+    env = environment.at(scalars[0].time, prm)
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
         torque, l_acc, _ = reel_acceleration(ctrl, env, length, rate, q_l, prm)
-        scalars[S_TORQUE] = torque
+        scalars[0].torque = torque
     else:
-        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
+        scalars[0].torque = holding_torque(env, length, q_l, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
         # kick (half) with the Coriolis term at the current velocity, and drift
@@ -188,7 +179,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
                 pos[j, c] += dt * v_h[c]
         rate0 = rate
         q_l0 = q_l
-        torque0 = scalars[S_TORQUE]
+        torque0 = scalars[0].torque
         inflow_pot0 = environment.inflow_potential(env)
         if law == reel.PRESCRIBED_RATE:
             new_length = prescribed_length(ctrl, length, dt)
@@ -203,7 +194,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
         if law != reel.LOCKED:
             # node m's lumped mass (dx + h)/2 follows the reel
             inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
-        env = environment.at(scalars[S_TIME] + dt, prm)
+        env = environment.at(scalars[0].time + dt, prm)
         q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
         # kick (half), Coriolis with the central velocity: the environment's implicit solve
         for j in range(m + 1):
@@ -215,7 +206,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
                 vel[j, c] = v_new[c]
         if kinematic:
             rate = rate_half
-            scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
+            scalars[0].torque = holding_torque(env, length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
             y = rate_half + half * l_acc
@@ -225,9 +216,9 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
             rate = y
             # l'' at the final rate: what a fresh call would compute from this state
             torque, l_acc, sat = reel_acceleration(ctrl, env, length, rate, q_l, prm)
-            scalars[S_TORQUE] = torque
+            scalars[0].torque = torque
             if sat:
-                integers[I_SATURATED] += 1
+                integers[0].saturated += 1
         inflow_pot = environment.inflow_potential(env)
         end_of_step(
             scalars,
@@ -268,13 +259,13 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
                 scalars,
                 integers,
             )
-            if integers[I_STATUS] != 0:
+            if integers[0].status != 0:
                 break
         finite = np.isfinite(rate)
         for c in range(NDIM):
             finite = finite and np.isfinite(pos[0, c])
         if not finite:
-            integers[I_STATUS] = STATUS_NONFINITE
+            integers[0].status = STATUS_NONFINITE
             break
     return finish(pos, scalars, integers, m, length, rate)
 

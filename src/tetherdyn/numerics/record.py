@@ -21,17 +21,6 @@ from ..physics import tether as T
 from ..physics.equilibrium import _discrete_equilibrium
 from ..physics.strain import tension
 from ..physics.vector import NDIM
-from .mesh import (
-    I_M,
-    S_DISSIPATION,
-    S_INFLOW,
-    S_LENGTH,
-    S_RATE,
-    S_REEL_WORK,
-    S_TIME,
-    S_TORQUE,
-    S_TORQUE_INTEGRAL,
-)
 
 # Rows of the series table (row 0: time); the order of tetherdyn.simulate.SERIES.
 R_TIME = 0
@@ -140,9 +129,9 @@ def record_output(
     ``d``: the state's diagnostics (layout ``tether.D_*``); ``memo``: layout ``M_*``.
     Returns ``(H_hat_e, q_e[0])``.
     """
-    m = integers[I_M]
-    length = scalars[S_LENGTH]
-    rate = scalars[S_RATE]
+    m = integers[0].m
+    length = scalars[0].length
+    rate = scalars[0].rate
     dx = prm.dx
     L = units[U_LENGTH]
     u = uv[0]
@@ -154,7 +143,7 @@ def record_output(
     h_e = _equilibrium_hamiltonian(
         length, m, prm, memo, eq_q, eq_buf[0], eq_buf[1], eq_buf[2], eq_eps, np.empty(T.D_SIZE)
     )
-    time = scalars[S_TIME]
+    time = scalars[0].time
     table[R_TIME, k] = time * units[U_TIME]
     table[R_LENGTH, k] = length * L
     table[R_LENGTH_RATE, k] = rate * units[U_VELOCITY]
@@ -194,19 +183,19 @@ def record_output(
     table[R_STRAIN_MIN, k] = d[T.D_EPS_MIN]
     table[R_STRAIN_MAX, k] = d[T.D_EPS_MAX]
     table[R_SLACK, k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
-    table[R_TORQUE, k] = scalars[S_TORQUE] * units[U_TORQUE]
+    table[R_TORQUE, k] = scalars[0].torque * units[U_TORQUE]
     elapsed = time - memo[M_LAST_TIME]
-    integral = scalars[S_TORQUE_INTEGRAL]
+    integral = scalars[0].torque_integral
     if elapsed > 0:
         mean = (integral - memo[M_LAST_TORQUE_INTEGRAL]) / elapsed
     else:
-        mean = scalars[S_TORQUE]
+        mean = scalars[0].torque
     table[R_TORQUE_MEAN, k] = mean * units[U_TORQUE]
     memo[M_LAST_TIME] = time
     memo[M_LAST_TORQUE_INTEGRAL] = integral
-    table[R_MISSION_DISSIPATION, k] = scalars[S_DISSIPATION]
-    table[R_REEL_WORK, k] = scalars[S_REEL_WORK]
-    table[R_ENERGY_INFLOW, k] = scalars[S_INFLOW]
+    table[R_MISSION_DISSIPATION, k] = scalars[0].dissipation
+    table[R_REEL_WORK, k] = scalars[0].reel_work
+    table[R_ENERGY_INFLOW, k] = scalars[0].inflow
     table[R_DEPLOYED_NODES, k] = m + 1
     # maxima for the physical-bounds check
     u_max = 0.0
