@@ -130,7 +130,7 @@ def test_block_solver_matches_dense_solve(n, m, active):
 
 def _factorization(pb, st, work, length):
     """The IMEX stepper's factorization inputs at ``length`` (its expressions)."""
-    prm, dt = pb.prm, 0.5
+    prm, dt = pb.parameters, 0.5
     m, dx = st.m, prm.dx
     h = length - m * dx
     model, law = prm.strain_model, prm.compression
@@ -158,7 +158,7 @@ def test_refresh_of_last_block_equals_full_factorization():
     plast = np.zeros(NDIM * NDIM)
     work2 = np.empty((NDIM, 2 * NDIM))
     imex.block_factorize(m, q4, lb, kc, *jac, plast, ZERO, ZERO_MAT, work2)
-    new_length = st.length + 0.3 * pb.prm.dx
+    new_length = st.length + 0.3 * pb.parameters.dx
     _, _, kc2, lb2, _, h2, _, _ = _factorization(pb, st, work, new_length)
     imex._refresh_last(
         st.pos, m, h2, frame, work.eps, model, law, tuple(lb2[m]), q4, kc, jac[0], plast, work2
@@ -179,18 +179,20 @@ def test_fused_force_pass_equals_reference(model, law, seed):
     rng = np.random.default_rng(seed)
     pb = _problem("deploy")
     st = _random_state(rng, pb)
-    m, dx = st.m, pb.prm.dx
+    m, dx = st.m, pb.parameters.dx
     h = st.length - m * dx
     n = st.pos.shape[0]
     dr = np.zeros((n, NDIM))
     dr[: m + 1] = rng.normal(size=(m + 1, NDIM)) * 1e-5
     force, eps = np.zeros((n, NDIM)), np.zeros(n)
     tether.elastic_forces(st.pos, m, h, dx, model, law, force, eps)
-    masses = np.array([tether.node_mass(j, m, h, dx, pb.prm.subsatellite_mass) for j in range(n)])
+    masses = np.array(
+        [tether.node_mass(j, m, h, dx, pb.parameters.subsatellite_mass) for j in range(n)]
+    )
     rhs0 = rng.normal(size=(n, NDIM))
     rhs = np.zeros((n, NDIM))
     sc = np.zeros((3 * NDIM - 1, n + 1))
-    env = environment.at(0.0, pb.prm)
+    env = environment.at(0.0, pb.parameters)
     q4, half = 0.25 * 0.25, 0.25
     # reference forces at the trial state
     trial = st.pos + dr
@@ -224,7 +226,7 @@ def test_fused_force_pass_equals_reference(model, law, seed):
     assert q_t == pytest.approx(q_ref, rel=1e-12)
     # the corrected right-hand side 2 rhs0 - M_loc dr + q4 (F(pos + dr) - F(pos)), with the
     # local block written out: I - q4 diag(3 Omega^2, 0) - dt/2 * 2 Omega [[0, 1], [-1, 0]]
-    om = pb.prm.omega
+    om = pb.parameters.omega
     loc = np.array([[1.0 - q4 * 3.0 * om * om, -half * 2.0 * om], [half * 2.0 * om, 1.0]])
     want = 2.0 * rhs0 - masses[:, None] * (dr @ loc.T) + q4 * (f_ref - force)
     np.testing.assert_allclose(
@@ -278,16 +280,16 @@ def _tangent_reference(pos, m, h, dx, eps, model, law):
 def test_tangent_pass_equals_reference(model, law):
     pb = _problem("retrieve")
     st = _random_state(np.random.default_rng(3), pb)
-    m, dx = st.m, pb.prm.dx
+    m, dx = st.m, pb.parameters.dx
     h = st.length - m * dx
     eps = np.zeros(st.pos.shape[0])
     tether.elastic_forces(st.pos, m, h, dx, model, law, np.zeros_like(st.pos), eps)
     kc = np.zeros((m + 1, NDIM * NDIM))
     lb = np.zeros((m + 1, NDIM * NDIM))
     masses = np.array(
-        [tether.node_mass(j, m, h, dx, pb.prm.subsatellite_mass) for j in range(m + 1)]
+        [tether.node_mass(j, m, h, dx, pb.parameters.subsatellite_mass) for j in range(m + 1)]
     )
-    env = environment.at(0.0, pb.prm)
+    env = environment.at(0.0, pb.parameters)
     q4, half = 0.25 * 0.25, 0.25
     imex._tangents(st.pos, st.vel, m, h, dx, eps, model, law, masses, env, q4, half, kc, lb)
     want = _tangent_reference(st.pos, m, h, dx, eps, model, law)
@@ -381,7 +383,7 @@ def _potential(env, r):
 
 def test_environment_acceleration_is_minus_gradient_of_its_potential():
     rng = np.random.default_rng(21)
-    prm = _problem().prm
+    prm = _problem().parameters
     env = environment.at(0.0, prm)
     for _ in range(10):
         r = rng.normal(size=NDIM) * 0.3
@@ -405,7 +407,7 @@ def test_environment_acceleration_is_minus_gradient_of_its_potential():
 
 def test_environment_jacobian_against_differences_and_coriolis_solve():
     rng = np.random.default_rng(22)
-    env = environment.at(0.0, _problem().prm)
+    env = environment.at(0.0, _problem().parameters)
     for _ in range(10):
         r = rng.normal(size=NDIM) * 0.3
         v = rng.normal(size=NDIM) * 0.1
@@ -442,12 +444,12 @@ def _momentum(pos, vel, m, length, dx, ms, rate):
 def test_deploy_event_conserves_momentum_and_strain_energy():
     pb = _problem("deploy")
     st = _random_state(np.random.default_rng(31), pb)
-    dx, ms = pb.prm.dx, pb.prm.subsatellite_mass
+    dx, ms = pb.parameters.dx, pb.parameters.subsatellite_mass
     m = st.m
     h_hi = boundary.activation_thresholds(dx)[1]
     length = m * dx + h_hi * (1 + 1e-6)  # just past the threshold
     rate = 2e-3
-    env = environment.at(0.0, pb.prm)
+    env = environment.at(0.0, pb.parameters)
     pos, vel = st.pos.copy(), st.vel.copy()
     e_before, *_ = tether.elastic_forces(
         pos, m, length - m * dx, dx, 0, 0, np.zeros_like(pos), np.zeros(len(pos))
@@ -474,12 +476,12 @@ def test_deploy_event_conserves_momentum_and_strain_energy():
 def test_wind_event_hands_mass_and_momentum_share_to_the_next_node():
     pb = _problem("retrieve")
     st = _random_state(np.random.default_rng(32), pb)
-    dx, ms = pb.prm.dx, pb.prm.subsatellite_mass
+    dx, ms = pb.parameters.dx, pb.parameters.subsatellite_mass
     m = st.m
     h = boundary.activation_thresholds(dx)[0] * (1 - 1e-6)  # just past the threshold
     length = m * dx + h
     vel = st.vel.copy()
-    env = environment.at(0.0, pb.prm)
+    env = environment.at(0.0, pb.parameters)
     m_new, _ = boundary.node_event(
         -1, st.pos.copy(), vel, np.zeros_like(vel), m, h, dx, -1e-3, 0.0, env
     )
@@ -503,7 +505,7 @@ def test_one_step_across_the_threshold_deploys_or_winds_one_node(scheme, directi
         [f'numerics.scheme="{scheme}"', 'control.law="prescribed_rate"', f"control.rate={rate_si}"],
     )
     st = pb.state.copy()
-    dx = pb.prm.dx
+    dx = pb.parameters.dx
     h_lo, h_hi = boundary.activation_thresholds(dx)
     dt = pb.dt
     step = dt * pb.ctrl[reel.C_RATE]  # l' of the prescribed-rate law, dimensionless

@@ -34,7 +34,7 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace, get_scheme
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.layout import Parameters, parameter_vector
+from .physics.layout import Parameters, parameter_vector, parameters_of
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
 from .physics.vector import NDIM
 
@@ -112,8 +112,9 @@ class Result:
 
 def kernel_parameters(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
-) -> Parameters:
-    """The kernels' parameters (:class:`tetherdyn.physics.layout.Parameters`)."""
+) -> np.ndarray:
+    """The kernels' parameters as the flat vector of their entry points, in the field order
+    of :class:`tetherdyn.physics.layout.Parameters` (``Problem.parameters`` by name)."""
     return parameter_vector(sys, dx, strain_model, compression)
 
 
@@ -127,13 +128,18 @@ class Problem:
     scheme: Scheme
     dx: float
     dt: float
-    prm: Parameters
+    prm: np.ndarray  # kernel parameters, flat (physics.layout.parameter_vector)
     law: ControlLaw
     ctrl: np.ndarray
     state: State
     steps_per_output: int
     n_outputs: int
     outputs_per_snapshot: int
+
+    @property
+    def parameters(self) -> Parameters:
+        """The kernel parameters by name."""
+        return parameters_of(self.prm)
 
     @classmethod
     def from_scenario(cls, sc: Scenario) -> Problem:

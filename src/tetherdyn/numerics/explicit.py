@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from ..physics import environment, reel
+from ..physics.layout import unpack
 from ..physics.tether import elastic_forces_into, node_mass
 from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .boundary import (
@@ -126,7 +127,7 @@ def _event(
 
 
 @njit(cache=True)
-def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
+def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
     """Advance the state ``n_steps`` steps of ``dt`` in place (all reel laws).
 
     ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
@@ -141,6 +142,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
     Stops early, setting ``integers[0].status``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
+    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
     dx = prm.dx
     half = 0.5 * dt
@@ -271,7 +273,7 @@ def advance(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc
 
 
 @njit(cache=True)
-def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, acc):
+def advance_locked(pos, vel, scalars, integers, prm_vec, dt, n_steps, force, eps, acc):
     """Advance with the reel locked (stationkeeping: l fixed, l' = 0)."""
     ctrl = np.zeros(reel.C_SIZE)
     ctrl[reel.C_TORQUE_LIMIT] = np.inf
@@ -280,7 +282,7 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
         vel,
         scalars,
         integers,
-        prm,
+        prm_vec,
         ctrl,
         dt,
         n_steps,

@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from ..physics import environment, reel
+from ..physics.layout import unpack
 from ..physics.strain import (
     half_square_sum,
     reel_force,
@@ -629,7 +630,9 @@ def _edge_accelerations(pos, vel, force, m, h, dx, ms, env, out):
 
 
 @njit(cache=True)
-def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps, acc, jac, jstate):
+def advance_imex(
+    pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps, acc, jac, jstate
+):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
     ``jac`` (6, n, NDIM^2): segment tangents, block inverses, the two substitution products
@@ -637,6 +640,7 @@ def advance_imex(pos, vel, scalars, integers, prm, ctrl, dt, n_steps, force, eps
     built for, steps since, the last block's Schur term (NDIM^2)]; ``jstate[0] = -1``
     forces a rebuild.
     """
+    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
     nn = NDIM * NDIM
     dx = prm.dx

@@ -19,6 +19,7 @@ from numba import njit
 
 from ..physics import tether as T
 from ..physics.equilibrium import _discrete_equilibrium
+from ..physics.layout import unpack
 from ..physics.strain import tension
 from ..physics.vector import NDIM
 
@@ -120,15 +121,17 @@ def _equilibrium_hamiltonian(length, m, prm, memo, eq_q, eq_pos, eq_vel, eq_forc
 
 @njit(cache=True)
 def record_output(
-    pos, vel, scalars, integers, prm, units, force, eps, uv, eq_buf, d, memo, table, k
+    pos, vel, scalars, integers, prm_vec, units, force, eps, uv, eq_buf, d, memo, table, k
 ):
     """Fill column ``k`` of ``table`` (rows ``R_*``, SI) from the state; see the module doc.
 
     ``uv`` (2, n): u and v of every node (NaN beyond m); ``eq_buf`` (4, n, NDIM): work space
     of the equilibrium (positions, velocities, forces; the last slot its q_e and strains);
     ``d``: the state's diagnostics (layout ``tether.D_*``); ``memo``: layout ``M_*``.
+    ``prm_vec``: the kernel parameters as the flat vector (``physics.layout``).
     Returns ``(H_hat_e, q_e[0])``.
     """
+    prm = unpack(prm_vec)
     m = integers[0].m
     length = scalars[0].length
     rate = scalars[0].rate

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics.layout import Parameters
+from ..physics.layout import PARAMETER_COUNT
 from ..physics.reel import C_SIZE
 from ..physics.vector import NDIM
 from . import explicit, imex
@@ -55,7 +55,7 @@ class Scheme:
     def advance(
         self,
         state: State,
-        prm: Parameters,
+        prm: np.ndarray,
         ctrl: np.ndarray,
         dt: float,
         n_steps: int,
@@ -66,7 +66,7 @@ class Scheme:
         ``ctrl`` is the control vector of a :mod:`tetherdyn.control.laws` law.  Returns
         False when the run stopped on a fault (``state.integers["status"]`` says which).
         """
-        assert isinstance(prm, Parameters)
+        assert prm.shape == (PARAMETER_COUNT,)
         assert ctrl.shape == (C_SIZE,)
         return bool(
             self._advance(

@@ -21,7 +21,7 @@ from numba import njit
 
 from ..parameters import DimensionlessSystem
 from . import environment
-from .layout import parameter_vector
+from .layout import parameters
 from .tether import node_mass
 from .vector import ZERO
 
@@ -153,7 +153,7 @@ def discrete_equilibrium(length: float, m: int, dx: float, sys: DimensionlessSys
     ``-(N_j - N_{j-1}) + 3 Omega^2 m_j (d cos(alpha) + q_j) = 0``, ``N_j = (q_j - q_{j+1})/Delta_j - 1``.
     """
     q = np.empty(m + 1)
-    _discrete_equilibrium(length, m, parameter_vector(sys, dx), q)
+    _discrete_equilibrium(length, m, parameters(sys, dx), q)
     return q
 
 

@@ -1,15 +1,21 @@
 """The parameters that every compiled kernel receives: one named tuple, defined here once.
 
 :class:`Parameters` holds the dimensionless constants of a run (SI converted to the paper's
-units beforehand) by name; numba passes it by value (its fields in registers) and the
-kernels read ``prm.omega``, ``prm.dx``, ... .  :func:`parameter_vector` builds it from the
-dimensionless system.  The environment's parameters (``omega``, ``d_cos_alpha``) are read
-only by :mod:`tetherdyn.physics.environment`; a new physical term adds its field here.
+units beforehand) by name; the kernels read ``prm.omega``, ``prm.dx``, ... (numba passes it
+by value, its fields in registers).  The compiled entry points that Python calls every
+output interval (the schemes' ``advance``, the recorder) take the same values as a flat
+float vector in field order (:func:`parameter_vector`; numba types a float array in a
+fraction of the time it takes for a named tuple) and unpack it at entry (:func:`unpack`).
+The environment's parameters (``omega``, ``d_cos_alpha``) are read only by
+:mod:`tetherdyn.physics.environment`; a new physical term adds its field here.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
+
+import numpy as np
+from numba import njit
 
 from ..parameters import DimensionlessSystem
 
@@ -28,7 +34,11 @@ class Parameters(NamedTuple):
     compression: int  # tension law code (strain.py)
 
 
-def parameter_vector(
+#: Number of parameters (the length of the flat vector).
+PARAMETER_COUNT = len(Parameters._fields)
+
+
+def parameters(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
 ) -> Parameters:
     """The kernel parameters of a run (dimensionless)."""
@@ -43,3 +53,22 @@ def parameter_vector(
         strain_model=int(strain_model),
         compression=int(compression),
     )
+
+
+def parameter_vector(
+    sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
+) -> np.ndarray:
+    """:func:`parameters` as the flat float vector (field order) of the compiled entry points."""
+    return np.array(parameters(sys, dx, strain_model, compression), dtype=np.float64)
+
+
+def parameters_of(vector: np.ndarray) -> Parameters:
+    """:class:`Parameters` from the flat vector (Python side of :func:`unpack`)."""
+    v = [float(x) for x in vector]
+    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]))
+
+
+@njit(cache=True, inline="always")
+def unpack(v):
+    """:class:`Parameters` from the flat vector in field order (the compiled entry points)."""
+    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]))
