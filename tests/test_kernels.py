@@ -27,6 +27,7 @@ import pytest
 
 from tetherdyn.config import load_scenario
 from tetherdyn.numerics import boundary, imex
+from tetherdyn.numerics.mesh import I_ACTIVATIONS, I_DEACTIVATIONS, S_LENGTH, S_RATE
 from tetherdyn.numerics.schemes import SCHEMES, Workspace
 from tetherdyn.physics import environment, reel, strain, tether
 from tetherdyn.physics.equilibrium import equilibrium_reelout_strain, equilibrium_strain
@@ -511,13 +512,13 @@ def test_one_step_across_the_threshold_deploys_or_winds_one_node(scheme, directi
     step = dt * pb.ctrl[reel.C_RATE]  # l' of the prescribed-rate law, dimensionless
     m = st.m
     threshold = h_hi if direction > 0 else h_lo
-    st.scalars["length"][0] = m * dx + threshold - 0.5 * step  # crossed half-way through the step
-    st.scalars["rate"][0] = pb.ctrl[reel.C_RATE]
+    st.scalars[S_LENGTH] = m * dx + threshold - 0.5 * step  # crossed half-way through the step
+    st.scalars[S_RATE] = pb.ctrl[reel.C_RATE]
     work = Workspace.for_state(st)
     assert pb.scheme.advance(st, pb.prm, pb.ctrl, dt, 1, work)
     assert st.m == m + direction
-    assert st.integers["activations"][0] == (1 if direction > 0 else 0)
-    assert st.integers["deactivations"][0] == (1 if direction < 0 else 0)
+    assert st.integers[I_ACTIVATIONS] == (1 if direction > 0 else 0)
+    assert st.integers[I_DEACTIVATIONS] == (1 if direction < 0 else 0)
     h = st.length - st.m * dx
     assert h_lo <= h < h_hi
     assert math.isfinite(st.pos[0, 0])

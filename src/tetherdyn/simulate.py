@@ -25,6 +25,11 @@ from .control.laws import LAWS, ControlLaw
 from .errors import ConfigError
 from .numerics import record as R
 from .numerics.mesh import (
+    I_ACTIVATIONS,
+    I_DEACTIVATIONS,
+    I_NODE_STEPS,
+    I_SATURATED,
+    I_STATUS,
     STATUS_MESSAGES,
     STATUS_NONFINITE,
     State,
@@ -342,7 +347,7 @@ class _Recorder:
 ProgressCallback = Callable[[float, float], None]
 
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
-CHECKPOINT_VERSION = 3  # 2: the IMEX factorization (jac) holds six arrays; 3: named state records
+CHECKPOINT_VERSION = 2  # 2: the IMEX factorization (jac) holds six arrays
 
 
 class Run:
@@ -392,7 +397,7 @@ class Run:
         self.k_out += 1
         t = state.time * pb.scaling.time
         if not ok:
-            code = int(state.integers["status"][0])
+            code = int(state.integers[I_STATUS])
             self.status = "diverged" if code == STATUS_NONFINITE else "stopped"
             self.message = f"{STATUS_MESSAGES[code]} at t = {t:.1f} s"
             if code == STATUS_NONFINITE:
@@ -456,10 +461,10 @@ class Run:
             "wall_time_s": self.wall_time(),
             "time_to_first_output_s": self.first_output_wall or 0.0,
             "control_law": pb.law.name,
-            "node_updates": int(state.integers["node_steps"][0]),
-            "node_activations": int(state.integers["activations"][0]),
-            "node_deactivations": int(state.integers["deactivations"][0]),
-            "torque_saturated_steps": int(state.integers["saturated"][0]),
+            "node_updates": int(state.integers[I_NODE_STEPS]),
+            "node_activations": int(state.integers[I_ACTIVATIONS]),
+            "node_deactivations": int(state.integers[I_DEACTIVATIONS]),
+            "torque_saturated_steps": int(state.integers[I_SATURATED]),
         }
         if rec.first_slack is not None:
             attrs["first_slack_time_s"], attrs["first_slack_distance_m"] = rec.first_slack

@@ -26,6 +26,18 @@ from ..physics.equilibrium import equilibrium_reelout_strain
 from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .mesh import (
     ACTIVATION_HYSTERESIS,
+    I_M,
+    I_NODE_STEPS,
+    I_STATUS,
+    I_STEP,
+    S_DISSIPATION,
+    S_INFLOW,
+    S_LENGTH,
+    S_RATE,
+    S_REEL_WORK,
+    S_TIME,
+    S_TORQUE,
+    S_TORQUE_INTEGRAL,
     STATUS_NONFINITE,
 )
 
@@ -177,29 +189,29 @@ def end_of_step(
     the step's start and end (:func:`tetherdyn.physics.environment.inflow_potential`).
     """
     half = 0.5 * dt
-    scalars[0].torque_integral += half * (torque0 + scalars[0].torque)
-    scalars[0].dissipation += half * k_gain * (rate0 * rate0 + rate * rate)
-    scalars[0].reel_work += half * (q_l0 * rate0 + q_l * rate)
-    scalars[0].inflow += half * (
+    scalars[S_TORQUE_INTEGRAL] += half * (torque0 + scalars[S_TORQUE])
+    scalars[S_DISSIPATION] += half * k_gain * (rate0 * rate0 + rate * rate)
+    scalars[S_REEL_WORK] += half * (q_l0 * rate0 + q_l * rate)
+    scalars[S_INFLOW] += half * (
         rate0 * (0.5 * rate0 * rate0 - inflow_pot0) + rate * (0.5 * rate * rate - inflow_pot)
     )
-    integers[0].step += 1
-    integers[0].node_steps += m + 1
-    scalars[0].time += dt
+    integers[I_STEP] += 1
+    integers[I_NODE_STEPS] += m + 1
+    scalars[S_TIME] += dt
 
 
 @njit(cache=True)
 def finish(pos, scalars, integers, m, length, rate):
     """Store the reel state and flag a non-finite node position; True when no fault."""
-    integers[0].m = m
-    scalars[0].length = length
-    scalars[0].rate = rate
-    if integers[0].status == 0:
+    integers[I_M] = m
+    scalars[S_LENGTH] = length
+    scalars[S_RATE] = rate
+    if integers[I_STATUS] == 0:
         for j in range(m + 1):
             finite = True
             for c in range(NDIM):
                 finite = finite and math.isfinite(pos[j, c])
             if not finite:
-                integers[0].status = STATUS_NONFINITE
+                integers[I_STATUS] = STATUS_NONFINITE
                 break
-    return integers[0].status == 0
+    return integers[I_STATUS] == 0

@@ -35,6 +35,15 @@ from .boundary import (
     reel_acceleration,
 )
 from .mesh import (
+    I_ACTIVATIONS,
+    I_DEACTIVATIONS,
+    I_M,
+    I_SATURATED,
+    I_STATUS,
+    S_LENGTH,
+    S_RATE,
+    S_TIME,
+    S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -97,32 +106,32 @@ def _event(
     at one time level), ``tau`` after the threshold was crossed (``boundary.node_event``,
     ``boundary.correct_event``); refresh the masses, accelerations, torque and l''.
 
-    Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[0].status``
+    Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
     and leaves the mesh as it was.
     """
     dx = prm.dx
-    env = environment.at(scalars[0].time, prm)
+    env = environment.at(scalars[S_TIME], prm)
     if kind == 1 and m + 1 >= pos.shape[0]:
-        integers[0].status = STATUS_REELED_OUT
+        integers[I_STATUS] = STATUS_REELED_OUT
         return m, l_acc, 0.0
     if kind == -1 and m <= 1:
-        integers[0].status = STATUS_REELED_IN
+        integers[I_STATUS] = STATUS_REELED_IN
         return m, l_acc, 0.0
     m, old = node_event(
         kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, env
     )
     if kind == 1:
-        integers[0].activations += 1
+        integers[I_ACTIVATIONS] += 1
     else:
-        integers[0].deactivations += 1
+        integers[I_DEACTIVATIONS] += 1
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
     correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
-        scalars[0].torque = holding_torque(env, length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
     else:
         torque, l_acc, _ = reel_acceleration(ctrl, env, length, rate, q_l, prm)
-        scalars[0].torque = torque
+        scalars[S_TORQUE] = torque
     return m, l_acc, q_l
 
 
@@ -139,7 +148,7 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
     but is unstable at the paper's Courant number: two kick-drift-kick maps of different
     steps near the stability limit do not compose to a stable one.)
 
-    Stops early, setting ``integers[0].status``, on a non-finite state or when the
+    Stops early, setting ``integers[I_STATUS]``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
     prm = unpack(prm_vec)  # the parameters by name (physics.layout)
@@ -153,20 +162,20 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
     inv_mass = np.empty(n_nodes)
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
 
-    m = integers[0].m
-    length = scalars[0].length
-    rate = scalars[0].rate
+    m = integers[I_M]
+    length = scalars[S_LENGTH]
+    rate = scalars[S_RATE]
     if law == reel.LOCKED:
         rate = 0.0
-    env = environment.at(scalars[0].time, prm)
+    env = environment.at(scalars[S_TIME], prm)
     _fill_inverse_masses(m, length, prm, inv_mass)
     q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
         torque, l_acc, _ = reel_acceleration(ctrl, env, length, rate, q_l, prm)
-        scalars[0].torque = torque
+        scalars[S_TORQUE] = torque
     else:
-        scalars[0].torque = holding_torque(env, length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
         # kick (half) with the Coriolis term at the current velocity, and drift
@@ -181,7 +190,7 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
                 pos[j, c] += dt * v_h[c]
         rate0 = rate
         q_l0 = q_l
-        torque0 = scalars[0].torque
+        torque0 = scalars[S_TORQUE]
         inflow_pot0 = environment.inflow_potential(env)
         if law == reel.PRESCRIBED_RATE:
             new_length = prescribed_length(ctrl, length, dt)
@@ -196,7 +205,7 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
         if law != reel.LOCKED:
             # node m's lumped mass (dx + h)/2 follows the reel
             inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
-        env = environment.at(scalars[0].time + dt, prm)
+        env = environment.at(scalars[S_TIME] + dt, prm)
         q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
         # kick (half), Coriolis with the central velocity: the environment's implicit solve
         for j in range(m + 1):
@@ -208,7 +217,7 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
                 vel[j, c] = v_new[c]
         if kinematic:
             rate = rate_half
-            scalars[0].torque = holding_torque(env, length, q_l, prm)
+            scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
             y = rate_half + half * l_acc
@@ -218,9 +227,9 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
             rate = y
             # l'' at the final rate: what a fresh call would compute from this state
             torque, l_acc, sat = reel_acceleration(ctrl, env, length, rate, q_l, prm)
-            scalars[0].torque = torque
+            scalars[S_TORQUE] = torque
             if sat:
-                integers[0].saturated += 1
+                integers[I_SATURATED] += 1
         inflow_pot = environment.inflow_potential(env)
         end_of_step(
             scalars,
@@ -261,13 +270,13 @@ def advance(pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps,
                 scalars,
                 integers,
             )
-            if integers[0].status != 0:
+            if integers[I_STATUS] != 0:
                 break
         finite = np.isfinite(rate)
         for c in range(NDIM):
             finite = finite and np.isfinite(pos[0, c])
         if not finite:
-            integers[0].status = STATUS_NONFINITE
+            integers[I_STATUS] = STATUS_NONFINITE
             break
     return finish(pos, scalars, integers, m, length, rate)
 

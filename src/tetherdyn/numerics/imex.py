@@ -73,6 +73,15 @@ from .boundary import (
     reel_terms,
 )
 from .mesh import (
+    I_ACTIVATIONS,
+    I_DEACTIVATIONS,
+    I_M,
+    I_SATURATED,
+    I_STATUS,
+    S_LENGTH,
+    S_RATE,
+    S_TIME,
+    S_TORQUE,
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
@@ -681,23 +690,23 @@ def advance_imex(
     # step's end (first order in time at fixed dx, below the step's other errors there).
     event_correction = dt <= dx
 
-    m = integers[0].m
-    length = scalars[0].length
-    rate = 0.0 if law == reel.LOCKED else scalars[0].rate
+    m = integers[I_M]
+    length = scalars[S_LENGTH]
+    rate = 0.0 if law == reel.LOCKED else scalars[S_RATE]
     h = length - m * dx
-    env1 = environment.at(scalars[0].time, prm)
+    env1 = environment.at(scalars[S_TIME], prm)
     _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
     terms = (0.0, 0.0, 0.0)
     if not kinematic:
         terms = reel_terms(env1, length, prm)
         torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm.drum_radius)
-        scalars[0].torque = torque
+        scalars[S_TORQUE] = torque
     else:
-        scalars[0].torque = holding_torque(env1, length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
 
     for _ in range(n_steps):
-        t_start = scalars[0].time
+        t_start = scalars[S_TIME]
         env0 = env1
         env = environment.at(t_start + half_dt, prm)  # the step's midpoint
         env1 = environment.at(t_start + dt, prm)
@@ -756,7 +765,7 @@ def advance_imex(
                 r0[NDIM * j + c] = dt * mj * vj[c] + 0.5 * dt * dt * fj[c]
         rate0 = rate
         q_l0 = q_l
-        torque0 = scalars[0].torque
+        torque0 = scalars[S_TORQUE]
         f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
         if law == reel.LOCKED:
             d_len = 0.0
@@ -847,10 +856,10 @@ def advance_imex(
             # (a NaN h takes neither branch; the finiteness check stops)
             kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
             if kind == 1 and m + 1 >= n_nodes:
-                integers[0].status = STATUS_REELED_OUT
+                integers[I_STATUS] = STATUS_REELED_OUT
                 break
             if kind == -1 and m <= 1:
-                integers[0].status = STATUS_REELED_IN
+                integers[I_STATUS] = STATUS_REELED_IN
                 break
             tau = 0.0
             old = (ZERO, ZERO)
@@ -862,9 +871,9 @@ def advance_imex(
                 lacc = 0.0 if kinematic else l_acc
                 m, old = node_event(kind, pos, vel, acc_ev, m, h, dx, rate, lacc, env1)
                 if kind == 1:
-                    integers[0].activations += 1
+                    integers[I_ACTIVATIONS] += 1
                 else:
-                    integers[0].deactivations += 1
+                    integers[I_DEACTIVATIONS] += 1
             h = length - m * dx
             _, _, _, q_l = elastic_forces_into(
                 pos, m, h, dx, model, compression, force, eps, scratch
@@ -873,13 +882,13 @@ def advance_imex(
                 _edge_accelerations(pos, vel, force, m, h, dx, ms, env1, acc_ev)
                 correct_event(kind, tau, vel, acc_ev, m, env1, old)
         if kinematic:
-            scalars[0].torque = holding_torque(env1, length, q_l, prm)
+            scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
         else:
             terms = reel_terms(env1, length, prm)
             torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm.drum_radius)
-            scalars[0].torque = torque
+            scalars[S_TORQUE] = torque
             if sat:
-                integers[0].saturated += 1
+                integers[I_SATURATED] += 1
         end_of_step(
             scalars,
             integers,
@@ -898,7 +907,7 @@ def advance_imex(
         for c in range(NDIM):
             finite = finite and np.isfinite(pos[0, c])
         if not finite:
-            integers[0].status = STATUS_NONFINITE
+            integers[I_STATUS] = STATUS_NONFINITE
             break
     jstate[0] = fact_m
     jstate[1] = since

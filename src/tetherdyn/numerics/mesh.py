@@ -18,36 +18,26 @@ from ..physics.equilibrium import discrete_equilibrium
 from ..physics.tether import last_deployed_node, node_count
 from ..physics.vector import NDIM
 
-#: Layout of State.scalars: one record (a structured array of length 1) of the float state
-#: besides the nodes; the kernels read and write ``scalars[0].time`` etc.
-SCALARS = np.dtype(
-    [
-        ("time", np.float64),
-        ("length", np.float64),  # deployed length l
-        ("rate", np.float64),  # reel rate l'
-        ("dissipation", np.float64),  # integral of k l'^2 dt (mission function law), Eq. (16)
-        ("reel_work", np.float64),  # integral of (-dE/dl) l' dt: work of the tether on the reel
-        (
-            "inflow",
-            np.float64,
-        ),  # integral of l' (l'^2/2 + inflow potential) dt: energy carried in at O
-        ("torque", np.float64),  # drum torque at the last step
-        ("torque_integral", np.float64),  # integral of the drum torque over time (interval means)
-    ]
-)
-#: Layout of State.integers (the same, integer counters and flags).
-INTEGERS = np.dtype(
-    [
-        ("m", np.int64),  # last deployed node
-        ("step", np.int64),
-        ("activations", np.int64),
-        ("deactivations", np.int64),
-        ("saturated", np.int64),  # steps with the torque at its limit
-        ("status", np.int64),  # STATUS_* below
-        ("node_steps", np.int64),  # sum over steps of the deployed node count (node updates)
-    ]
-)
+# layout of State.scalars
+S_TIME = 0
+S_LENGTH = 1
+S_RATE = 2
+S_DISSIPATION = 3  # integral of k l'^2 dt (mission function law), Eq. (16)
+S_REEL_WORK = 4  # integral of (-dE/dl) l' dt: work of the deployed tether on the reel
+S_INFLOW = 5  # integral of l' (l'^2/2 - (3/2) Omega^2 (d cos alpha)^2) dt: energy carried in at O
+S_TORQUE = 6  # drum torque at the last step
+S_TORQUE_INTEGRAL = 7  # integral of the drum torque over time (interval means)
+S_SIZE = 8
 
+# layout of State.integers
+I_M = 0
+I_STEP = 1
+I_ACTIVATIONS = 2
+I_DEACTIVATIONS = 3
+I_SATURATED = 4  # steps with the torque at its limit
+I_STATUS = 5  # STATUS_* below
+I_NODE_STEPS = 6  # sum over steps of the deployed node count (node updates)
+I_SIZE = 7
 
 STATUS_OK = 0
 STATUS_NONFINITE = 1
@@ -69,36 +59,35 @@ class State:
     """State of the discrete system at one time level (dimensionless).
 
     ``pos``/``vel``: (n_nodes, NDIM) node positions relative to O and velocities in the
-    orbital frame; ``scalars`` (one record of :data:`SCALARS`: time, deployed length l, reel
-    rate l', running integrals, last torque); ``integers`` (one record of :data:`INTEGERS`:
-    m = last deployed node, step count, node activations/deactivations, saturated steps,
-    status).
+    orbital frame; ``scalars`` (layout ``S_*``: time, deployed length l, reel rate l',
+    running integrals, last torque); ``integers`` (layout ``I_*``: m = last deployed
+    node, step count, node activations/deactivations, saturated steps, status).
     """
 
     pos: np.ndarray
     vel: np.ndarray
-    scalars: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=SCALARS))
-    integers: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=INTEGERS))
+    scalars: np.ndarray = field(default_factory=lambda: np.zeros(S_SIZE))
+    integers: np.ndarray = field(default_factory=lambda: np.zeros(I_SIZE, dtype=np.int64))
 
     @property
     def time(self) -> float:
-        return float(self.scalars["time"][0])
+        return float(self.scalars[S_TIME])
 
     @property
     def length(self) -> float:
-        return float(self.scalars["length"][0])
+        return float(self.scalars[S_LENGTH])
 
     @property
     def length_rate(self) -> float:
-        return float(self.scalars["rate"][0])
+        return float(self.scalars[S_RATE])
 
     @property
     def m(self) -> int:
-        return int(self.integers["m"][0])
+        return int(self.integers[I_M])
 
     @property
     def step(self) -> int:
-        return int(self.integers["step"][0])
+        return int(self.integers[I_STEP])
 
     def copy(self) -> State:
         return State(self.pos.copy(), self.vel.copy(), self.scalars.copy(), self.integers.copy())
@@ -147,7 +136,7 @@ def initial_state(
         pos[: m + 1, k] = q * e_x[k] + v * e_y[k]
         vel[: m + 1, k] = va * e_x[k] + vt * e_y[k]
     state = State(pos=pos, vel=vel)
-    state.scalars["length"][0] = length
-    state.scalars["rate"][0] = length_rate
-    state.integers["m"][0] = m
+    state.scalars[S_LENGTH] = length
+    state.scalars[S_RATE] = length_rate
+    state.integers[I_M] = m
     return state

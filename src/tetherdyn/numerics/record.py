@@ -22,6 +22,17 @@ from ..physics.equilibrium import _discrete_equilibrium
 from ..physics.layout import unpack
 from ..physics.strain import tension
 from ..physics.vector import NDIM
+from .mesh import (
+    I_M,
+    S_DISSIPATION,
+    S_INFLOW,
+    S_LENGTH,
+    S_RATE,
+    S_REEL_WORK,
+    S_TIME,
+    S_TORQUE,
+    S_TORQUE_INTEGRAL,
+)
 
 # Rows of the series table (row 0: time); the order of tetherdyn.simulate.SERIES.
 R_TIME = 0
@@ -132,9 +143,9 @@ def record_output(
     Returns ``(H_hat_e, q_e[0])``.
     """
     prm = unpack(prm_vec)
-    m = integers[0].m
-    length = scalars[0].length
-    rate = scalars[0].rate
+    m = integers[I_M]
+    length = scalars[S_LENGTH]
+    rate = scalars[S_RATE]
     dx = prm.dx
     L = units[U_LENGTH]
     u = uv[0]
@@ -146,7 +157,7 @@ def record_output(
     h_e = _equilibrium_hamiltonian(
         length, m, prm, memo, eq_q, eq_buf[0], eq_buf[1], eq_buf[2], eq_eps, np.empty(T.D_SIZE)
     )
-    time = scalars[0].time
+    time = scalars[S_TIME]
     table[R_TIME, k] = time * units[U_TIME]
     table[R_LENGTH, k] = length * L
     table[R_LENGTH_RATE, k] = rate * units[U_VELOCITY]
@@ -186,19 +197,19 @@ def record_output(
     table[R_STRAIN_MIN, k] = d[T.D_EPS_MIN]
     table[R_STRAIN_MAX, k] = d[T.D_EPS_MAX]
     table[R_SLACK, k] = 1.0 if d[T.D_EPS_MIN] <= 0.0 else 0.0
-    table[R_TORQUE, k] = scalars[0].torque * units[U_TORQUE]
+    table[R_TORQUE, k] = scalars[S_TORQUE] * units[U_TORQUE]
     elapsed = time - memo[M_LAST_TIME]
-    integral = scalars[0].torque_integral
+    integral = scalars[S_TORQUE_INTEGRAL]
     if elapsed > 0:
         mean = (integral - memo[M_LAST_TORQUE_INTEGRAL]) / elapsed
     else:
-        mean = scalars[0].torque
+        mean = scalars[S_TORQUE]
     table[R_TORQUE_MEAN, k] = mean * units[U_TORQUE]
     memo[M_LAST_TIME] = time
     memo[M_LAST_TORQUE_INTEGRAL] = integral
-    table[R_MISSION_DISSIPATION, k] = scalars[0].dissipation
-    table[R_REEL_WORK, k] = scalars[0].reel_work
-    table[R_ENERGY_INFLOW, k] = scalars[0].inflow
+    table[R_MISSION_DISSIPATION, k] = scalars[S_DISSIPATION]
+    table[R_REEL_WORK, k] = scalars[S_REEL_WORK]
+    table[R_ENERGY_INFLOW, k] = scalars[S_INFLOW]
     table[R_DEPLOYED_NODES, k] = m + 1
     # maxima for the physical-bounds check
     u_max = 0.0

@@ -64,7 +64,7 @@ class Scheme:
         """Advance ``state`` in place by ``n_steps`` steps of size ``dt`` (dimensionless).
 
         ``ctrl`` is the control vector of a :mod:`tetherdyn.control.laws` law.  Returns
-        False when the run stopped on a fault (``state.integers["status"]`` says which).
+        False when the run stopped on a fault (``state.integers[I_STATUS]`` says which).
         """
         assert prm.shape == (PARAMETER_COUNT,)
         assert ctrl.shape == (C_SIZE,)
