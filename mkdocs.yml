@@ -47,13 +47,17 @@ plugins:
 
 nav:
   - Home: index.md
-  - Model: model.md
+  - Model:
+      - "Planar model": model.md
+      - "Three dimensions (derivation)": model_3d.md
+  - Orbit and environment: environment.md
   - Validation:
       - Overview: validation.md
-      - "Equilibrium, energy, Fig. 2": validation_issue2.md
+      - "Equilibrium, energy, Fig. 2": validation_equilibrium_energy.md
       - "Table 2": validation_table2.md
-      - "Deployment, retrieval, strain models": validation_issue3.md
+      - "Deployment, retrieval, strain models": validation_deploy_retrieve.md
   - Performance: performance.md
   - Scenario files: scenarios.md
+  - Control laws: control.md
   - Sweeps on Dask: sweeps.md
   - API reference: api.md

@@ -26,10 +26,11 @@ import numpy as np
 import pytest
 
 from tetherdyn.config import load_scenario
+from tetherdyn.control.prescribed_rate import PrescribedRate
 from tetherdyn.numerics import boundary, imex
 from tetherdyn.numerics.mesh import I_ACTIVATIONS, I_DEACTIVATIONS, S_LENGTH, S_RATE
 from tetherdyn.numerics.schemes import SCHEMES, Workspace
-from tetherdyn.physics import environment, reel, strain, tether
+from tetherdyn.physics import environment, strain, tether
 from tetherdyn.physics.equilibrium import equilibrium_reelout_strain, equilibrium_strain
 from tetherdyn.physics.vector import NDIM, ZERO, ZERO_MAT
 from tetherdyn.simulate import Problem
@@ -509,11 +510,12 @@ def test_one_step_across_the_threshold_deploys_or_winds_one_node(scheme, directi
     dx = pb.parameters.dx
     h_lo, h_hi = boundary.activation_thresholds(dx)
     dt = pb.dt
-    step = dt * pb.ctrl[reel.C_RATE]  # l' of the prescribed-rate law, dimensionless
+    assert isinstance(pb.law, PrescribedRate)
+    step = dt * pb.law.rate  # l' of the prescribed-rate law, dimensionless
     m = st.m
     threshold = h_hi if direction > 0 else h_lo
     st.scalars[S_LENGTH] = m * dx + threshold - 0.5 * step  # crossed half-way through the step
-    st.scalars[S_RATE] = pb.ctrl[reel.C_RATE]
+    st.scalars[S_RATE] = pb.law.rate
     work = Workspace.for_state(st)
     assert pb.scheme.advance(st, pb.prm, pb.ctrl, dt, 1, work)
     assert st.m == m + direction

@@ -3,8 +3,8 @@
 The paper: with the large-deflection strain eps = du/ds + (1/2)(dv/ds)^2 the ratio
 (1/2)(dv/ds)^2 / eps exceeds 1 at 5 km (Fig. 5g), i.e. du/ds < 0 while eps > 0; "if eps is
 assumed to be equal to du/ds, results of Figs. 5 can not be obtained because the tether
-will be incorrectly assumed to be slack".  The project issue read this as a prediction:
-"the linear retrieval shows slack, the large-deflection one does not".
+will be incorrectly assumed to be slack".  Read as a prediction, that is "the linear
+retrieval shows slack, the large-deflection one does not" (docs/model.md, pitfall P8).
 
 Measured (dx = 250 m, the built-in ``retrieve`` scenario, 20 h; u and v from snapshots
 every 60 s, strains of the interior segments reconstructed exactly as the kernel forms them,
@@ -17,8 +17,8 @@ eps_j = (u_j - u_{j+1})/dx + (1/2)((v_j - v_{j+1})/dx)^2):
 * linear strain, a simulation of its own: never slack.  Its smallest strain over the run,
   9.30e-5, is the static strain at the subsatellite at 10 km (9.51e-5) to 2 %; du/ds > 0
   everywhere at all snapshots.  The tension follows du/ds, so the tether stretches until
-  du/ds carries the load; nothing drives it slack.  The issue's expectation is not met
-  (strict xfail below).  The linear run differs otherwise: peak |v| at 5 km 278 m (209 m),
+  du/ds carries the load; nothing drives it slack.  The prediction is not met
+  (``test_linear_strain_retrieval_stays_taut``).  The linear run differs otherwise: peak |v| at 5 km 278 m (209 m),
   peak |u - u_e| 18.2 m (24.7 m), and because its transverse force d/ds(N dv/ds) with
   N = EA du/ds is not the gradient of an energy (physics.strain), M rises at times by up
   to 98 % of M: Eq. (16) needs the energy-consistent model.
@@ -158,22 +158,6 @@ def test_large_deflection_retrieval_never_closer_to_slack_than_the_final_equilib
     assert large.series["strain_min"].min() >= 0.9 * _static_strain_at_subsatellite(large)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "the issue's expectation 'the linear-strain retrieval shows slack' is not met: with "
-        "numerics.strain=linear the retrieval never goes slack (strain_min >= 9.30e-5 over 20 h, "
-        "0.98x the static strain at the subsatellite at 10 km; du/ds > 0 at all 1201 snapshots; "
-        "no first_slack_time_s; compression=none gives the same run).  What holds is the "
-        "paper's literal claim: du/ds of the large-deflection solution is negative (min "
-        "-2.2e-3) while eps > 0, so du/ds read as strain on those results signals slack."
-    ),
-)
-def test_linear_strain_retrieval_shows_slack(linear):
-    assert linear.series["slack"].any()
-    assert "first_slack_time_s" in linear.attrs
-
-
 def test_linear_strain_retrieval_still_reaches_the_target(linear):
     """The linear model also retrieves to 10 km: 0.2 % at 8.25 h (large deflection 8.31 h)."""
     s = linear.summary()
@@ -202,7 +186,7 @@ def test_mission_function_decreases_only_with_the_energy_consistent_strain(large
 def test_no_compression_law_never_engages_in_the_retrieval(large):
     """The retrieval is never slack, so compression='none' gives the same run (to 1e-6 rel; measured 1e-8)."""
     none = _retrieve("large_deflection", "none")
-    for key in ("length", "libration", "elastic_u_subsatellite", "elastic_v_probe"):
+    for key in ("length", "libration", "elastic_u_subsatellite", "v_probe"):
         scale = np.max(np.abs(large.series[key]))
         assert np.max(np.abs(none.series[key] - large.series[key])) <= 1e-6 * scale, key
 

@@ -12,7 +12,7 @@ to the drum (an inelastic loss of second order in the velocity difference).
 Both schemes take an event at the end of the step in which h crosses a threshold and
 then correct the velocities next to it for the time since the crossing
 (``node_event``, ``correct_event``), so that the event time is not quantized to the
-step (second order in time with the boundary moving; docs/model.md, section 4.10).
+step (second order in time with the boundary moving; docs/model.md, section 4.9).
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def node_event(kind, pos, vel, acc, m, h, dx, rate, l_acc, env):
     with f' = dx l'/h^2, f'' = dx l''/h^2 - 2 dx l'^2/h^3 (a_m with its Coriolis part).
     Winding: the merged node's momentum-weighted acceleration, and the velocity change
     that its momentum share h/2 / (dx + h/2) taken at h = h_lo (where it would have
-    merged) makes.  (docs/model.md, section 4.10)
+    merged) makes.  (docs/model.md, section 4.9)
     """
     a0 = ZERO
     a1 = ZERO
@@ -144,10 +144,13 @@ def crossing_time(h_start, h, h_lo, h_hi, dt):
 
 @njit(cache=True, inline="always")
 def reel_terms(env, length, prm):
-    """The l-dependent inputs of the reel law: (reel mass, G(l), Q_e), Q_e = eps_e + eps_e^2/2.
+    """(reel mass, gravity term G(l), equilibrium reel force Q_e) at ``length``: the
+    l-dependent inputs of a torque law (``physics.reel`` interface), ``env`` the environment
+    (:func:`tetherdyn.physics.environment.at`).
 
-    The law feeds back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
-    equilibrium value is eps_e + eps_e^2/2 (see physics.reel.reel_command).
+    The laws feed back the work-conjugate reel force -dE/dl = eps + eps^2/2 + ...; its
+    equilibrium value is Q_e = eps_e + eps_e^2/2 with eps_e from Eqs. (6)-(7), so that a law
+    that aims at equilibrium rests exactly there.
     """
     mass = reel.reel_mass(length, prm.drum_mass)
     grav = environment.reel_gravity_force(env, length, prm.drum_radius)
@@ -156,10 +159,17 @@ def reel_terms(env, length, prm):
 
 
 @njit(cache=True)
-def reel_acceleration(ctrl, env, length, rate, q_l, prm):
-    """(torque, l'', saturated) of the dynamic laws at the current reel state."""
+def law_command(law, ctrl, length, rate, q_l, mass, grav, q_e, r_d, time):
+    """(torque, l'', saturated) of a torque law ``law[0]`` (its inputs given), Eq. (2a)."""
+    torque = law[0](ctrl, length, rate, q_l, mass, grav, q_e, r_d, time, 0.0)
+    return reel.limited_command(torque, ctrl[reel.C_TORQUE_LIMIT], q_l, mass, grav, r_d)
+
+
+@njit(cache=True)
+def reel_acceleration(law, ctrl, env, length, rate, q_l, prm, time):
+    """(torque, l'', saturated) of a torque law at the current reel state and time."""
     mass, grav, q_e = reel_terms(env, length, prm)
-    return reel.reel_command(ctrl, length, rate, q_l, mass, grav, q_e, prm.drum_radius)
+    return law_command(law, ctrl, length, rate, q_l, mass, grav, q_e, prm.drum_radius, time)
 
 
 @njit(cache=True)
@@ -170,13 +180,9 @@ def holding_torque(env, length, q_l, prm):
 
 
 @njit(cache=True)
-def prescribed_length(ctrl, length, dt):
-    """Length after one step of the kinematic reel: l' = rate until the stop length, exactly."""
-    target = ctrl[reel.C_TARGET]
-    new_length = length + dt * ctrl[reel.C_RATE]
-    if ctrl[reel.C_RATE] > 0.0:
-        return min(new_length, max(target, length))
-    return max(new_length, min(target, length))
+def kinematic_length(law, ctrl, length, rate, prm, time, dt):
+    """Length at ``time + dt`` of a kinematic law ``law[1]`` (l' prescribed)."""
+    return law[1](ctrl, length, rate, 0.0, 0.0, 0.0, 0.0, prm.drum_radius, time, dt)
 
 
 @njit(cache=True)

@@ -68,8 +68,9 @@ from .boundary import (
     end_of_step,
     finish,
     holding_torque,
+    kinematic_length,
+    law_command,
     node_event,
-    prescribed_length,
     reel_terms,
 )
 from .mesh import (
@@ -95,9 +96,6 @@ NEWTON_ITERATIONS = 2
 #: The Jacobian is rebuilt every REFACTOR_EVERY steps, when a node is deployed or wound,
 #: and at the start of each call; in between the simplified-Newton iterations reuse it.
 REFACTOR_EVERY = 4
-#: Rows of the work array ``jac`` (6, n, NDIM^2): segment tangents, block inverses, the
-#: two substitution products and their two-node products.
-JAC_ROWS = 6
 # No fastmath: with contraction or reassociation the machine code (and the last bits of
 # the results) depended on the order in which numba compiled and cached the kernels.
 
@@ -324,7 +322,7 @@ def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
 
 
 @njit(cache=True)
-def _reel_derivatives(ctrl, env, length, rate, q_l, prm, f0, terms):
+def _reel_derivatives(law, ctrl, env, length, rate, q_l, prm, f0, terms, time):
     """Partial derivatives of l'' in l, l' and the reel force (forward differences).
 
     ``f0``: l'' at (l, l', reel force); ``terms``: ``boundary.reel_terms`` at l (both from
@@ -336,9 +334,9 @@ def _reel_derivatives(ctrl, env, length, rate, q_l, prm, f0, terms):
     dr = 1e-9 + 1e-7 * abs(rate)
     dq = 1e-10 + 1e-7 * abs(q_l)
     mass_l, grav_l, q_e_l = reel_terms(env, length + dl, prm)
-    _, fl, _ = reel.reel_command(ctrl, length + dl, rate, q_l, mass_l, grav_l, q_e_l, rd)
-    _, fr, _ = reel.reel_command(ctrl, length, rate + dr, q_l, mass, grav, q_e, rd)
-    _, fq, _ = reel.reel_command(ctrl, length, rate, q_l + dq, mass, grav, q_e, rd)
+    _, fl, _ = law_command(law, ctrl, length + dl, rate, q_l, mass_l, grav_l, q_e_l, rd, time)
+    _, fr, _ = law_command(law, ctrl, length, rate + dr, q_l, mass, grav, q_e, rd, time)
+    _, fq, _ = law_command(law, ctrl, length, rate, q_l + dq, mass, grav, q_e, rd, time)
     return (fl - f0) / dl, (fr - f0) / dr, (fq - f0) / dq
 
 
@@ -640,11 +638,24 @@ def _edge_accelerations(pos, vel, force, m, h, dx, ms, env, out):
 
 @njit(cache=True)
 def advance_imex(
-    pos, vel, scalars, integers, prm_vec, ctrl, dt, n_steps, force, eps, acc, jac, jstate
+    pos,
+    vel,
+    scalars,
+    integers,
+    prm_vec,
+    ctrl,
+    law_addresses,
+    dt,
+    n_steps,
+    force,
+    eps,
+    acc,
+    jac,
+    jstate,
 ):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
-    ``jac`` (6, n, NDIM^2): segment tangents, block inverses, the two substitution products
+    ``jac`` (``mesh.JAC_ROWS`` = 6, n, NDIM^2): segment tangents, block inverses, the two substitution products
     and their two-node products of the last factorization; ``jstate``: [node count it was
     built for, steps since, the last block's Schur term (NDIM^2)]; ``jstate[0] = -1``
     forces a rebuild.
@@ -656,9 +667,10 @@ def advance_imex(
     ms = prm.subsatellite_mass
     model = prm.strain_model
     compression = prm.compression
-    law = int(ctrl[reel.C_LAW])
-    kinematic = law == reel.LOCKED or law == reel.PRESCRIBED_RATE
-    k_gain = ctrl[reel.C_K] if law == reel.MISSION_FUNCTION else 0.0
+    law = reel.law_functions(law_addresses)
+    kinematic = ctrl[reel.C_KINEMATIC] != 0.0
+    held = ctrl[reel.C_HELD] != 0.0
+    k_gain = ctrl[reel.C_DISSIPATION]
     h_lo, h_hi = activation_thresholds(dx)
     q4 = 0.25 * dt * dt
     half_dt = 0.5 * dt
@@ -692,7 +704,7 @@ def advance_imex(
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
-    rate = 0.0 if law == reel.LOCKED else scalars[S_RATE]
+    rate = 0.0 if held else scalars[S_RATE]
     h = length - m * dx
     env1 = environment.at(scalars[S_TIME], prm)
     _, _, _, q_l = elastic_forces_into(pos, m, h, dx, model, compression, force, eps, scratch)
@@ -700,7 +712,9 @@ def advance_imex(
     terms = (0.0, 0.0, 0.0)
     if not kinematic:
         terms = reel_terms(env1, length, prm)
-        torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm.drum_radius)
+        torque, l_acc, sat = law_command(
+            law, ctrl, length, rate, q_l, *terms, prm.drum_radius, scalars[S_TIME]
+        )
         scalars[S_TORQUE] = torque
     else:
         scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
@@ -767,12 +781,15 @@ def advance_imex(
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
         f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
-        if law == reel.LOCKED:
+        t_end = t_start + dt
+        if held:
             d_len = 0.0
-        elif law == reel.PRESCRIBED_RATE:
-            d_len = prescribed_length(ctrl, length, dt) - length
+        elif kinematic:
+            d_len = kinematic_length(law, ctrl, length, rate, prm, t_start, dt) - length
         else:
-            f_l, f_r, f_q = _reel_derivatives(ctrl, env0, length, rate, q_l, prm, l_acc, terms)
+            f_l, f_r, f_q = _reel_derivatives(
+                law, ctrl, env0, length, rate, q_l, prm, l_acc, terms, t_start
+            )
             alpha = 1.0 - q4 * (f_l + f_q * dq_h) - 0.5 * dt * f_r
             reel_rhs0 = dt * rate + 0.5 * dt * dt * l_acc - 0.5 * dt * dt * f_r * rate
             d_len = 0.0
@@ -806,8 +823,17 @@ def advance_imex(
                 if not kinematic:
                     rate1 = 2.0 * d_len / dt - rate
                     mass1, grav1, q_e1 = reel_terms(env1, length + d_len, prm)
-                    _, acc1, _ = reel.reel_command(
-                        ctrl, length + d_len, rate1, q1, mass1, grav1, q_e1, prm.drum_radius
+                    _, acc1, _ = law_command(
+                        law,
+                        ctrl,
+                        length + d_len,
+                        rate1,
+                        q1,
+                        mass1,
+                        grav1,
+                        q_e1,
+                        prm.drum_radius,
+                        t_end,
                     )
                     dq_lin = qr[0] * dr[m, 0]
                     for c in range(1, NDIM):
@@ -885,7 +911,9 @@ def advance_imex(
             scalars[S_TORQUE] = holding_torque(env1, length, q_l, prm)
         else:
             terms = reel_terms(env1, length, prm)
-            torque, l_acc, sat = reel.reel_command(ctrl, length, rate, q_l, *terms, prm.drum_radius)
+            torque, l_acc, sat = law_command(
+                law, ctrl, length, rate, q_l, *terms, prm.drum_radius, t_end
+            )
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1

@@ -9,12 +9,10 @@ Dimensionless.  ``x`` is the unstretched distance from the reel-out point O
 
 with the closed form (6)-(7).  The discrete equilibrium of the lumped-mass mesh
 (:func:`discrete_equilibrium`) differs from (6) sampled at the nodes by O(dx^2); runs
-start from it and ``H_hat_e(l)`` is evaluated with it (ERRATA, pitfalls).
+start from it and ``H_hat_e(l)`` is evaluated with it (docs/model.md, pitfall P2).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
@@ -22,25 +20,13 @@ from numba import njit
 from ..parameters import DimensionlessSystem
 from . import environment
 from .layout import parameters
+from .static import _f, _f_terms, equilibrium_strain, static_elongation  # noqa: F401 (the closed form)
 from .tether import node_mass
 from .vector import ZERO
 
-
-@njit(cache=True)
-def _f_terms(length, omega, d_cos_alpha, m_s):
-    """``(k, num, den)`` of Eq. (7): ``k = sqrt(3) Omega`` and ``f(l) = num / den``; the one
-    place the closed form is written (:func:`_f`, :func:`equilibrium_reelout_strain`)."""
-    k = math.sqrt(3.0) * omega
-    kl = k * length
-    num = -k * d_cos_alpha * (k * m_s * math.cos(kl) + math.sin(kl)) - 1.0
-    den = k * (k * m_s * math.sin(kl) - math.cos(kl))
-    return k, num, den
-
-
-def _f(length: float, sys: DimensionlessSystem) -> float:
-    """f(l) of Eq. (7)."""
-    _, num, den = _f_terms(length, sys.omega, sys.d_cos_alpha, sys.subsatellite_mass)
-    return float(num / den)
+#: ``(k, num, den)`` of Eq. (7), compiled for the kernels from the one place the closed form
+#: is written (:func:`tetherdyn.physics.static._f_terms`, plain Python there: no numba).
+_f_terms_compiled = njit(cache=True)(_f_terms)
 
 
 @njit(cache=True)
@@ -49,23 +35,8 @@ def equilibrium_reelout_strain(
 ) -> float:
     """eps_e at the reel-out point: du_e/dx at x = 0 from Eqs. (6)-(7), sqrt(3) Omega f(l) - 1
     (the reel law's equilibrium value, evaluated every step)."""
-    k, num, den = _f_terms(length, omega, d_cos_alpha, m_s)
+    k, num, den = _f_terms_compiled(length, omega, d_cos_alpha, m_s)
     return k * num / den - 1.0
-
-
-def static_elongation(length: float, x, sys: DimensionlessSystem):
-    """u_e(l, x), Eq. (6) (dimensionless)."""
-    k = math.sqrt(3.0) * sys.omega
-    x = np.asarray(x, dtype=float)
-    dca = sys.d_cos_alpha
-    return _f(length, sys) * np.sin(k * x) + dca * np.cos(k * x) - x - dca
-
-
-def equilibrium_strain(length: float, x, sys: DimensionlessSystem):
-    """eps_e = du_e/dx, equal to the dimensionless equilibrium tension."""
-    k = math.sqrt(3.0) * sys.omega
-    x = np.asarray(x, dtype=float)
-    return k * _f(length, sys) * np.cos(k * x) - k * sys.d_cos_alpha * np.sin(k * x) - 1.0
 
 
 def static_elongation_bvp(length: float, sys: DimensionlessSystem, tol: float = 1e-10):
