@@ -19,18 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..physics import reel
-from ..physics.tether import (
-    P_COMPRESSION,
-    P_DCOSA,
-    P_DX,
-    P_MS,
-    P_OMEGA,
-    P_RD,
-    P_STRAIN,
-    elastic_forces_into,
-    node_mass,
-)
+from ..physics import environment, reel
+from ..physics.layout import unpack
+from ..physics.tether import elastic_forces_into, node_mass
+from ..physics.vector import NDIM, ZERO, row, tuple_setitem
 from .boundary import (
     activation_thresholds,
     correct_event,
@@ -50,6 +42,7 @@ from .mesh import (
     I_M,
     I_SATURATED,
     I_STATUS,
+    JAC_ROWS,
     S_LENGTH,
     S_RATE,
     S_TIME,
@@ -64,30 +57,31 @@ ORDER_SPACE = 2
 
 
 @njit(cache=True)
-def accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch):
-    """Non-Coriolis accelerations (elastic + gravity gradient) of nodes 0..m.
+def accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch):
+    """Non-Coriolis accelerations (elastic + environment) of nodes 0..m.
 
+    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
     Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
-    dx = prm[P_DX]
+    dx = prm.dx
     h = length - m * dx
-    out = elastic_forces_into(
-        pos, m, h, dx, int(prm[P_STRAIN]), int(prm[P_COMPRESSION]), force, eps, scratch
-    )
-    om2x3 = 3.0 * prm[P_OMEGA] ** 2
-    dca = prm[P_DCOSA]
+    out = elastic_forces_into(pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch)
     for j in range(m + 1):
-        acc[j, 0] = force[j, 0] * inv_mass[j] + om2x3 * (dca + pos[j, 0])
-        acc[j, 1] = force[j, 1] * inv_mass[j]
+        a = ZERO
+        for c in range(NDIM):
+            a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
+        a = environment.add_acceleration(env, row(pos, j), row(vel, j), j, a)
+        for c in range(NDIM):
+            acc[j, c] = a[c]
     return out[3]
 
 
 @njit(cache=True)
 def _fill_inverse_masses(m, length, prm, inv_mass):
-    dx = prm[P_DX]
+    dx = prm.dx
     h = length - m * dx
     for j in range(m + 1):
-        inv_mass[j] = 1.0 / node_mass(j, m, h, dx, prm[P_MS])
+        inv_mass[j] = 1.0 / node_mass(j, m, h, dx, prm.subsatellite_mass)
 
 
 @njit(cache=True)
@@ -119,8 +113,8 @@ def _event(
     Returns (m, l'', q_l); a tether reeled fully out or in sets ``integers[I_STATUS]``
     and leaves the mesh as it was.
     """
-    dx = prm[P_DX]
-    omega = prm[P_OMEGA]
+    dx = prm.dx
+    env = environment.at(scalars[S_TIME], prm)
     if kind == 1 and m + 1 >= pos.shape[0]:
         integers[I_STATUS] = STATUS_REELED_OUT
         return m, l_acc, 0.0
@@ -128,29 +122,45 @@ def _event(
         integers[I_STATUS] = STATUS_REELED_IN
         return m, l_acc, 0.0
     m, old = node_event(
-        kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, omega
+        kind, pos, vel, acc, m, length - m * dx, dx, rate, 0.0 if kinematic else l_acc, env
     )
     if kind == 1:
         integers[I_ACTIVATIONS] += 1
     else:
         integers[I_DEACTIVATIONS] += 1
     _fill_inverse_masses(m, length, prm, inv_mass)
-    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-    correct_event(kind, tau, vel, acc, m, omega, old)
+    q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
+    correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
-        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
     else:
-        torque, l_acc, _ = reel_acceleration(law, ctrl, length, rate, q_l, prm, scalars[S_TIME])
+        torque, l_acc, _ = reel_acceleration(
+            law, ctrl, env, length, rate, q_l, prm, scalars[S_TIME]
+        )
         scalars[S_TORQUE] = torque
     return m, l_acc, q_l
 
 
 @njit(cache=True)
 def advance(
-    pos, vel, scalars, integers, prm, ctrl, law_addresses, dt, n_steps, force, eps, acc, jac, jstate
+    pos,
+    vel,
+    scalars,
+    integers,
+    prm_vec,
+    ctrl,
+    law_addresses,
+    dt,
+    n_steps,
+    force,
+    eps,
+    acc,
+    jac,
+    jstate,
 ):
     """Advance the state ``n_steps`` steps of ``dt`` in place (any reel law: ``ctrl`` and
-    ``law_addresses`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`).
+    ``law_addresses`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`;
+    ``prm_vec`` the kernel parameters as the flat vector of :mod:`tetherdyn.physics.layout`).
 
     ``jac``/``jstate`` are the implicit schemes' persistent work arrays (unused here).
 
@@ -164,48 +174,50 @@ def advance(
     Stops early, setting ``integers[I_STATUS]``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
+    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
-    dx = prm[P_DX]
-    omega = prm[P_OMEGA]
-    dca = prm[P_DCOSA]
-    a = omega * dt
-    inv = 1.0 / (1.0 + a * a)
+    dx = prm.dx
     half = 0.5 * dt
     law = reel.law_functions(law_addresses)
     kinematic = ctrl[reel.C_KINEMATIC] != 0.0
     held = ctrl[reel.C_HELD] != 0.0
     k_gain = ctrl[reel.C_DISSIPATION]
-    inflow_pot = 1.5 * omega * omega * dca * dca
     h_lo, h_hi = activation_thresholds(dx)
     inv_mass = np.empty(n_nodes)
-    scratch = np.empty((n_nodes + 1, 4))
+    scratch = np.empty((n_nodes + 1, 2 * NDIM))
 
     m = integers[I_M]
     length = scalars[S_LENGTH]
     rate = scalars[S_RATE]
     if held:
         rate = 0.0
+    env = environment.at(scalars[S_TIME], prm)
     _fill_inverse_masses(m, length, prm, inv_mass)
-    q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
+    q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
     l_acc = 0.0
     if not kinematic:
-        torque, l_acc, _ = reel_acceleration(law, ctrl, length, rate, q_l, prm, scalars[S_TIME])
+        torque, l_acc, _ = reel_acceleration(
+            law, ctrl, env, length, rate, q_l, prm, scalars[S_TIME]
+        )
         scalars[S_TORQUE] = torque
     else:
-        scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+        scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
-        # kick (half) and drift
+        # kick (half) with the Coriolis term at the current velocity, and drift
         for j in range(m + 1):
-            vx = vel[j, 0] + half * (acc[j, 0] + 2.0 * omega * vel[j, 1])
-            vy = vel[j, 1] + half * (acc[j, 1] - 2.0 * omega * vel[j, 0])
-            vel[j, 0] = vx
-            vel[j, 1] = vy
-            pos[j, 0] += dt * vx
-            pos[j, 1] += dt * vy
+            v = row(vel, j)
+            cor = environment.coriolis(env, v)
+            v_h = ZERO
+            for c in range(NDIM):
+                v_h = tuple_setitem(v_h, c, v[c] + half * (acc[j, c] + cor[c]))
+            for c in range(NDIM):
+                vel[j, c] = v_h[c]
+                pos[j, c] += dt * v_h[c]
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[S_TORQUE]
+        inflow_pot0 = environment.inflow_potential(env)
         t_start = scalars[S_TIME]
         t_end = t_start + dt
         if held:
@@ -220,22 +232,25 @@ def advance(
         length = new_length
         if not held:
             # node m's lumped mass (dx + h)/2 follows the reel
-            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm[P_MS])
-        q_l = accelerations(pos, m, length, prm, force, eps, inv_mass, acc, scratch)
-        # kick (half), Coriolis with the central velocity: closed-form 2x2 solve
+            inv_mass[m] = 1.0 / node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
+        env = environment.at(t_end, prm)
+        q_l = accelerations(pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch)
+        # kick (half), Coriolis with the central velocity: the environment's implicit solve
         for j in range(m + 1):
-            bx = vel[j, 0] + half * acc[j, 0]
-            by = vel[j, 1] + half * acc[j, 1]
-            vel[j, 0] = (bx + a * by) * inv
-            vel[j, 1] = (by - a * bx) * inv
+            b = ZERO
+            for c in range(NDIM):
+                b = tuple_setitem(b, c, vel[j, c] + half * acc[j, c])
+            v_new = environment.coriolis_solve(env, half, b)
+            for c in range(NDIM):
+                vel[j, c] = v_new[c]
         if kinematic:
             rate = rate_half
-            scalars[S_TORQUE] = holding_torque(length, q_l, prm)
+            scalars[S_TORQUE] = holding_torque(env, length, q_l, prm)
         else:
             # implicit half kick of the reel (the law depends on l'): fixed point, contraction ~ dt
             # (the l-dependent inputs of the law once: the law is an opaque call)
-            mass_r, grav_r, q_e = reel_terms(length, prm)
-            r_d = prm[P_RD]
+            mass_r, grav_r, q_e = reel_terms(env, length, prm)
+            r_d = prm.drum_radius
             y = rate_half + half * l_acc
             for _it in range(4):
                 torque, l_acc, sat = law_command(
@@ -250,7 +265,21 @@ def advance(
             scalars[S_TORQUE] = torque
             if sat:
                 integers[I_SATURATED] += 1
-        end_of_step(scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot)
+        inflow_pot = environment.inflow_potential(env)
+        end_of_step(
+            scalars,
+            integers,
+            m,
+            dt,
+            torque0,
+            rate0,
+            rate,
+            q_l0,
+            q_l,
+            k_gain,
+            inflow_pot0,
+            inflow_pot,
+        )
         # moving boundary: deploy or wind a node, at the step's end
         h = length - m * dx
         kind = 1 if h >= h_hi else (-1 if h < h_lo else 0)
@@ -279,13 +308,16 @@ def advance(
             )
             if integers[I_STATUS] != 0:
                 break
-        if not (np.isfinite(pos[0, 0]) and np.isfinite(pos[0, 1]) and np.isfinite(rate)):
+        finite = np.isfinite(rate)
+        for c in range(NDIM):
+            finite = finite and np.isfinite(pos[0, c])
+        if not finite:
             integers[I_STATUS] = STATUS_NONFINITE
             break
     return finish(pos, scalars, integers, m, length, rate)
 
 
-def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, acc):
+def advance_locked(pos, vel, scalars, integers, prm_vec, dt, n_steps, force, eps, acc):
     """Advance with the reel locked (stationkeeping: l fixed, l' = 0)."""
     held = reel.held_reel()
     return advance(
@@ -293,7 +325,7 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
         vel,
         scalars,
         integers,
-        prm,
+        prm_vec,
         held.vector,
         held.addresses,
         dt,
@@ -301,6 +333,6 @@ def advance_locked(pos, vel, scalars, integers, prm, dt, n_steps, force, eps, ac
         force,
         eps,
         acc,
-        np.zeros((4, 1, 4)),
-        np.zeros(6),
+        np.zeros((JAC_ROWS, 1, NDIM * NDIM)),
+        np.zeros(2 + NDIM * NDIM),
     )

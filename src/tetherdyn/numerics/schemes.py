@@ -20,9 +20,10 @@ from types import ModuleType
 
 import numpy as np
 
+from ..physics.layout import PARAMETER_COUNT
 from ..physics.reel import C_SIZE, ReelControl
-from ..physics.tether import P_SIZE
-from .mesh import State
+from ..physics.vector import NDIM
+from .mesh import JAC_ROWS, State
 
 
 @dataclass(frozen=True)
@@ -38,9 +39,15 @@ class Workspace:
     @classmethod
     def for_state(cls, state: State) -> Workspace:
         n = state.pos.shape[0]
-        jstate = np.zeros(6)
+        jstate = np.zeros(2 + NDIM * NDIM)
         jstate[0] = -1.0
-        return cls(np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((6, n, 4)), jstate)
+        return cls(
+            np.zeros((n, NDIM)),
+            np.zeros(n),
+            np.zeros((n, NDIM)),
+            np.zeros((JAC_ROWS, n, NDIM * NDIM)),
+            jstate,
+        )
 
 
 @dataclass(frozen=True)
@@ -171,7 +178,7 @@ class Scheme:
         from a :mod:`tetherdyn.control` law).  Returns False when the run stopped on a
         fault (``state.integers[I_STATUS]`` says which).
         """
-        assert prm.shape == (P_SIZE,)
+        assert prm.shape == (PARAMETER_COUNT,)
         assert ctrl.vector.shape == (C_SIZE,)
         return bool(
             self._advance(

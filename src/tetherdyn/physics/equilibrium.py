@@ -18,8 +18,25 @@ import numpy as np
 from numba import njit
 
 from ..parameters import DimensionlessSystem
-from .static import _f, equilibrium_strain, static_elongation  # noqa: F401 (the closed form)
+from . import environment
+from .layout import parameters
+from .static import _f, _f_terms, equilibrium_strain, static_elongation  # noqa: F401 (the closed form)
 from .tether import node_mass
+from .vector import ZERO
+
+#: ``(k, num, den)`` of Eq. (7), compiled for the kernels from the one place the closed form
+#: is written (:func:`tetherdyn.physics.static._f_terms`, plain Python there: no numba).
+_f_terms_compiled = njit(cache=True)(_f_terms)
+
+
+@njit(cache=True)
+def equilibrium_reelout_strain(
+    length: float, omega: float, d_cos_alpha: float, m_s: float
+) -> float:
+    """eps_e at the reel-out point: du_e/dx at x = 0 from Eqs. (6)-(7), sqrt(3) Omega f(l) - 1
+    (the reel law's equilibrium value, evaluated every step)."""
+    k, num, den = _f_terms_compiled(length, omega, d_cos_alpha, m_s)
+    return k * num / den - 1.0
 
 
 def static_elongation_bvp(length: float, sys: DimensionlessSystem, tol: float = 1e-10):
@@ -65,17 +82,27 @@ def equilibrium_hamiltonian_continuous(length: float, sys: DimensionlessSystem) 
 
 
 @njit(cache=True)
-def _discrete_equilibrium(length, m, dx, omega, d_cos_alpha, m_s, q):
-    """Thomas algorithm for the lumped-mass static equations (symmetric negative definite)."""
+def _discrete_equilibrium(length, m, prm, q):
+    """Thomas algorithm for the lumped-mass static equations (symmetric negative definite).
+
+    The environment (:mod:`tetherdyn.physics.environment`) enters through its force at O and
+    its radial gradient ``d a_X/d X`` on each node, both along the local vertical: exact for
+    a term affine in X (today's gravity gradient).
+    """
+    dx = prm.dx
+    m_s = prm.subsatellite_mass
+    env = environment.at(0.0, prm)
     h = length - m * dx
-    om2x3 = 3.0 * omega * omega
     n = m + 1
     cp = np.empty(n)  # modified super-diagonal
     for j in range(n):
         d_right = h if j == m else dx
         mj = node_mass(j, m, h, dx, m_s)
-        diag = -1.0 / d_right + om2x3 * mj
-        rhs = -om2x3 * mj * d_cos_alpha - (1.0 if j == 0 else 0.0)
+        # the environment's force at O (q = 0) and its radial gradient
+        jr, _ = environment.jacobian(env, ZERO, ZERO, j)
+        f_o = environment.add_force(env, ZERO, ZERO, j, mj, ZERO)
+        diag = -1.0 / d_right + jr[0] * mj
+        rhs = -f_o[0] - (1.0 if j == 0 else 0.0)
         lower = 0.0
         if j > 0:
             diag -= 1.0 / dx
@@ -97,7 +124,7 @@ def discrete_equilibrium(length: float, m: int, dx: float, sys: DimensionlessSys
     ``-(N_j - N_{j-1}) + 3 Omega^2 m_j (d cos(alpha) + q_j) = 0``, ``N_j = (q_j - q_{j+1})/Delta_j - 1``.
     """
     q = np.empty(m + 1)
-    _discrete_equilibrium(length, m, dx, sys.omega, sys.d_cos_alpha, sys.subsatellite_mass, q)
+    _discrete_equilibrium(length, m, parameters(sys, dx), q)
     return q
 
 

@@ -1,7 +1,11 @@
 """Reel drum dynamics, Eq. (2a), and the compiled interface of the drum-control laws.
 
 Compiled functions the time steppers call every step.  Dimensionless: torque unit
-E_T A_T L, force unit E_T A_T, length unit L, time unit L / c.
+E_T A_T L, force unit E_T A_T, length unit L, time unit L / c.  The two terms of Eq. (2a)
+that the environment and the static equilibrium give are written where those are: the
+gravity-gradient force G(l) of the wound tether,
+:func:`tetherdyn.physics.environment.reel_gravity_force`, and the equilibrium strain at O,
+:func:`tetherdyn.physics.equilibrium.equilibrium_reelout_strain`.
 
 The laws themselves (their settings, parameters and compiled functions) live in
 :mod:`tetherdyn.control`; the steppers see a law only through :class:`ReelControl`:
@@ -143,25 +147,6 @@ def held_reel() -> ReelControl:
 def reel_mass(length: float, drum_mass: float) -> float:
     """Inertia of drum and wound tether on the reel coordinate, m_D/2 + 1 - l (Eq. 2a)."""
     return 0.5 * drum_mass + 1.0 - length
-
-
-@njit(cache=True)
-def gravity_reel_force(length: float, omega: float, d_cos_alpha: float, r_d: float) -> float:
-    """3 r_D Omega^2 sin(l/r_D) [d cos(alpha) + r_D sin(l/r_D)/2], the wound tether's term of (2a)."""
-    s = math.sin(length / r_d)
-    return 3.0 * r_d * omega * omega * s * (d_cos_alpha + 0.5 * r_d * s)
-
-
-@njit(cache=True)
-def equilibrium_reelout_strain(
-    length: float, omega: float, d_cos_alpha: float, m_s: float
-) -> float:
-    """eps_e at the reel-out point: du_e/dx at x = 0 from Eqs. (6)-(7), sqrt(3) Omega f(l) - 1."""
-    k = math.sqrt(3.0) * omega
-    kl = k * length
-    num = -k * d_cos_alpha * (k * m_s * math.cos(kl) + math.sin(kl)) - 1.0
-    den = k * (k * m_s * math.sin(kl) - math.cos(kl))
-    return k * num / den - 1.0
 
 
 @njit(cache=True)

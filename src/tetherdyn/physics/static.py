@@ -14,15 +14,21 @@ import numpy as np
 from ..parameters import DimensionlessSystem
 
 
+def _f_terms(length, omega, d_cos_alpha, m_s):
+    """``(k, num, den)`` of Eq. (7): ``k = sqrt(3) Omega`` and ``f(l) = num / den``; the one
+    place the closed form is written (:func:`_f` here, and compiled for the kernels as
+    :func:`tetherdyn.physics.equilibrium.equilibrium_reelout_strain`)."""
+    k = math.sqrt(3.0) * omega
+    kl = k * length
+    num = -k * d_cos_alpha * (k * m_s * math.cos(kl) + math.sin(kl)) - 1.0
+    den = k * (k * m_s * math.sin(kl) - math.cos(kl))
+    return k, num, den
+
+
 def _f(length: float, sys: DimensionlessSystem) -> float:
     """f(l) of Eq. (7)."""
-    k = math.sqrt(3.0) * sys.omega
-    ms = sys.subsatellite_mass
-    dca = sys.d_cos_alpha
-    kl = k * length
-    num = -k * dca * (k * ms * math.cos(kl) + math.sin(kl)) - 1.0
-    den = k * (k * ms * math.sin(kl) - math.cos(kl))
-    return num / den
+    _, num, den = _f_terms(length, sys.omega, sys.d_cos_alpha, sys.subsatellite_mass)
+    return float(num / den)
 
 
 def static_elongation(length: float, x, sys: DimensionlessSystem):

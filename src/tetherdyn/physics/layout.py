@@ -1,0 +1,74 @@
+"""The parameters that every compiled kernel receives: one named tuple, defined here once.
+
+:class:`Parameters` holds the dimensionless constants of a run (SI converted to the paper's
+units beforehand) by name; the kernels read ``prm.omega``, ``prm.dx``, ... (numba passes it
+by value, its fields in registers).  The compiled entry points that Python calls every
+output interval (the schemes' ``advance``, the recorder) take the same values as a flat
+float vector in field order (:func:`parameter_vector`; numba types a float array in a
+fraction of the time it takes for a named tuple) and unpack it at entry (:func:`unpack`).
+The environment's parameters (``omega``, ``d_cos_alpha``) are read only by
+:mod:`tetherdyn.physics.environment`; a new physical term adds its field here.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..parameters import DimensionlessSystem
+
+
+class Parameters(NamedTuple):
+    """Dimensionless constants of the kernels (symbols of Eq. 2 and the numerics)."""
+
+    omega: float  # Omega, the orbit rate (environment)
+    d_cos_alpha: float  # d cos(alpha): radial coordinate of O from the centre of mass (environment)
+    subsatellite_mass: float  # m_S
+    drum_mass: float  # m_D
+    drum_radius: float  # r_D
+    dx: float  # unstretched node spacing
+    orbit_radius: float  # R_0 (constant terms of Eq. 8 only)
+    strain_model: int  # strain model code (strain.py)
+    compression: int  # tension law code (strain.py)
+
+
+#: Number of parameters (the length of the flat vector).
+PARAMETER_COUNT = len(Parameters._fields)
+
+
+def parameters(
+    sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
+) -> Parameters:
+    """The kernel parameters of a run (dimensionless)."""
+    return Parameters(
+        omega=float(sys.omega),
+        d_cos_alpha=float(sys.d_cos_alpha),
+        subsatellite_mass=float(sys.subsatellite_mass),
+        drum_mass=float(sys.drum_mass),
+        drum_radius=float(sys.drum_radius),
+        dx=float(dx),
+        orbit_radius=float(sys.orbit_radius),
+        strain_model=int(strain_model),
+        compression=int(compression),
+    )
+
+
+def parameter_vector(
+    sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
+) -> np.ndarray:
+    """:func:`parameters` as the flat float vector (field order) of the compiled entry points."""
+    return np.array(parameters(sys, dx, strain_model, compression), dtype=np.float64)
+
+
+def parameters_of(vector: np.ndarray) -> Parameters:
+    """:class:`Parameters` from the flat vector (Python side of :func:`unpack`)."""
+    v = [float(x) for x in vector]
+    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]))
+
+
+@njit(cache=True, inline="always")
+def unpack(v):
+    """:class:`Parameters` from the flat vector in field order (the compiled entry points)."""
+    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]))
