@@ -474,7 +474,7 @@ def paper_command(
     out: Annotated[Path, typer.Option(help="Output folder")] = Path("out/paper"),
     quick: Annotated[
         bool,
-        typer.Option("--quick", help="Coarse grid (dx = 1000 m), about 30 s; marked QUICK"),
+        typer.Option("--quick", help="Coarse grid (dx = 1000 m), about 10 s; marked QUICK"),
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress lines")] = False,
 ) -> None:
