@@ -628,7 +628,8 @@ def test_segment_tangent_3d_is_hessian() -> None:
                 k3 = (
                     k_n * np.outer([1, t_val, 0.0], [1, tl, 0.0]) + n_val * np.diag([0, 1, 1])
                 ) / d_val
-                k2 = strain_mod.segment_tangent(e_val, t_val, d_val, model, law)
+                # the kernels' transverse slopes are a tuple (one per transverse direction)
+                k2 = strain_mod.segment_tangent(e_val, (t_val,), d_val, model, law)
                 np.testing.assert_allclose(k3[:2, :2].ravel(), k2, rtol=1e-15, atol=0)
     # Cartesian form (1/Delta) [k_N gamma gamma^T + N (I - e_x e_x^T)] (Eq. 3D.37) at a random frame
     rng = np.random.default_rng(5)
@@ -667,7 +668,10 @@ def test_reel_out_segment_gradient_3d() -> None:
     # planar limit (w = 0): strain.reel_force_gradient, large deflection, tension law "allowed"
     vals = {qm: 0.1013, vm: 0.004, wm: 0, h: 0.1}
     e_val = float(eps.subs(vals))
-    code = strain_mod.reel_force_gradient(e_val, 0.04, 0.1, strain_mod.LARGE_DEFLECTION, 0)
+    dq, dq_dh, df_dh = strain_mod.reel_force_gradient(
+        e_val, (0.04,), 0.1, strain_mod.LARGE_DEFLECTION, 0
+    )
+    code = [*dq, dq_dh, *df_dh]  # (dQ/dq, dQ/dv), dQ/dh, (dFq/dh, dFv/dh)
     ours = [
         float(expected[k][1].subs(vals)) for k in ("dQ/dq", "dQ/dv", "dQ/dh", "dFq/dh", "dFv/dh")
     ]
