@@ -27,6 +27,7 @@ from tetherdyn.cli import app
 from tetherdyn.errors import ConfigError
 from tetherdyn.modal import (
     format_out_of_plane_markdown,
+    libration_spectrum,
     out_of_plane_mode_table,
     out_of_plane_spectrum,
     snapshot_spectrum,
@@ -255,14 +256,17 @@ def test_out_of_plane_small_mesh_and_bad_plane():
 
 @pytest.fixture(scope="module")
 def table_10km():
-    return out_of_plane_mode_table(PARAMS, 10e3, COUNT, 250.0, levels=3)
+    return out_of_plane_mode_table(PARAMS, 10e3, COUNT, 250.0, levels=3, duration_s=6 * 3600.0)
 
 
 def test_out_of_plane_table(table_10km):
     t = table_10km
     rows = t.rows
     assert [r["mode"] for r in rows] == list(range(0, COUNT + 1))
-    assert all(r["simulated"] is None for r in rows)  # pending the 3-D kernels
+    # the simulated column: 6 h of the 3-D kernels on the same 250 m mesh
+    for r in rows:
+        assert abs(r["simulated"] / r["eigenvalue_mesh"] - 1.0) < 0.005, r  # measured 2e-4
+    assert abs(rows[0]["simulated"] / rows[0]["analytic"] - 1.0) < 0.005  # measured 1.4e-5
     lib = rows[0]
     _quoted(lib["eigenvalue_mesh"], "2.00046")
     _quoted(lib["analytic"], "2.000457")
@@ -273,7 +277,8 @@ def test_out_of_plane_table(table_10km):
         assert 1.8 < r["observed_order"] < 2.2
         assert r["uniform_string"] > 0.0
     text = format_out_of_plane_markdown(t)
-    assert "pending" in text and "rad/s" in text and "period" in text
+    assert "pending" not in text and "rad/s" in text and "period" in text
+    assert "Simulated / Omega" in text and "sim/mesh %" in text
     assert "18.1804" in text and "2.00046" in text
 
 
@@ -304,16 +309,98 @@ def test_snapshot_spectrum_of_a_results_file(stationkeeping_10km):
     np.testing.assert_allclose(spec.frequencies, mesh.transverse, rtol=1e-4)  # measured 2e-6
     np.testing.assert_allclose(spec.per_probe, np.broadcast_to(spec.frequencies, (4, 3)), 1e-6)
     assert spec.v_m.shape == (spec.times_s.size, 4)
-    # w: the same routine once the 3-D kernels record it; today a clear refusal
-    with pytest.raises(ConfigError, match="3-D kernels"):
+    # a planar file has no w, and no phi: a clear refusal
+    with pytest.raises(ConfigError, match="3-D runs"):
         snapshot_spectrum(ds, "w", 3)
+    with pytest.raises(ConfigError, match="planar run"):
+        libration_spectrum(ds)
     with pytest.raises(ConfigError, match="too coarse"):
         snapshot_spectrum(ds.isel(snapshot_time=slice(None, None, 40)), "v", 3)
 
 
-def test_out_of_plane_spectrum_needs_the_3d_kernels():
-    with pytest.raises(NotImplementedError, match="3-D kernels"):
-        out_of_plane_spectrum(PARAMS, 10e3)
+def _out_of_plane_checks(length_m, dx_m, count, duration_s):
+    """The simulated out-of-plane spectrum against the same-mesh eigenvalues (Eq. 3D.43) and
+    the rigid rod (Eq. 3D.50), within 0.5 %; returns the relative differences."""
+    spec = out_of_plane_spectrum(PARAMS, length_m, count, dx_m, duration_s=duration_s)
+    length, dx = _l(length_m), dx_m / SCALE
+    mesh = out_of_plane_modes(length, dx, SYS, count)
+    strings = spec.frequencies / mesh.transverse - 1.0
+    np.testing.assert_array_less(np.abs(strings), 0.005)
+    np.testing.assert_array_less(np.abs(spec.per_probe / mesh.transverse - 1.0), 0.005)
+    rod = rigid_rod_libration(length, SYS)[1]
+    libration = spec.libration / rod - 1.0
+    assert abs(libration) < 0.005, libration
+    assert abs(spec.libration / mesh.libration - 1.0) < 0.005
+    # the record: phi starts at the 0.5 deg tilt and swings about the plane; w is measured
+    # from the chord, so it holds the string modes only (no offset of the rigid tilt)
+    assert spec.phi_rad[0] == pytest.approx(math.radians(0.5), rel=1e-12)
+    assert spec.phi_rad.min() == pytest.approx(-math.radians(0.5), rel=0.01)
+    assert np.abs(spec.w_m).max() < 0.1 * count
+    assert spec.w_m.shape == (spec.times_s.size, spec.probe_x_m.size)
+    return strings, libration
+
+
+def test_simulated_out_of_plane_spectrum_10km():
+    """6 h of the 3-D kernels at 10 km on 1000 m: w and phi at the mesh's eigenfrequencies."""
+    strings, libration = _out_of_plane_checks(10e3, 1000.0, 3, 6 * 3600.0)
+    # measured: strings 1.5e-7, 1.2e-6, 1.8e-6; libration -2.2e-5 of the rigid rod (the
+    # softening (9/52) phi_0^2 is -1.3e-5 of it at 0.5 deg, Eq. 3D.58)
+    assert np.all(np.abs(strings) < 1e-4) and abs(libration) < 1e-4
+
+
+@pytest.mark.slow
+def test_simulated_out_of_plane_spectrum_50km():
+    """12 h at 50 km on the paper's 250 m mesh, five string modes."""
+    _out_of_plane_checks(50e3, 250.0, COUNT, 12 * 3600.0)
+
+
+def test_out_of_plane_spectrum_refuses_bad_input():
+    with pytest.raises(ConfigError, match="length_m"):
+        out_of_plane_spectrum(PARAMS, 200e3)
+    with pytest.raises(ConfigError, match="out_of_plane_deg"):
+        out_of_plane_spectrum(PARAMS, 10e3, out_of_plane_deg=90.0)
+    with pytest.raises(ConfigError, match="Courant"):
+        out_of_plane_spectrum(PARAMS, 10e3, dx_m=1000.0, dt_s=1.0)
+
+
+@pytest.fixture(scope="module")
+def stationkeeping_3d():
+    """A 3-D locked run: 0.5 deg out of the plane, 0.1 m of w in modes 1-3 (1000 m, 6 h)."""
+    from tetherdyn.config import load_scenario
+    from tetherdyn.results import to_dataset
+    from tetherdyn.simulate import simulate
+
+    overrides = [
+        "numerics.dx=1000",
+        "run.duration=6h",
+        "initial.libration_deg=0",
+        "initial.u_factor=1",
+        "initial.v_amplitude=0",
+        "initial.out_of_plane_deg=0.5",
+        "initial.w_modes=[0.1, 0.1, 0.1]",
+        "output.interval=2",
+        "output.snapshot_interval=2",
+    ]
+    return to_dataset(simulate(load_scenario("stationkeep", overrides)))
+
+
+def test_out_of_plane_spectrum_of_a_results_file(stationkeeping_3d):
+    """snapshot_spectrum(ds, "w") and libration_spectrum(ds) on a 3-D results file."""
+    ds = stationkeeping_3d
+    length, dx = _l(10e3), 1000.0 / SCALE
+    mesh = out_of_plane_modes(length, dx, SYS, 3)
+    spec = snapshot_spectrum(ds, "w", 3)
+    np.testing.assert_allclose(spec.frequencies, mesh.transverse, rtol=1e-4)
+    lib = libration_spectrum(ds)
+    assert lib == pytest.approx(rigid_rod_libration(length, SYS)[1], rel=1e-4)
+    # the in-plane libration is driven at second order only (Eq. 3D.58): what there is of
+    # it sits near sqrt(3 (1 + kappa)), far below the out-of-plane 2
+    theta = libration_spectrum(ds, "libration")
+    assert theta == pytest.approx(rigid_rod_libration(length, SYS)[0], rel=0.05)
+    with pytest.raises(ConfigError, match="two libration periods"):
+        libration_spectrum(ds.isel(time=slice(0, 1000)))
+    with pytest.raises(ConfigError, match="field"):
+        libration_spectrum(ds, "v_probe")
 
 
 runner = CliRunner()
@@ -321,7 +408,8 @@ runner = CliRunner()
 
 def test_cli_modes_out_json():
     res = runner.invoke(
-        app, ["modes", "--length", "10km", "--count", "2", "--plane", "out", "--json"]
+        app,
+        ["modes", "--length", "10km", "--count", "2", "--dx", "1000", "--plane", "out", "--json"],
     )
     assert res.exit_code == 0, res.output
     data = json.loads(res.stdout)
@@ -329,9 +417,11 @@ def test_cli_modes_out_json():
     assert [d["mode"] for d in data] == [0, 1, 2]
     keys = {"mode", "simulated", "uniform_string", "eigenvalue_mesh", "eigenvalue_continuum"}
     assert all(keys | {"plane"} == set(d) for d in data)
-    assert data[1]["simulated"] is None
-    _quoted(data[1]["eigenvalue_mesh"], "18.1804")
-    _quoted(data[0]["eigenvalue_mesh"], "2.00046")
+    for d in data:  # the simulated column, within 0.5 % of the eigenvalues of the mesh
+        assert abs(d["simulated"] / d["eigenvalue_mesh"] - 1.0) < 0.005, d
+    assert abs(data[0]["simulated"] / 2.000457 - 1.0) < 0.005  # the rigid rod, Eq. (3D.50)
+    mesh = out_of_plane_modes(_l(10e3), 1000.0 / SCALE, SYS, 2)
+    assert [d["eigenvalue_mesh"] for d in data] == [mesh.libration, *mesh.transverse]
 
 
 def test_cli_modes_both_and_default_tables():

@@ -244,9 +244,10 @@ def modes(
     eigenvalues of the linearized model on the mesh and converged to the continuum.  Out
     of the plane (--plane out): the out-of-plane libration (mode 0) and string modes from
     the linearized out-of-plane eigenproblem on the same mesh and converged to the
-    continuum, beside the rigid rod and the continuum string; the simulated column (the
-    spectrum of w) is pending the 3-D kernels (null in JSON).  --plane both prints both
-    tables.  JSON: one entry per mode, with its plane.
+    continuum, beside the rigid rod and the continuum string, and simulated (a 3-D
+    stationkeeping run tilted 0.5 deg out of the plane with 0.1 m of w per mode: the
+    spectrum of the out-of-plane angle phi for the libration, of w for the string modes).
+    --plane both prints both tables.  JSON: one entry per mode, with its plane.
     """
     from .modal import (
         format_out_of_plane_markdown,

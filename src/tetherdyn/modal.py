@@ -13,10 +13,14 @@ orbital rate Omega, as in Table 2 of the paper (Sec. IV, "Formulation Verificati
 * :func:`out_of_plane_mode_table`, :func:`format_out_of_plane_markdown`: the same out of
   the orbital plane (docs/model_3d.md, Sec. 3D.7): the out-of-plane libration and string
   modes from the linearised eigenproblem on the mesh and in the continuum, beside the
-  rigid rod (Eq. 3D.50) and the continuum string (Eq. 3D.45).  The simulated column (the
-  spectrum of w) is pending the 3-D kernels: :func:`out_of_plane_spectrum` says so;
-  :func:`displacement_spectrum` is the spectrum routine of v, and works on a record of w
-  the same way.
+  rigid rod (Eq. 3D.50) and the continuum string (Eq. 3D.45), and the simulated column:
+  :func:`out_of_plane_spectrum` runs the 3-D kernels with the reel locked from the
+  discrete equilibrium plus an out-of-plane angle phi and ``w = sum_n B sin(n pi x / l)``,
+  and reads the string modes off the spectrum of w at the probe nodes and the libration
+  off the spectrum of phi (the series ``libration_out_of_plane`` of a results file).
+* :func:`displacement_spectrum` is the spectrum routine of both; :func:`snapshot_spectrum`
+  and :func:`libration_spectrum` apply it to a results file (snapshots of v or w, the
+  series of Theta or phi).
 """
 
 from __future__ import annotations
@@ -39,8 +43,8 @@ from .physics.modes import (
     linearized_modes,
     uniform_string_frequencies,
 )
-from .physics.tether import displacements
-from .physics.vector import NDIM
+from .physics.tether import displacements, displacements_nd
+from .physics.vector import NDIM, ZERO3
 from .simulate import kernel_parameters
 
 __all__ = [
@@ -48,11 +52,13 @@ __all__ = [
     "PAPER_TABLE2_NUMERICAL",
     "ModeTable",
     "OutOfPlaneModeTable",
+    "OutOfPlaneSpectrum",
     "TransverseSpectrum",
     "displacement_spectrum",
     "format_out_of_plane_markdown",
     "format_table2_markdown",
     "kernel_parameters",
+    "libration_spectrum",
     "out_of_plane_mode_table",
     "out_of_plane_spectrum",
     "probe_nodes",
@@ -245,8 +251,8 @@ def snapshot_spectrum(
 ) -> TransverseSpectrum:
     """Transverse frequencies / Omega from the snapshots of a results file (xarray Dataset).
 
-    The spectrum of ``field`` (``"v"`` today; ``"w"``, the out-of-plane displacement, once
-    the 3-D kernels record it: the same routine) at ``n_probes`` nodes where no mode
+    The spectrum of ``field`` (``"v"``, or ``"w"``, the out-of-plane displacement, which
+    a 3-D run records: the same routine) at ``n_probes`` nodes where no mode
     n <= count has a node of the fixed-fixed string (:func:`probe_nodes`), by
     :func:`displacement_spectrum` with the windows of :func:`transverse_spectrum`
     (``+-1/2`` the uniform-string spacing around ``n`` times it; out of the plane the
@@ -254,8 +260,8 @@ def snapshot_spectrum(
     must be at a fixed length (a locked reel) and record snapshots often enough for the
     highest mode (``output.snapshot_interval`` below half its period; 2 s is what the
     Table 2 runs use).  ``v_m`` of the result holds the record of ``field`` (m).
-    Refused with :class:`ConfigError` otherwise, and for a file without ``field``
-    (today every file for ``"w"``: the out-of-plane spectrum needs the 3-D kernels).
+    Refused with :class:`ConfigError` otherwise, and for a file without ``field`` (``"w"``
+    of a planar run).
     """
     import tomllib
 
@@ -263,7 +269,8 @@ def snapshot_spectrum(
 
     if field not in ds.data_vars:
         need = (
-            " (w is recorded only by the 3-D kernels, which do not exist yet)"
+            " (w is recorded only by 3-D runs: an out-of-plane initial key or "
+            'numerics.dimensions = "3")'
             if field == "w"
             else ""
         )
@@ -313,25 +320,175 @@ def snapshot_spectrum(
     )
 
 
+def libration_spectrum(ds: Any, field: str = "libration_out_of_plane") -> float:
+    """Libration frequency / Omega from a series of a results file (xarray Dataset).
+
+    ``field``: ``"libration_out_of_plane"`` (phi of a 3-D run, about 2 Omega, Eq. 3D.50) or
+    ``"libration"`` (Theta, about sqrt(3) Omega).  The run must be at a fixed length; the
+    record (``output.interval`` apart, the last, uneven record dropped) goes through
+    :func:`displacement_spectrum` with the window ``[omega_rod - 1/2, omega_rod + 1/2]``
+    around the rigid rod's frequency (Eq. 3D.50).  It needs a few libration periods (one
+    is 2662 s out of the plane); refused with :class:`ConfigError` for a file without the
+    series, a planar file for phi (all zeros), a moving reel or fewer than two periods.
+    """
+    import tomllib
+
+    from .config import build_scenario
+
+    if field not in ("libration_out_of_plane", "libration"):
+        raise ConfigError("field", f"must be libration_out_of_plane or libration, got {field!r}")
+    if field not in ds.data_vars:
+        raise ConfigError(field, f"the results file holds no {field} series (a planar run)")
+    series = np.asarray(ds[field].values, dtype=float)
+    if not np.any(series != 0.0):
+        raise ConfigError(field, f"{field} is zero throughout: no libration to analyse")
+    length_series = np.asarray(ds["length"].values, dtype=float)
+    length_m = float(length_series[0])
+    if np.ptp(length_series) > 1e-9 * length_m:
+        raise ConfigError("length", "the spectrum needs a run at a fixed length (a locked reel)")
+    times = np.asarray(ds["time"].values, dtype=float)
+    steps = np.diff(times)
+    keep = times.size
+    if steps.size:
+        uneven = np.nonzero(np.abs(steps - steps[0]) > 1e-6 * steps[0])[0]
+        keep = times.size if uneven.size == 0 else int(uneven[0]) + 1
+    scenario = build_scenario(tomllib.loads(ds.attrs["scenario_toml"]))
+    params = scenario.system
+    sys = params.dimensionless()
+    sc = params.scaling
+    rod = rigid_rod_libration(length_m / sc.length, sys)
+    target = rod[1] if field == "libration_out_of_plane" else rod[0]
+    if keep < 16 or times[keep - 1] - times[0] < 2 * 2 * math.pi / (target * params.orbit_rate):
+        raise ConfigError("run.duration", "the spectrum needs at least two libration periods")
+    sample = float(steps[0]) / sc.time
+    combined, _ = displacement_spectrum(
+        series[:keep, None], sample, sys.omega, [(target - 0.5, target + 0.5)]
+    )
+    return float(combined[0])
+
+
+def _mode_windows(modes: Any) -> list[tuple[float, float]]:
+    """Search windows of the string modes (/ Omega): from the midpoint to the mode below
+    (the libration below mode 1) to the midpoint to the mode above (the last one: half the
+    gap below it, mirrored)."""
+    f = np.concatenate(([modes.libration], np.asarray(modes.transverse, dtype=float)))
+    mid = 0.5 * (f[1:] + f[:-1])
+    top = f[-1] + 0.5 * (f[-1] - f[-2])
+    edges = np.concatenate((mid, [top]))
+    return [(float(edges[n]), float(edges[n + 1])) for n in range(f.size - 1)]
+
+
+@dataclass(frozen=True)
+class OutOfPlaneSpectrum:
+    """Result of :func:`out_of_plane_spectrum` (frequencies normalised by Omega).
+
+    ``frequencies``: the string modes 1..count from the summed spectra of w at the probes;
+    ``per_probe``: (probes x count) estimates from each probe alone; ``libration``: the
+    out-of-plane libration from the spectrum of phi; ``probe_x_m``: probe distances from
+    the reel-out point (m); ``bin_width``: the FFT bin ``2 pi / duration`` in units of
+    Omega; ``times_s``, ``w_m``, ``phi_rad``: the recorded series (s; m, samples x probes;
+    rad); ``dt_s``, ``courant``: the time step.
+    """
+
+    frequencies: np.ndarray
+    per_probe: np.ndarray
+    libration: float
+    probe_x_m: np.ndarray
+    bin_width: float
+    times_s: np.ndarray
+    w_m: np.ndarray
+    phi_rad: np.ndarray
+    dt_s: float
+    courant: float
+
+
 def out_of_plane_spectrum(
     params: SystemParameters,
     length_m: float,
     count: int = 5,
     dx_m: float = 250.0,
+    dt_s: float | None = None,
     duration_s: float = 12 * 3600.0,
     amplitude_m: float = 0.1,
-) -> TransverseSpectrum:
-    """Simulated out-of-plane frequencies: the spectrum of w, as :func:`transverse_spectrum` of v.
+    out_of_plane_deg: float = 0.5,
+    sample_s: float = 2.0,
+    zero_pad: int = 8,
+) -> OutOfPlaneSpectrum:
+    """Simulated out-of-plane frequencies: the spectrum of w and of phi at stationkeeping.
 
-    Not available yet: it needs the 3-D kernels (a stationkeeping run from the discrete
-    equilibrium plus ``w = sum_n amplitude_m sin(n pi x / l)``, w recorded at the probe
-    nodes of :func:`probe_nodes`, then :func:`displacement_spectrum`, as for v).  A
-    results file with w snapshots needs nothing new: :func:`snapshot_spectrum` with
-    ``field="w"``.  Raises NotImplementedError.
+    The out-of-plane counterpart of :func:`transverse_spectrum`.  Start: the discrete
+    equilibrium on the mesh ``dx_m`` tilted out of the orbit plane by the angle
+    phi = ``out_of_plane_deg`` (the out-of-plane libration, Eq. 3D.28), with
+    ``w = sum_{n=1..count} amplitude_m sin(n pi x / l)`` along e_z (Eqs. 3D.5-3D.6), v = 0
+    and zero velocity.  The 3-D kernels run with the reel locked
+    (``numerics.explicit.advance_locked`` on the (n, 3) state); ``dt_s`` defaults to the
+    Courant number of Table 2 (0.9974).  Every ``sample_s`` w is recorded at the probe
+    nodes of :func:`probe_nodes` (w = pos . e_z, :func:`tether.displacements_nd`) and phi
+    of the subsatellite as ``atan2(Z_0, (X_0^2 + Y_0^2)^(1/2))`` (what a results file
+    records as ``libration_out_of_plane``).  Spectra by :func:`displacement_spectrum`: each
+    string mode searched between the midpoints to its neighbours among the out-of-plane
+    eigenvalues of the same mesh (:func:`_mode_windows`; on a coarse mesh the dispersion
+    moves the high modes out of the uniform-string windows of Table 2), the libration in
+    ``[omega_rod - 1/2, omega_rod + 1/2]`` around the rigid rod (Eq. 3D.50, about 2).
+
+    The small defaults (0.1 m, 0.5 deg) keep the nonlinear terms from shifting the
+    frequencies: the libration softens by (9/52) phi_0^2 (Eq. 3D.58), 1.3e-5 at 0.5 deg.
+    SI inputs (m, s, deg).
     """
-    raise NotImplementedError(
-        "the simulated out-of-plane spectrum (of w) needs the 3-D kernels, which do not "
-        "exist yet; the out-of-plane eigenvalues are available (tetherdyn modes --plane out)"
+    if not (0.0 < length_m < params.tether_length):
+        raise ConfigError("length_m", f"{length_m:g} m is outside (0, {params.tether_length:g})")
+    if not (-90.0 < out_of_plane_deg < 90.0):
+        raise ConfigError("out_of_plane_deg", f"{out_of_plane_deg:g} is outside (-90, 90) deg")
+    sys = params.dimensionless()
+    s = params.scaling
+    length = length_m / s.length
+    dx = dx_m / s.length
+    dt = TABLE2_COURANT * dx if dt_s is None else dt_s / s.time  # wave speed 1
+    if not (0.0 < dt < dx):
+        raise ConfigError("dt_s", f"the Courant number must be in (0, 1), got {dt / dx:g}")
+    m = last_deployed_node(length, dx)
+    probes = probe_nodes(m, length, dx, count)
+    state = initial_state(
+        sys,
+        dx,
+        length,
+        out_of_plane=math.radians(out_of_plane_deg),
+        w_modes=(amplitude_m / s.length,) * count,
+        ndim=3,
+    )
+    prm = kernel_parameters(sys, dx)
+    n_nodes = state.pos.shape[0]
+    force, eps, acc = np.zeros((n_nodes, 3)), np.zeros(n_nodes), np.zeros((n_nodes, 3))
+    every = max(1, round(sample_s / s.time / dt))
+    n_samples = int(duration_s / s.time / (every * dt)) + 1
+    u, v, w = np.zeros(m + 1), np.zeros(m + 1), np.zeros(m + 1)
+    record = np.zeros((n_samples, probes.size))
+    phi = np.zeros(n_samples)
+    for k in range(n_samples):
+        if k > 0 and not advance_locked(
+            state.pos, state.vel, state.scalars, state.integers, prm, dt, every, force, eps, acc
+        ):
+            raise SimulationError(f"non-finite state at t = {state.time * s.time:.1f} s")
+        displacements_nd(ZERO3, state.pos, m, length, dx, u, v, w)
+        record[k] = w[probes]
+        x0, y0, z0 = state.pos[0]
+        phi[k] = math.atan2(z0, math.hypot(x0, y0))
+    sample = every * dt
+    windows = _mode_windows(linearized_modes(length, dx, sys, count, plane="out"))
+    combined, per_probe = displacement_spectrum(record, sample, sys.omega, windows, zero_pad)
+    rod = rigid_rod_libration(length, sys)[1]
+    lib, _ = displacement_spectrum(phi[:, None], sample, sys.omega, [(rod - 0.5, rod + 0.5)])
+    return OutOfPlaneSpectrum(
+        frequencies=combined,
+        per_probe=per_probe,
+        libration=float(lib[0]),
+        probe_x_m=(length - probes * dx) * s.length,
+        bin_width=2.0 * math.pi / (n_samples * sample) / sys.omega,
+        times_s=np.arange(n_samples) * sample * s.time,
+        w_m=record * s.length,
+        phi_rad=phi,
+        dt_s=dt * s.time,
+        courant=dt / dx,
     )
 
 
@@ -449,14 +606,14 @@ class OutOfPlaneModeTable:
     """Out-of-plane frequencies at stationkeeping (normalised by Omega).
 
     ``rows``: one dict per mode, mode 0 the out-of-plane libration and 1..count the
-    string modes, with keys ``mode``, ``simulated`` (None: pending the 3-D kernels),
-    ``uniform_string`` (Eq. 3D.47 with both ends fixed; None for the libration),
+    string modes, with keys ``mode``, ``simulated`` (the spectrum of phi for the libration,
+    of w for the string modes, :func:`out_of_plane_spectrum`), ``uniform_string`` (Eq. 3D.47 with both ends fixed; None for the libration),
     ``eigenvalue_mesh``, ``eigenvalue_continuum``, ``continuum_error``, ``analytic``
     (the rigid rod, Eq. 3D.50, for the libration; the continuum string by shooting,
     Eq. 3D.45, for the string modes) and ``observed_order`` (from the three coarsest
     meshes; None for the libration, which hardly depends on the mesh);
     ``omega_rad_s``: the orbital rate Omega (rad/s); ``length_m``, ``dx_m``,
-    ``levels_dx_m``: the meshes of the continuum limit (m).
+    ``levels_dx_m``: the meshes of the continuum limit (m); ``spectrum``: the simulated run.
     """
 
     rows: list[dict[str, float | None]]
@@ -464,6 +621,7 @@ class OutOfPlaneModeTable:
     length_m: float
     dx_m: float
     levels_dx_m: np.ndarray
+    spectrum: OutOfPlaneSpectrum
 
 
 def out_of_plane_mode_table(
@@ -472,16 +630,17 @@ def out_of_plane_mode_table(
     count: int = 5,
     dx_m: float = 250.0,
     levels: int = 4,
+    duration_s: float = 12 * 3600.0,
 ) -> OutOfPlaneModeTable:
-    """The out-of-plane libration and string modes: mesh, continuum and analytic columns.
+    """The out-of-plane libration and string modes: simulated, mesh, continuum and analytic.
 
     ``eigenvalue_mesh``: :func:`physics.modes.out_of_plane_modes` on the mesh ``dx_m``
     (the linearised out-of-plane equations, stiffness ``K_YY + Omega^2 M``, Eq. 3D.43);
     ``eigenvalue_continuum``: :func:`physics.modes.continuum_modes` out of the plane on
     ``levels`` meshes ``dx_m / 2^k`` with Richardson extrapolation (order 2);
     ``analytic``: Eq. (3D.50) for the libration, :func:`physics.modes.continuum_string_frequencies`
-    for the string modes.  The simulated column needs the 3-D kernels
-    (:func:`out_of_plane_spectrum`) and is None.  SI inputs (m).
+    for the string modes; ``simulated``: :func:`out_of_plane_spectrum` on the same mesh,
+    ``duration_s`` of stationkeeping (12 h: about 16 libration periods).  SI inputs (m, s).
     """
     if not (0.0 < length_m < params.tether_length):
         raise ConfigError("length_m", f"{length_m:g} m is outside (0, {params.tether_length:g})")
@@ -493,13 +652,14 @@ def out_of_plane_mode_table(
     cont = continuum_modes(length, sys, count, dx, levels=levels, plane="out")
     string = uniform_string_frequencies(length, count, sys, plane="out")
     shooting = continuum_string_frequencies(length, sys, count, plane="out")
+    spectrum = out_of_plane_spectrum(params, length_m, count, dx_m, duration_s=duration_s)
     f = cont.level_transverse
     with np.errstate(divide="ignore", invalid="ignore"):
         order = np.log2((f[0] - f[1]) / (f[1] - f[2]))
     rows: list[dict[str, float | None]] = [
         {
             "mode": 0,
-            "simulated": None,
+            "simulated": spectrum.libration,
             "uniform_string": None,
             "eigenvalue_mesh": mesh.libration,
             "eigenvalue_continuum": cont.libration,
@@ -511,7 +671,7 @@ def out_of_plane_mode_table(
     rows += [
         {
             "mode": n + 1,
-            "simulated": None,
+            "simulated": float(spectrum.frequencies[n]),
             "uniform_string": float(string[n]),
             "eigenvalue_mesh": float(mesh.transverse[n]),
             "eigenvalue_continuum": float(cont.transverse[n]),
@@ -521,7 +681,9 @@ def out_of_plane_mode_table(
         }
         for n in range(count)
     ]
-    return OutOfPlaneModeTable(rows, params.orbit_rate, length_m, dx_m, cont.levels_dx * s.length)
+    return OutOfPlaneModeTable(
+        rows, params.orbit_rate, length_m, dx_m, cont.levels_dx * s.length, spectrum
+    )
 
 
 def format_out_of_plane_markdown(table: OutOfPlaneModeTable) -> str:
@@ -529,8 +691,9 @@ def format_out_of_plane_markdown(table: OutOfPlaneModeTable) -> str:
 
     Frequencies in multiples of Omega, the mesh eigenvalue also in rad/s and as a period
     (s); ``analytic``: the rigid rod (Eq. 3D.50) for the libration, the continuum
-    string (Eq. 3D.45) for the string modes; the simulated column is pending the 3-D
-    kernels.
+    string (Eq. 3D.45) for the string modes; the simulated column (phi for the libration,
+    w for the string modes) with ``sim/mesh`` its relative difference from the mesh
+    eigenvalue in %.
     """
     om = table.omega_rad_s
     levels = ", ".join(f"{d:g}" for d in table.levels_dx_m)
@@ -538,8 +701,9 @@ def format_out_of_plane_markdown(table: OutOfPlaneModeTable) -> str:
         f"Out of the plane, {table.length_m / 1e3:g} km, mesh dx = {table.dx_m:g} m "
         f"(continuum: dx = {levels} m, Richardson order 2); Omega = {om:g} rad/s.\n\n"
         "| Mode | Eigen (mesh) / Omega | rad/s | period (s) | Eigen (continuum) / Omega "
-        "| Analytic / Omega | Uniform string / Omega | disp. % | order | Simulated |\n"
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n"
+        "| Analytic / Omega | Uniform string / Omega | disp. % | order | Simulated / Omega "
+        "| sim/mesh % |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     )
 
     def num(value: float | None, fmt: str) -> str:
@@ -553,12 +717,16 @@ def format_out_of_plane_markdown(table: OutOfPlaneModeTable) -> str:
             f"| {name} | {mesh:.5f} | {mesh * om:.5g} | {2.0 * math.pi / (mesh * om):.5g} "
             f"| {cont:.6f} | {num(r['analytic'], '.6f')} | {num(r['uniform_string'], '.4f')} "
             f"| {100.0 * (mesh / cont - 1.0):+.4f} | {num(r['observed_order'], '.3f')} "
-            "| pending (3-D kernels) |"
+            f"| {num(r['simulated'], '.5f')} "
+            f"| {100.0 * (float(r['simulated'] or math.nan) / mesh - 1.0):+.4f} |"
         )
     note = (
         "\nAnalytic: the rigid rod sqrt(4 + 3 kappa) (Eq. 3D.50) for the libration, the "
         "continuum string (Eq. 3D.45, shooting) for the string modes. Uniform string: both "
         "ends fixed, midpoint tension, sqrt((n pi c_t / l)^2 + Omega^2) (Eq. 3D.47). disp.: "
-        "mesh / continuum - 1. order: observed order of the mesh convergence (dx, dx/2, dx/4).\n"
+        "mesh / continuum - 1. order: observed order of the mesh convergence (dx, dx/2, dx/4). "
+        f"Simulated: {table.spectrum.times_s[-1] / 3600.0:.3g} h of stationkeeping on the mesh "
+        f"(dt = {table.spectrum.dt_s:.4g} s), the spectrum of phi (libration) and of w at "
+        f"{table.spectrum.probe_x_m.size} probes (string modes); sim/mesh: simulated / mesh - 1.\n"
     )
     return head + "\n".join(lines) + "\n" + note
