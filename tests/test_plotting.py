@@ -227,3 +227,179 @@ def test_slack_intervals_are_marked(results, tmp_path):
     paths = plot_standard_set(ds, tmp_path)
     for p in paths:
         _png_ok(p)
+
+
+# --------------------------------------------------------------------------------------
+# out of the plane: a short 3-D stationkeeping run
+# --------------------------------------------------------------------------------------
+
+RUN_3D = [
+    "stationkeep", "--set", "run.duration=1h", "--set", "numerics.dx=1000",
+    "--set", "initial.out_of_plane_deg=2", "--set", "initial.w_amplitude=1",
+    "--set", "output.snapshot_interval=300",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def results_3d(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("run3d")
+    path = folder / "sk3d.nc"
+    p = tetherdyn("run", *RUN_3D, "--out", str(path), "-q", cwd=folder)
+    assert p.returncode == 0, p.stderr
+    return path
+
+
+def _figures(monkeypatch, module, name="_save"):
+    """Capture the figures ``module.<name>`` would write: (axes labels per figure, suptitle)."""
+    captured: list[dict] = []
+    original = getattr(module, name)
+
+    def spy(fig, *args, **kwargs):
+        visible = [a for a in fig.axes if a.get_visible() and a.axison]
+        captured.append(
+            {
+                "labels": [(a.get_xlabel(), a.get_ylabel()) for a in visible],
+                "titles": [a.get_title() for a in visible],
+                "suptitle": fig._suptitle.get_text() if fig._suptitle else "",
+            }
+        )
+        return original(fig, *args, **kwargs)
+
+    monkeypatch.setattr(module, name, spy)
+    return captured
+
+
+def test_out_of_plane_motion_is_detected_from_the_file(results, results_3d):
+    from tetherdyn.plotting import has_out_of_plane
+
+    ds = open_results(results_3d)
+    assert has_out_of_plane(ds)
+    for path in results.values():  # planar files: no 3-D variables at all
+        planar = open_results(path)
+        assert "w" not in planar and not has_out_of_plane(planar)
+    # a planar state run through the 3-D kernels records zeros: still planar figures
+    planar = open_results(results["stationkeep"])
+    zeros = planar.assign(
+        libration_out_of_plane=("time", np.zeros(planar["time"].size)),
+        w=(("snapshot_time", "node"), np.zeros_like(planar["v"].values)),
+    )
+    assert not has_out_of_plane(zeros)
+
+
+def test_plot_3d_adds_the_out_of_plane_panels(results_3d, tmp_path):
+    p = tetherdyn("plot", str(results_3d), "--out", str(tmp_path), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    from tetherdyn.plotting import OUT_OF_PLANE_PANELS, TRACK_KEY
+
+    extra = [f"{panel.key}.png" for panel in OUT_OF_PLANE_PANELS] + [f"{TRACK_KEY}.png"]
+    assert extra == ["libration_out_of_plane.png", "w_probe.png", "subsatellite_track.png"]
+    expected = [f"{panel.key}.png" for panel in STANDARD_PANELS] + extra
+    expected += ["energy.png", "overview.png"]
+    assert [Path(line.split("figure:  ")[1]).name for line in p.stdout.splitlines()] == expected
+    for f in expected:
+        _png_ok(tmp_path / f)
+
+
+def test_overview_panels_and_units(monkeypatch, results, results_3d, tmp_path):
+    import tetherdyn.plotting as plotting
+
+    figures = _figures(monkeypatch, plotting)
+    plotting.plot_overview(open_results(results["stationkeep"]), tmp_path / "planar.png")
+    plotting.plot_overview(open_results(results_3d), tmp_path / "3d.png")
+    planar, three = figures
+    assert len(planar["labels"]) == len(STANDARD_PANELS)  # no extra panel for a planar file
+    assert len(three["labels"]) == len(STANDARD_PANELS) + 3
+    assert three["labels"][: len(STANDARD_PANELS)] == planar["labels"]
+    assert three["labels"][len(STANDARD_PANELS) :] == [
+        ("time [h]", "$\\phi$ [deg]"),
+        ("time [h]", "$w$ [m]"),
+        ("along-track $Y$ (flight direction) [m]", "orbit-normal $Z$ [m]"),
+    ]
+    assert "Out-of-plane libration angle" in three["titles"][len(STANDARD_PANELS)]
+    assert "5 km" in three["titles"][len(STANDARD_PANELS) + 1]
+    assert planar["titles"] == three["titles"][: len(STANDARD_PANELS)]
+
+
+def test_subsatellite_track_is_the_recorded_chord(results_3d):
+    """Y = |OS| cos(phi) sin(Theta), Z = |OS| sin(phi): the subsatellite node of the
+    snapshots, placed independently by tether_positions_3d from u[0] and the angles."""
+    from tetherdyn.animate import tether_positions_3d
+    from tetherdyn.plotting import subsatellite_track
+
+    ds = open_results(results_3d)
+    y, z = subsatellite_track(ds)
+    time = ds["time"].values
+    for k in range(ds["snapshot_time"].size):
+        _, Y, Z, t, *_ = tether_positions_3d(ds, k, 1.0)
+        i = int(np.argmin(np.abs(time - t)))
+        assert time[i] == t
+        assert (Y[0], Z[0]) == (pytest.approx(y[i], abs=1e-6), pytest.approx(z[i], abs=1e-6))
+    # 2 deg out of the plane at 10 km: Z swings through about +-l sin(2 deg) = 349 m
+    assert np.max(np.abs(z)) == pytest.approx(10e3 * math.sin(math.radians(2.0)), rel=0.02)
+    assert z[0] == pytest.approx(np.max(z), rel=1e-9)  # released at rest from the tilt
+
+
+def test_plot_shape_w(results_3d, tmp_path):
+    ds = open_results(results_3d)
+    plot_shape(ds, "w", 1800.0, tmp_path / "w.png")
+    _png_ok(tmp_path / "w.png")
+    p = tetherdyn(
+        "plot", str(results_3d), "--field", "w", "--time", "0.5h", "--out", str(tmp_path),
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    _png_ok(tmp_path / "w_at_0.50h.png")
+
+
+def test_positions_3d_follow_the_tether_frame(results_3d):
+    """Node j at (x_j + u_j) e_x + k (v_j e_y + w_j e_z), the frame of Eqs. (3D.5)-(3D.6)."""
+    from tetherdyn.animate import tether_positions, tether_positions_3d
+
+    ds = open_results(results_3d)
+    k = 3
+    X1, Y1, Z1, t, length, theta, phi = tether_positions_3d(ds, k, 1.0)
+    X7, Y7, Z7, *_ = tether_positions_3d(ds, k, 7.0)
+    u, v, w = (ds[f].values[k] for f in "uvw")
+    ok = np.isfinite(u)
+    assert (X1[-1], Y1[-1], Z1[-1]) == (0.0, 0.0, 0.0)
+    assert phi == pytest.approx(float(ds["libration_out_of_plane"].sel(time=t)), abs=1e-12)
+    r0 = np.array([X1[0], Y1[0], Z1[0]])
+    assert np.linalg.norm(r0) == pytest.approx(length + u[0], rel=1e-12)
+    assert math.atan2(r0[1], r0[0]) == pytest.approx(theta, abs=1e-9)
+    assert math.atan2(r0[2], math.hypot(r0[0], r0[1])) == pytest.approx(phi, abs=1e-9)
+    cp, sp, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    e_y, e_z = np.array([-st, ct, 0.0]), np.array([-sp * ct, -sp * st, cp])
+    for pos, factor in (((X1, Y1, Z1), 1.0), ((X7, Y7, Z7), 7.0)):
+        r = np.stack(pos, axis=1)[:-1]
+        np.testing.assert_allclose(r @ e_y, factor * v[ok], atol=1e-6)
+        np.testing.assert_allclose(r @ e_z, factor * w[ok], atol=1e-6)
+    # a planar file keeps the planar positions
+    with pytest.raises(KeyError):
+        tether_positions_3d(open_results(results_3d).drop_vars("w"), k)
+    assert len(tether_positions(ds, k)) == 5
+
+
+def test_animate_3d_shows_two_projections(monkeypatch, results, results_3d, tmp_path):
+    import tetherdyn.animate as anim
+
+    ds = open_results(results_3d)
+    figures = _figures(monkeypatch, anim, "_encode")
+    out = anim.animate(ds, tmp_path / "sk3d.gif", exaggeration=20.0, max_frames=3)
+    anim.animate(open_results(results["stationkeep"]), tmp_path / "sk.gif", max_frames=3)
+    three, planar = figures
+    assert three["labels"] == [
+        ("local horizontal Y, flight direction [km]", "local vertical X, radially outwards [km]"),
+        ("orbit normal Z [km]", ""),  # the same vertical axis X, shared
+    ]
+    assert "v, w × 20" in three["suptitle"]
+    # the planar file: today's single projection, v exaggerated in the legend
+    assert planar["labels"] == [
+        ("local horizontal Y, flight direction [km]", "local vertical X, radially outwards [km]")
+    ]
+    assert planar["suptitle"].endswith("the tether in the orbital frame")
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.size == (800, 640) and im.n_frames == 3
+    # the default factor draws the largest of |v| and |w| at about 5 % of l
+    f = default_exaggeration(ds)
+    largest = max(np.nanmax(np.abs(ds["v"].values)), np.nanmax(np.abs(ds["w"].values)))
+    assert 0.05 * 10e3 / 2.0 / 5.0 < f * largest <= 0.05 * 10e3 * 1.0001

@@ -852,13 +852,17 @@ def plot_command(
         Path | None, typer.Option(help="Folder for the PNG files (default: <results>_plots)")
     ] = None,
     field: Annotated[
-        str | None, typer.Option(help="Tether shape instead: u or v along the tether")
+        str | None,
+        typer.Option(help="Tether shape instead: u, v or (a 3-D run) w along the tether"),
     ] = None,
     time: Annotated[
         str | None, typer.Option(help="Time of the shape (s, min, h; default: the end)")
     ] = None,
 ) -> None:
     """The standard figures of a run, or (--field/--time) the tether shape at one time.
+
+    A run with out-of-plane motion adds the out-of-plane angle phi, w at the probe and the
+    subsatellite's track in the local horizontal plane (along-track Y, orbit-normal Z).
 
     Given a sweep folder (tetherdyn sweep --out DIR): its figures (maps, line plots or
     histograms: map_, line_ or hist_<metric>.png), in DIR.
@@ -884,8 +888,12 @@ def plot_command(
             typer.echo(f"figure:  {path}")
         return
     field = field or "v"
-    if field not in ("u", "v"):
-        raise ConfigError("--field", f"{field!r} is not a tether field (use u or v)")
+    if field not in ("u", "v", "w"):
+        raise ConfigError("--field", f"{field!r} is not a tether field (use u, v or w)")
+    if field not in ds:
+        raise ConfigError(
+            "--field", f"{results} holds no {field} snapshots (w: only a 3-D run records it)"
+        )
     snapshots = ds["snapshot_time"].values
     if snapshots.size == 0:
         raise ConfigError("results", f"{results} holds no u, v snapshots")

@@ -7,8 +7,13 @@ file (:func:`tetherdyn.results.open_results`) and writes PNG files:
   one PNG per panel and one combined page, with the paper's quantities and axes;
 * :func:`plot_fig2`: Fig. 2, u at the subsatellite for several time steps;
 * :func:`plot_standard_set`: the standard figure set of any run (``tetherdyn plot``);
-* :func:`plot_shape`: the tether shape (u or v along the tether) at one time;
-* :func:`plot_summary`: the one-page summary of ``tetherdyn run --plot``.
+  with out-of-plane motion (a 3-D run) also :data:`OUT_OF_PLANE_PANELS` and the
+  subsatellite's track in the local horizontal plane (:func:`subsatellite_track`);
+* :func:`plot_overview`: all of them on one page (``tetherdyn run --plot``);
+* :func:`plot_shape`: the tether shape (u, v or, in 3-D, w along the tether) at one time.
+
+A planar results file (and one of an earlier version, without the 3-D series) gets
+exactly the planar figures.
 """
 
 from __future__ import annotations
@@ -37,10 +42,13 @@ DPI = 120
 PANEL_SIZE = (6.4, 4.0)
 
 __all__ = [
+    "OUT_OF_PLANE_PANELS",
     "PAPER_PANELS",
     "STANDARD_PANELS",
+    "TRACK_KEY",
     "Panel",
     "fig2_max_difference",
+    "has_out_of_plane",
     "phase_of",
     "plot_energy",
     "plot_fig2",
@@ -50,6 +58,7 @@ __all__ = [
     "plot_shape",
     "plot_standard_set",
     "snapshot_index",
+    "subsatellite_track",
 ]
 
 
@@ -194,6 +203,74 @@ STANDARD_PANELS: tuple[Panel, ...] = (
         _excess_energy,
     ),
 )
+
+
+#: The out-of-plane panels of a 3-D run (docs/model_3d.md): phi (Eq. 3D.28) and w at the probe.
+OUT_OF_PLANE_PANELS: tuple[Panel, ...] = (
+    Panel(
+        "libration_out_of_plane",
+        "out-of-plane libration angle $\\phi$",
+        "$\\phi$ [deg]",
+        _var("libration_out_of_plane", 180.0 / np.pi),
+    ),
+    Panel(
+        "w_probe",
+        "out-of-plane displacement $w$ at {probe} km from the subsatellite",
+        "$w$ [m]",
+        _var("w_probe"),
+    ),
+)
+
+#: File stem (and overview slot) of the subsatellite's track in the local horizontal plane.
+TRACK_KEY = "subsatellite_track"
+_TRACK_TITLE = "subsatellite track in the local horizontal plane"
+
+
+def has_out_of_plane(ds: xr.Dataset) -> bool:
+    """Whether the results hold out-of-plane motion: a non-zero ``libration_out_of_plane``
+    or non-zero ``w`` snapshots (a planar run, or a planar state run through the 3-D
+    kernels, has none; files of earlier versions lack both variables)."""
+    for name in ("libration_out_of_plane", "w"):
+        if name in ds:
+            values = np.asarray(ds[name].values, dtype=float)
+            if np.any(np.isfinite(values) & (values != 0.0)):
+                return True
+    return False
+
+
+def subsatellite_track(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """(Y, Z) in m of the subsatellite relative to the reel-out point O, at every output.
+
+    From the recorded series only: the chord |OS| = l + u_subsatellite, the in-plane angle
+    Theta and the out-of-plane angle phi (Eqs. 3D.5, 3D.28) give
+    ``Y = |OS| cos(phi) sin(Theta)`` (along-track, the flight direction) and
+    ``Z = |OS| sin(phi)`` (along the orbit normal); Z is 0 for a planar file.
+    """
+    reach = _values(ds, "length") + _values(ds, "u_subsatellite")
+    theta = _values(ds, "libration")
+    phi = (
+        _values(ds, "libration_out_of_plane")
+        if "libration_out_of_plane" in ds
+        else np.zeros_like(theta)
+    )
+    return reach * np.cos(phi) * np.sin(theta), reach * np.sin(phi)
+
+
+def _draw_track(ax: Axes, ds: xr.Dataset, title: str) -> None:
+    """The subsatellite's track in the local horizontal plane (along-track Y, orbit-normal Z)."""
+    y, z = subsatellite_track(ds)
+    ax.set_title(title, fontsize=10)
+    ax.plot(y, z, lw=0.7, color="C0", label="subsatellite")
+    if y.size:
+        ax.plot([y[0]], [z[0]], "o", color="C2", ms=5, label=f"start ({_hours(ds)[0]:g} h)")
+        ax.plot([y[-1]], [z[-1]], "s", color="C3", ms=5, label=f"end ({_hours(ds)[-1]:.3g} h)")
+    ax.plot([0.0], [0.0], "+", color="0.3", ms=9, label="above O (local vertical)")
+    ax.set_xlabel("along-track $Y$ (flight direction) [m]")
+    ax.set_ylabel("orbit-normal $Z$ [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.ticklabel_format(axis="both", style="sci", scilimits=(-3, 5), useMathText=True)
+    ax.legend(loc="best", fontsize=7)
 
 
 # --------------------------------------------------------------------------------------
@@ -456,17 +533,31 @@ def plot_fig2(datasets: Sequence[xr.Dataset], path: str | Path, zoom_s: float = 
 # --------------------------------------------------------------------------------------
 
 
+def _panels(ds: xr.Dataset) -> tuple[Panel, ...]:
+    """The time-series panels of ``ds``: the standard ones, then the out-of-plane ones for
+    results with out-of-plane motion (:func:`has_out_of_plane`)."""
+    return STANDARD_PANELS + (OUT_OF_PLANE_PANELS if has_out_of_plane(ds) else ())
+
+
 def plot_standard_set(ds: xr.Dataset, out_dir: str | Path) -> list[Path]:
-    """The standard figures of a run: one PNG per :data:`STANDARD_PANELS` entry and
-    ``overview.png`` (all of them on one page), slack intervals shaded red."""
+    """The standard figures of a run: one PNG per :data:`STANDARD_PANELS` entry,
+    ``energy.png`` and ``overview.png`` (all of them on one page), slack intervals shaded
+    red.  With out-of-plane motion (:func:`has_out_of_plane`) also one PNG per
+    :data:`OUT_OF_PLANE_PANELS` entry (phi in deg, w at the probe in m) and
+    ``subsatellite_track.png``, the subsatellite's track in the local horizontal plane
+    (:func:`subsatellite_track`, m), before ``energy.png``."""
     out = Path(out_dir)
     name = _run_label(ds).split(",")[0]
     paths = []
-    for panel in STANDARD_PANELS:
+    for panel in _panels(ds):
         title, _ = panel.labels(ds)
         fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
         _draw(ax, ds, panel, f"{name}: {title}")
         paths.append(_save(fig, out / f"{panel.key}.png"))
+    if has_out_of_plane(ds):
+        fig, ax = plt.subplots(figsize=PANEL_SIZE, constrained_layout=True)
+        _draw_track(ax, ds, f"{name}: {_TRACK_TITLE}")
+        paths.append(_save(fig, out / f"{TRACK_KEY}.png"))
     paths.append(plot_energy(ds, out / "energy.png"))
     paths.append(plot_overview(ds, out / "overview.png"))
     return paths
@@ -475,13 +566,20 @@ def plot_standard_set(ds: xr.Dataset, out_dir: str | Path) -> list[Path]:
 def plot_overview(ds: xr.Dataset, path: str | Path) -> Path:
     """Every :data:`STANDARD_PANELS` entry on one page (``tetherdyn plot``'s
     ``overview.png`` and ``tetherdyn run --plot``), slack intervals shaded red; the title
-    names the run, its grid and step, the overrides it was run with and its phase."""
-    rows = math.ceil(len(STANDARD_PANELS) / 2)
+    names the run, its grid and step, the overrides it was run with and its phase.  With
+    out-of-plane motion the :data:`OUT_OF_PLANE_PANELS` and the subsatellite's track
+    follow."""
+    panels = _panels(ds)
+    track = has_out_of_plane(ds)
+    n = len(panels) + int(track)
+    rows = math.ceil(n / 2)
     fig, axes = plt.subplots(rows, 2, figsize=(11, 3.2 * rows + 0.4), constrained_layout=True)
-    for ax, panel in zip(axes.flat, STANDARD_PANELS, strict=False):
+    for ax, panel in zip(axes.flat, panels, strict=False):
         title, _ = panel.labels(ds)
         _draw(ax, ds, panel, title)
-    for ax in list(axes.flat)[len(STANDARD_PANELS) :]:
+    if track:
+        _draw_track(axes.flat[len(panels)], ds, _TRACK_TITLE[:1].upper() + _TRACK_TITLE[1:])
+    for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     spans = _slack_spans(ds)
     slack = f"; slack in {len(spans)} interval(s), shaded" if spans else "; no slack"
@@ -534,10 +632,12 @@ def snapshot_index(ds: xr.Dataset, time_s: float) -> int:
 
 
 def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> Path:
-    """The tether shape: ``field`` ("u" or "v") against the distance from the subsatellite,
-    at the snapshot nearest ``time_s`` (s)."""
-    if field not in ("u", "v"):
-        raise ValueError(f"field must be 'u' or 'v', got {field!r}")
+    """The tether shape: ``field`` ("u", "v" or, for a 3-D run, "w") against the distance
+    from the subsatellite, at the snapshot nearest ``time_s`` (s)."""
+    if field not in ("u", "v", "w"):
+        raise ValueError(f"field must be 'u', 'v' or 'w', got {field!r}")
+    if field not in ds:
+        raise ValueError(f"the results file holds no {field} snapshots (w: only a 3-D run)")
     k = snapshot_index(ds, time_s)
     t = float(ds["snapshot_time"].values[k])
     y = np.asarray(ds[field].values[k], dtype=float)
@@ -545,7 +645,7 @@ def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> P
     ok = np.isfinite(y)
     length = float(np.interp(t, ds["time"].values, ds["length"].values))
     fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
-    # the curve ends at the reel-out point, where u = v = 0 (boundary condition 3a)
+    # the curve ends at the reel-out point, where u = v = w = 0 (boundary condition 3a)
     xs = np.append(s[ok], length / 1e3)
     ys = np.append(y[ok], 0.0)
     ax.plot(
@@ -559,7 +659,11 @@ def plot_shape(ds: xr.Dataset, field: str, time_s: float, path: str | Path) -> P
         color="0.2",
         label=f"reel-out point O (l = {length / 1e3:.2f} km)",
     )
-    what = "longitudinal displacement u" if field == "u" else "transverse displacement v"
+    what = {
+        "u": "longitudinal displacement u",
+        "v": "transverse displacement v",
+        "w": "out-of-plane displacement w",
+    }[field]
     ax.set_title(
         f"{_run_label(ds).split(',')[0]}: {what} along the tether at t = {t / HOUR:.2f} h",
         fontsize=10,
