@@ -399,6 +399,8 @@ def test_out_of_plane_spectrum_of_a_results_file(stationkeeping_3d):
     assert theta == pytest.approx(rigid_rod_libration(length, SYS)[0], rel=0.05)
     with pytest.raises(ConfigError, match="two libration periods"):
         libration_spectrum(ds.isel(time=slice(0, 1000)))
+    with pytest.raises(ConfigError, match="too coarse"):
+        libration_spectrum(ds.isel(time=slice(None, None, 600)))  # every 1200 s
     with pytest.raises(ConfigError, match="field"):
         libration_spectrum(ds, "v_probe")
 

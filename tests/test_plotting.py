@@ -286,38 +286,36 @@ def test_out_of_plane_motion_is_detected_from_the_file(results, results_3d):
     assert not has_out_of_plane(zeros)
 
 
-def test_plot_3d_adds_the_out_of_plane_panels(results_3d, tmp_path):
-    p = tetherdyn("plot", str(results_3d), "--out", str(tmp_path), cwd=tmp_path)
-    assert p.returncode == 0, p.stderr
-    from tetherdyn.plotting import OUT_OF_PLANE_PANELS, TRACK_KEY
-
-    extra = [f"{panel.key}.png" for panel in OUT_OF_PLANE_PANELS] + [f"{TRACK_KEY}.png"]
-    assert extra == ["libration_out_of_plane.png", "w_probe.png", "subsatellite_track.png"]
-    expected = [f"{panel.key}.png" for panel in STANDARD_PANELS] + extra
-    expected += ["energy.png", "overview.png"]
-    assert [Path(line.split("figure:  ")[1]).name for line in p.stdout.splitlines()] == expected
-    for f in expected:
-        _png_ok(tmp_path / f)
-
-
-def test_overview_panels_and_units(monkeypatch, results, results_3d, tmp_path):
+def test_plot_3d_adds_the_out_of_plane_panels(monkeypatch, results, results_3d, tmp_path):
+    """The standard set of a 3-D run: the planar figures, then phi, w and the track, each
+    with its units; on the overview too.  A planar file's overview keeps its ten panels."""
     import tetherdyn.plotting as plotting
 
     figures = _figures(monkeypatch, plotting)
-    plotting.plot_overview(open_results(results["stationkeep"]), tmp_path / "planar.png")
-    plotting.plot_overview(open_results(results_3d), tmp_path / "3d.png")
-    planar, three = figures
-    assert len(planar["labels"]) == len(STANDARD_PANELS)  # no extra panel for a planar file
-    assert len(three["labels"]) == len(STANDARD_PANELS) + 3
-    assert three["labels"][: len(STANDARD_PANELS)] == planar["labels"]
-    assert three["labels"][len(STANDARD_PANELS) :] == [
+    paths = plotting.plot_standard_set(open_results(results_3d), tmp_path)
+    extra = [f"{p.key}.png" for p in plotting.OUT_OF_PLANE_PANELS] + [f"{plotting.TRACK_KEY}.png"]
+    assert extra == ["libration_out_of_plane.png", "w_probe.png", "subsatellite_track.png"]
+    expected = [f"{panel.key}.png" for panel in STANDARD_PANELS] + extra
+    expected += ["energy.png", "overview.png"]
+    assert [p.name for p in paths] == expected
+    for p in paths:
+        _png_ok(p)
+    units = [
         ("time [h]", "$\\phi$ [deg]"),
         ("time [h]", "$w$ [m]"),
         ("along-track $Y$ (flight direction) [m]", "orbit-normal $Z$ [m]"),
     ]
-    assert "Out-of-plane libration angle" in three["titles"][len(STANDARD_PANELS)]
-    assert "5 km" in three["titles"][len(STANDARD_PANELS) + 1]
-    assert planar["titles"] == three["titles"][: len(STANDARD_PANELS)]
+    n = len(STANDARD_PANELS)
+    assert [f["labels"][0] for f in figures[n : n + 3]] == units  # the single-panel figures
+    three = figures[-1]  # overview.png
+    assert three["labels"][n:] == units
+    assert "Out-of-plane libration angle" in three["titles"][n]
+    assert "5 km" in three["titles"][n + 1]
+    plotting.plot_overview(open_results(results["stationkeep"]), tmp_path / "planar.png")
+    planar = figures[-1]
+    assert len(planar["labels"]) == n  # no extra panel for a planar file
+    assert three["labels"][:n] == planar["labels"]
+    assert three["titles"][:n] == planar["titles"]
 
 
 def test_subsatellite_track_is_the_recorded_chord(results_3d):

@@ -936,12 +936,16 @@ def animate_command(
     out: Annotated[Path, typer.Option(help="Animation file: .gif (Pillow) or .mp4 (ffmpeg)")],
     exaggeration: Annotated[
         float | None,
-        typer.Option(help="Factor on the transverse deflection v (default: automatic)"),
+        typer.Option(help="Factor on the transverse deflections v, w (default: automatic)"),
     ] = None,
     fps: Annotated[float, typer.Option(help="Frames per second")] = 8.0,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
 ) -> None:
-    """Animate a run: the tether in the orbital frame, one frame per u, v snapshot."""
+    """Animate a run: the tether in the orbital frame, one frame per u, v snapshot.
+
+    A run with out-of-plane motion is drawn in two projections side by side: in the orbit
+    plane (Y-X) and seen along the flight direction (Z-X).
+    """
     from .animate import FORMATS, animate
 
     _output_file(out, "--out", FORMATS, "the animation")

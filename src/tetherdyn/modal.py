@@ -329,7 +329,8 @@ def libration_spectrum(ds: Any, field: str = "libration_out_of_plane") -> float:
     :func:`displacement_spectrum` with the window ``[omega_rod - 1/2, omega_rod + 1/2]``
     around the rigid rod's frequency (Eq. 3D.50).  It needs a few libration periods (one
     is 2662 s out of the plane); refused with :class:`ConfigError` for a file without the
-    series, a planar file for phi (all zeros), a moving reel or fewer than two periods.
+    series, a planar file for phi (all zeros), a moving reel, fewer than two periods or an
+    output interval too coarse for the window.
     """
     import tomllib
 
@@ -361,6 +362,10 @@ def libration_spectrum(ds: Any, field: str = "libration_out_of_plane") -> float:
     if keep < 16 or times[keep - 1] - times[0] < 2 * 2 * math.pi / (target * params.orbit_rate):
         raise ConfigError("run.duration", "the spectrum needs at least two libration periods")
     sample = float(steps[0]) / sc.time
+    if math.pi / sample / sys.omega < target + 0.5:
+        raise ConfigError(
+            "output.interval", f"{steps[0]:g} s is too coarse (Nyquist below the libration window)"
+        )
     combined, _ = displacement_spectrum(
         series[:keep, None], sample, sys.omega, [(target - 0.5, target + 0.5)]
     )
