@@ -51,6 +51,7 @@ from ..physics.vector import (
     ZERO2,
     ZERO3,
     _matmul3,
+    flat,
     fma,
     load,
     matmul_fma,
@@ -180,10 +181,10 @@ def _fused_forces(
     ZERO_T = proto[1:]
     commit = mode == MODE_COMMIT
     q4 = c0
-    p = pos.reshape(-1)
-    w = vel.reshape(-1)
-    d = dr.reshape(-1)
-    f = force.reshape(-1)
+    p = flat(pos)
+    w = flat(vel)
+    d = flat(dr)
+    f = flat(force)
     q = sc[0]  # projections on the tether frame: q = pos . e_x, v = pos . e_y
     n_seg = sc[NDIM]  # segment tension N (rows NDIM + k: N t_k)
     r_0 = ZERO
@@ -248,8 +249,8 @@ def _fused_forces(
     if commit:
         eps_out[m] = eps_o
     # node forces: dE/dq_j = N_j - N_{j-1}, dE/dv_j = N_j t_j - N_{j-1} t_{j-1}
-    r = rhs.reshape(-1)
-    r0 = rhs0.reshape(-1)
+    r = flat(rhs)
+    r0 = flat(rhs0)
     for j in range(1, m + 1):
         g = n_seg[j] - n_seg[j - 1]
         pt = ZERO_T
@@ -356,10 +357,10 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
     ZERO = proto
     ZERO_T = proto[1:]
     frame, _ = axis_frame_as(pos, proto)
-    p = pos.reshape(-1)  # flat views: contiguous loads and stores, so the pass vectorizes
-    w = vel.reshape(-1)
-    k = kc.reshape(-1)
-    lbf = lb.reshape(-1)
+    p = flat(pos)  # flat views: contiguous loads and stores, so the pass vectorizes
+    w = flat(vel)
+    k = flat(kc)
+    lbf = flat(lb)
     inv_dx = 1.0 / dx
     nn = NDIM * NDIM
     v_j = ZERO_T  # transverse coordinates of node j (node 0: on the axis)
@@ -738,14 +739,14 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     """
     n = len(proto)
     nn = n * n
-    r = rhs.reshape(-1)
-    y = bp.reshape(-1)
-    x = dr.reshape(-1)
-    f = fw.reshape(-1)
-    w = bw.reshape(-1)
-    g = gp.reshape(-1)
-    hh = hp.reshape(-1)
-    di = dinv.reshape(-1)
+    r = flat(rhs)
+    y = flat(bp)
+    x = flat(dr)
+    f = flat(fw)
+    w = flat(bw)
+    g = flat(gp)
+    hh = flat(hp)
+    di = flat(dinv)
     b = load(r, 0, proto)
     j = 0
     while j + 2 <= m:
@@ -1127,10 +1128,10 @@ def advance_imex_nd(
             qr = tuple_setitem(qr, c, sq)
             fh = tuple_setitem(fh, c, sf)
         # right-hand side of the linearized trapezoidal step
-        p = pos.reshape(-1)  # flat views, so that the pass vectorizes
-        w = vel.reshape(-1)
-        f = force.reshape(-1)
-        r0 = rhs0.reshape(-1)
+        p = flat(pos)  # flat views, so that the pass vectorizes
+        w = flat(vel)
+        f = flat(force)
+        r0 = flat(rhs0)
         for j in range(m + 1):
             mj = masses[j]
             vj = load(w, NDIM * j, ZERO)

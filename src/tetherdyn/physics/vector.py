@@ -30,8 +30,11 @@ from __future__ import annotations
 
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
+from numba.core.imputils import impl_ret_borrowed
 from numba.cpython.unsafe.tuple import tuple_setitem
 from numba.extending import intrinsic, overload
+from numba.np.arrayobj import make_array, populate_array
 
 #: Number of space dimensions of a planar run (the default of the planar-only functions).
 NDIM = 2
@@ -52,6 +55,7 @@ __all__ = [
     "ZERO_MAT",
     "ZERO_T",
     "dot_fma",
+    "flat",
     "fma",
     "load",
     "matmul_fma",
@@ -88,6 +92,37 @@ def fma(a, b, c):
     on the compiler's choices: the substitutions are latency-bound chains, and a fused
     multiply-add shortens each link by one rounding step."""
     return _fma_intrinsic(float(a), float(b), float(c))
+
+
+@intrinsic
+def flat(typingctx, arr):
+    """The 1-D view of all entries of a C-contiguous array (``arr.reshape(-1)``).
+
+    The same view as ``reshape(-1)``, built from the array's own data pointer and size:
+    numba's general ``reshape`` calls a runtime helper (``numba_attempt_nocopy_reshape``)
+    on every call, which the IMEX scheme's passes did some fifty times a step (about 5 %
+    of its instructions); this is a handful of instructions, in line.
+    """
+    if not isinstance(arr, types.Array) or arr.layout != "C":
+        return None
+    view = arr.copy(ndim=1, layout="C")
+
+    def codegen(context, builder, signature, args):
+        (aryty,) = signature.args
+        src = make_array(aryty)(context, builder, args[0])
+        out = make_array(view)(context, builder)
+        populate_array(
+            out,
+            data=src.data,
+            shape=cgutils.pack_array(builder, [src.nitems]),
+            strides=cgutils.pack_array(builder, [src.itemsize]),
+            itemsize=src.itemsize,
+            meminfo=src.meminfo,
+            parent=src.parent,
+        )
+        return impl_ret_borrowed(context, builder, view, out._getvalue())
+
+    return view(arr), codegen
 
 
 @njit(cache=True, inline="always")
