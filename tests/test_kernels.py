@@ -544,3 +544,28 @@ def test_one_step_across_the_threshold_deploys_or_winds_one_node(scheme, directi
     h = st.length - st.m * dx
     assert h_lo <= h < h_hi
     assert math.isfinite(st.pos[0, 0])
+
+
+def test_flat_view_is_the_reshaped_array_sharing_its_memory():
+    """``vector.flat`` (the in-line view the IMEX passes use instead of ``reshape(-1)``)
+    gives every entry in C order, and writes through it reach the original array."""
+    from numba import njit
+
+    from tetherdyn.physics.vector import flat
+
+    @njit
+    def scale_flat(a, factor):
+        f = flat(a)
+        for i in range(f.size):
+            f[i] *= factor
+        return f
+
+    rng = np.random.default_rng(7)
+    for shape in [(5, 2), (7, 3), (1, 9), (4, 3, 2)]:
+        a = rng.standard_normal(shape)
+        expected = (a * 3.0).reshape(-1)
+        f = scale_flat(a, 3.0)
+        assert f.shape == (a.size,)
+        np.testing.assert_array_equal(f, expected)
+        np.testing.assert_array_equal(a.reshape(-1), expected)  # written through
+        assert np.shares_memory(f, a)

@@ -69,29 +69,7 @@ def _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc):
 
 
 @njit(cache=True)
-def accelerations(proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch):
-    """Non-Coriolis accelerations (elastic + environment) of nodes 0..m, ndim = ``len(proto)``.
-
-    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
-    Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
-    """
-    dx = prm.dx
-    h = length - m * dx
-    out = elastic_forces_nd(
-        proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
-    )
-    for j in range(m + 1):
-        a = proto
-        for c in range(len(proto)):
-            a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
-        a = environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
-        for c in range(len(proto)):
-            acc[j, c] = a[c]
-    return out[3]
-
-
-@njit(cache=True)
-def forced_accelerations(
+def accelerations(
     proto,
     pos,
     vel,
@@ -109,16 +87,23 @@ def forced_accelerations(
     findex,
     f_nc,
 ):
-    """:func:`accelerations` with the force terms ``fdata``/``findex``
-    (:class:`tetherdyn.physics.force_terms.ForceSet`) added to the node forces (``mass``: the
-    node masses; the non-conservative terms' share also in ``f_nc``); the terms get the
-    (n, ndim) node arrays, ndim = ``len(proto)``."""
+    """Non-Coriolis accelerations (elastic + environment + force terms) of nodes 0..m,
+    ndim = ``len(proto)``.
+
+    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
+    The force terms ``fdata``/``findex`` (:class:`tetherdyn.physics.force_terms.ForceSet`;
+    None for both without terms, and the branch is compiled away) add to the node forces
+    (``mass``: the node masses; the non-conservative terms' share also in ``f_nc``); the
+    terms get the (n, ndim) node arrays.  Returns ``-dE/dl``, the work-conjugate tension at
+    the reel-out point.
+    """
     dx = prm.dx
     h = length - m * dx
     out = elastic_forces_nd(
         proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
     )
-    force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
+    if findex is not None:
+        force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
     _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc)
     return out[3]
 
@@ -183,29 +168,24 @@ def _event(
     else:
         integers[INTEGERS.deactivations] += 1
     _fill_inverse_masses(m, length, prm, inv_mass, mass)
-    if findex is None:  # no force terms (the branch is compiled away)
-        q_l = accelerations(
-            proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch
-        )
-    else:
-        q_l = forced_accelerations(
-            proto,
-            pos,
-            vel,
-            m,
-            length,
-            prm,
-            env,
-            force,
-            eps,
-            inv_mass,
-            acc,
-            scratch,
-            mass,
-            fdata,
-            findex,
-            f_nc,
-        )
+    q_l = accelerations(
+        proto,
+        pos,
+        vel,
+        m,
+        length,
+        prm,
+        env,
+        force,
+        eps,
+        inv_mass,
+        acc,
+        scratch,
+        mass,
+        fdata,
+        findex,
+        f_nc,
+    )
     correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
         scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
@@ -363,29 +343,24 @@ def advance_nd(
         rate = 0.0
     env = environment.at(scalars[SCALARS.time], prm)
     _fill_inverse_masses(m, length, prm, inv_mass, mass)
-    if findex is None:  # no force terms (the branch is compiled away)
-        q_l = accelerations(
-            proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch
-        )
-    else:
-        q_l = forced_accelerations(
-            proto,
-            pos,
-            vel,
-            m,
-            length,
-            prm,
-            env,
-            force,
-            eps,
-            inv_mass,
-            acc,
-            scratch,
-            mass,
-            fdata,
-            findex,
-            f_nc,
-        )
+    q_l = accelerations(
+        proto,
+        pos,
+        vel,
+        m,
+        length,
+        prm,
+        env,
+        force,
+        eps,
+        inv_mass,
+        acc,
+        scratch,
+        mass,
+        fdata,
+        findex,
+        f_nc,
+    )
     l_acc = 0.0
     if not kinematic:
         torque, l_acc, _ = reel_acceleration(
@@ -436,29 +411,24 @@ def advance_nd(
             if findex is not None:
                 mass[m] = node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
         env = environment.at(t_end, prm)
-        if findex is None:  # no force terms (the branch is compiled away)
-            q_l = accelerations(
-                proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch
-            )
-        else:
-            q_l = forced_accelerations(
-                proto,
-                pos,
-                vel,
-                m,
-                length,
-                prm,
-                env,
-                force,
-                eps,
-                inv_mass,
-                acc,
-                scratch,
-                mass,
-                fdata,
-                findex,
-                f_nc,
-            )
+        q_l = accelerations(
+            proto,
+            pos,
+            vel,
+            m,
+            length,
+            prm,
+            env,
+            force,
+            eps,
+            inv_mass,
+            acc,
+            scratch,
+            mass,
+            fdata,
+            findex,
+            f_nc,
+        )
         if findex is not None:
             if force_work:
                 power_a = force_terms.power_of(f_nc, vel, m)
