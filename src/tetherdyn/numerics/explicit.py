@@ -56,16 +56,57 @@ ORDER_SPACE = 2
 
 
 @njit(cache=True, inline="always")
+def _node_acceleration(proto, pos, vel, j, env, force, inv_mass):
+    """Node j's acceleration ``force[j] / m_j`` plus the environment's (a tuple of
+    ``len(proto)``; no Coriolis term)."""
+    a = proto
+    for c in range(len(proto)):
+        a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
+    return environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
+
+
+@njit(cache=True, inline="always")
 def _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc):
-    """``acc[j]`` = ``force[j] / m_j`` plus the environment's acceleration, nodes 0..m
-    (ndim = ``len(proto)``)."""
+    """``acc[j]`` = :func:`_node_acceleration` of nodes 0..m (ndim = ``len(proto)``)."""
     for j in range(m + 1):
-        a = proto
-        for c in range(len(proto)):
-            a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
-        a = environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
+        a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
         for c in range(len(proto)):
             acc[j, c] = a[c]
+
+
+@njit(cache=True, inline="always")
+def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half):
+    """:func:`_node_accelerations` fused with the step's second half kick: node j's
+    acceleration into ``acc[j]``, then ``vel[j]`` kicked by ``half`` of it with the Coriolis
+    term taken implicitly (:func:`tetherdyn.physics.environment.coriolis_solve`).  The
+    arithmetic of the two passes one after the other, in one pass over the nodes."""
+    for j in range(m + 1):
+        a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
+        b = proto
+        for c in range(len(proto)):
+            acc[j, c] = a[c]
+            b = tuple_setitem(b, c, vel[j, c] + half * a[c])
+        v_new = environment.coriolis_solve(env, half, b)
+        for c in range(len(proto)):
+            vel[j, c] = v_new[c]
+
+
+@njit(cache=True)
+def _node_forces(
+    proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
+):
+    """Elastic forces and the force terms ``fdata``/``findex`` on nodes 0..m into ``force``
+    (:class:`tetherdyn.physics.force_terms.ForceSet`; None for both without terms, and
+    the branch is compiled away; ``mass``: the node masses; the non-conservative terms'
+    share also in ``f_nc``).  Returns ``-dE/dl``, the work-conjugate tension at O."""
+    dx = prm.dx
+    h = length - m * dx
+    out = elastic_forces_nd(
+        proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
+    )
+    if findex is not None:
+        force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
+    return out[3]
 
 
 @njit(cache=True)
@@ -88,24 +129,16 @@ def accelerations(
     f_nc,
 ):
     """Non-Coriolis accelerations (elastic + environment + force terms) of nodes 0..m,
-    ndim = ``len(proto)``.
+    ndim = ``len(proto)`` (:func:`_node_forces`, then :func:`_node_accelerations`).
 
     ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
-    The force terms ``fdata``/``findex`` (:class:`tetherdyn.physics.force_terms.ForceSet`;
-    None for both without terms, and the branch is compiled away) add to the node forces
-    (``mass``: the node masses; the non-conservative terms' share also in ``f_nc``); the
-    terms get the (n, ndim) node arrays.  Returns ``-dE/dl``, the work-conjugate tension at
-    the reel-out point.
+    Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
-    dx = prm.dx
-    h = length - m * dx
-    out = elastic_forces_nd(
-        proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
+    q_l = _node_forces(
+        proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
     )
-    if findex is not None:
-        force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
     _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc)
-    return out[3]
+    return q_l
 
 
 @njit(cache=True)
@@ -411,35 +444,15 @@ def advance_nd(
             if findex is not None:
                 mass[m] = node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
         env = environment.at(t_end, prm)
-        q_l = accelerations(
-            proto,
-            pos,
-            vel,
-            m,
-            length,
-            prm,
-            env,
-            force,
-            eps,
-            inv_mass,
-            acc,
-            scratch,
-            mass,
-            fdata,
-            findex,
-            f_nc,
+        q_l = _node_forces(
+            proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
         )
         if findex is not None:
             if force_work:
                 power_a = force_terms.power_of(f_nc, vel, m)
-        # kick (half), Coriolis with the central velocity: the environment's implicit solve
-        for j in range(m + 1):
-            b = proto
-            for c in range(NDIM):
-                b = tuple_setitem(b, c, vel[j, c] + half * acc[j, c])
-            v_new = environment.coriolis_solve(env, half, b)
-            for c in range(NDIM):
-                vel[j, c] = v_new[c]
+        # accelerations, and the second half kick with the Coriolis term at the central
+        # velocity (the environment's implicit solve), in one pass
+        _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
         if kinematic:
             rate = rate_half
             scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
