@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from PIL import Image
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -59,3 +60,26 @@ def test_gain_study_a2(tmp_path):
     assert 13.0 <= paper_gain <= 17.0, paper_gain  # measured 15.13 h
     assert faster < paper_gain, (faster, paper_gain)  # measured 7.01 h
     assert (tmp_path / "gain_study_a2.png").is_file()
+
+
+def test_out_of_plane_study(tmp_path):
+    out = run_example(
+        "out_of_plane/study.py",
+        "--dx",
+        "2000",
+        "--hours",
+        "4",
+        "--out",
+        str(tmp_path),
+        cwd=tmp_path,
+    )
+    for case in ("deploy", "retrieve", "retrieve_rate", "retrieve_2deg", "retrieve_rate_2deg"):
+        # the rigid rod through the simulated l(t) is the flexible tether's envelope
+        # (measured within 0.07 %)
+        assert number(out, f"ratio_rod[{case}]") == pytest.approx(1.0, abs=5e-3), case
+    # a constant-rate retrieval to 57 km follows the adiabatic law (measured 0.991)
+    assert number(out, "ratio_adiabatic[retrieve_rate]") == pytest.approx(1.0, abs=0.03)
+    # the deployment to 81 km shrinks the swing from 5 deg to 0.62 deg
+    assert number(out, "final_deg[deploy]") < 0.15 * number(out, "initial_deg[deploy]")
+    for name in ("amplitude.png", "mechanism.png", "length.png", "table.md", "table.csv"):
+        assert (tmp_path / name).is_file(), name

@@ -27,6 +27,7 @@ abs(phi) per half period).
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from dataclasses import dataclass
@@ -123,6 +124,21 @@ def accelerations(
     return thdd, phdd
 
 
+class _Spline:
+    """A cubic spline through (x, y), evaluated at a scalar in pure Python (fast in the ODE)."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+        spline = CubicSpline(x, y)
+        self.x = [float(v) for v in x]
+        self.coefficients = spline.c.T.tolist()
+
+    def __call__(self, t: float) -> float:
+        i = min(max(bisect.bisect_right(self.x, t) - 1, 0), len(self.coefficients) - 1)
+        d = t - self.x[i]
+        a, b, c, e = self.coefficients[i]
+        return ((a * d + b) * d + c) * d + e
+
+
 def integrate(
     rod: Rod,
     time: np.ndarray,
@@ -143,16 +159,16 @@ def integrate(
     ``libration``, ``libration_rate``, ``libration_out_of_plane``,
     ``libration_out_of_plane_rate`` at ``time``.
     """
-    l_of = CubicSpline(time, length)
-    ld_of = CubicSpline(time, length_rate)
-    th_of = CubicSpline(time, theta) if theta is not None else None
-    thd_of = CubicSpline(time, theta_rate) if theta_rate is not None else None
+    l_of = _Spline(time, length)
+    ld_of = _Spline(time, length_rate)
+    th_of = _Spline(time, theta) if theta is not None else None
+    thd_of = _Spline(time, theta_rate) if theta_rate is not None else None
 
     def rhs(t: float, y: np.ndarray) -> list[float]:
         th, thd, ph, phd = y
         if th_of is not None and thd_of is not None:
-            th, thd = float(th_of(t)), float(thd_of(t))
-        thdd, phdd = accelerations(rod, float(l_of(t)), float(ld_of(t)), th, thd, ph, phd)
+            th, thd = th_of(t), thd_of(t)
+        thdd, phdd = accelerations(rod, l_of(t), ld_of(t), th, thd, ph, phd)
         return [thd, thdd, phd, phdd]
 
     sol = solve_ivp(
