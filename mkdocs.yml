@@ -60,6 +60,7 @@ nav:
       - "Table 2": validation_table2.md
       - "Out-of-plane modes": validation_modes_3d.md
       - "Deployment, retrieval, strain models": validation_deploy_retrieve.md
+      - "Out-of-plane libration under the law": out_of_plane_study.md
   - Performance: performance.md
   - Scenario files: scenarios.md
   - Control laws: control.md

@@ -293,7 +293,8 @@ def plot(results: dict[str, dict[str, Any]], out: Path) -> None:
             ("rod_smooth", dict(color="C2", lw=1.0, ls="-."), "rigid rod, l(t) without the beat"),
         ):
             t, p = a["envelope"][key]
-            ax.plot(t / 3600, np.degrees(p), label=label, **style)  # type: ignore[arg-type]
+            whole = t < a["time"][-1]  # the piece the end cuts has no peak
+            ax.plot(t[whole] / 3600, np.degrees(p[whole]), label=label, **style)  # type: ignore[arg-type]
         ax.plot(
             h, np.degrees(a["adiabatic"]), color="C3", lw=1.2, ls=":", label="adiabatic law (3D.56)"
         )
