@@ -14,7 +14,9 @@ the 3-D kernels:
   inertia, resolved from the dumbbell's 1/l;
 * slow: the full study ``examples/out_of_plane/study.py --full`` (dx = 250 m, 20 h): the
   mission-function retrieval damps the swing far below the adiabatic law, by its reel-rate
-  beat, which the rod with the simulated l(t) reproduces.
+  beat, which the rod with the simulated l(t) reproduces; the damping is cubic in the
+  amplitude and is the energy balance (3D.55) of the beat; a constant reel rate leaves the
+  swing to the adiabatic law.
 """
 
 from __future__ import annotations
@@ -184,7 +186,7 @@ def test_out_of_plane_amplitude_follows_the_adiabatic_law_with_the_tether_inerti
 
 @pytest.mark.slow
 def test_full_study_the_mission_function_retrieval_damps_the_swing(tmp_path):
-    """The study on the paper's mesh (about 5 min): the numbers of docs/out_of_plane_study.md."""
+    """The study on the paper's mesh (about 2 min): the numbers of docs/out_of_plane_study.md."""
     p = subprocess.run(
         [sys.executable, str(STUDY / "study.py"), "--full", "--out", str(tmp_path)],
         capture_output=True,
@@ -203,3 +205,16 @@ def test_full_study_the_mission_function_retrieval_damps_the_swing(tmp_path):
     # the retrieval: far below the adiabatic law (damped by the law's reel-rate beat)
     assert float(retrieve["ratio_adiabatic"]) < 0.5
     assert float(retrieve["action_ratio"]) < 0.25
+    # a constant reel rate leaves the swing to the adiabatic law (measured 1.014 up to 38 deg)
+    for case in ("retrieve_rate", "retrieve_rate_2deg"):
+        assert float(rows[case]["ratio_adiabatic"]) == pytest.approx(1.0, abs=0.03), case
+    # the damping at 10 km is cubic, the same c from 5 and 2 deg (measured 3.888e-4, 3.894e-4
+    # deg^-2/h); and it is the energy balance (3D.55) of the reel-rate beat less what the
+    # in-plane libration driven by the same beat gives back (measured within 3 %)
+    c5, c2 = (float(rows[c]["damping_c_deg2_per_h"]) for c in ("retrieve", "retrieve_2deg"))
+    assert c5 > 0 and c5 == pytest.approx(c2, rel=0.02)
+    for case in ("retrieve", "retrieve_2deg"):
+        row = rows[case]
+        assert float(row["budget_reel_deg"]) < 0 < float(row["budget_in_plane_deg"])
+        total, measured = float(row["budget_total_deg"]), float(row["budget_measured_deg"])
+        assert measured == pytest.approx(total, rel=0.06), case

@@ -228,11 +228,103 @@ def summarise(name: str, a: dict[str, Any]) -> dict[str, Any]:
         "peak_in_plane_deg": math.degrees(float(np.max(np.abs(s["libration"])))),
         "exponent_start": rod.amplitude_exponent(float(s["length"][0])),
         "exponent_end": rod.amplitude_exponent(float(s["length"][-1])),
+        "final_span_start_h": final_span(a) / 3600,
+        **cubic_damping(a, final_span(a)),
+        **energy_budget(a, final_span(a)),
     }
     for key, value in row.items():
         if isinstance(value, float):
             print(f"{key}[{name}] = {value:.6g}")
     return row
+
+
+def final_span(a: dict[str, Any]) -> float:
+    """Start (s) of the span at the final length: after the envelope's peak, from the last entry
+    of l into the band of 5 % about its final value."""
+    time, length = a["time"], a["series"]["length"]
+    t_env, p_env = a["envelope"]["simulation"]
+    t_peak = float(t_env[1:][np.argmax(p_env[1:])]) if len(t_env) > 1 else float(time[-1])
+    outside = np.nonzero(np.abs(length - length[-1]) > 0.05 * length[-1])[0]
+    if len(outside) == 0:
+        return t_peak
+    if outside[-1] + 1 >= len(time):
+        return float(time[-1])
+    return max(float(time[outside[-1] + 1]), t_peak)
+
+
+def referred(a: dict[str, Any], length: Any) -> Any:
+    """[I omega / (I omega)_end]^(1/2): multiplies an amplitude at ``length`` to the final length
+    by the adiabatic law (3D.56)."""
+    rod: Rod = a["rod"]
+    end = a["series"]["length"][-1]
+    return np.sqrt(
+        rod.inertia(length) * rod.frequency(length) / (rod.inertia(end) * rod.frequency(end))
+    )
+
+
+def cubic_damping(a: dict[str, Any], start: float) -> dict[str, float]:
+    """The fit 1/A^2 = 1/A_0^2 + c t over the envelope from ``start`` (s) (dA/dt = -c A^3 / 2).
+
+    A referred to the final length (:func:`referred`), so that what is left of the length
+    change does not count; over at least 3 h: c in deg^-2 per hour and the largest relative
+    residual of 1/A^2 (NaN where there is no such span).
+    """
+    time, length = a["time"], a["series"]["length"]
+    t_env, p_env = a["envelope"]["simulation"]
+    use = (t_env >= start) & (t_env < time[-1])
+    if np.count_nonzero(use) < 6 or time[-1] - start < 3 * 3600:
+        return {"damping_c_deg2_per_h": math.nan, "damping_fit_residual": math.nan}
+    y = 1.0 / np.degrees(p_env[use] * referred(a, np.interp(t_env[use], time, length))) ** 2
+    hours = t_env[use] / 3600
+    slope, offset = np.polyfit(hours, y, 1)
+    residual = float(np.max(np.abs(y - (slope * hours + offset))) / np.mean(y))
+    return {"damping_c_deg2_per_h": float(slope), "damping_fit_residual": residual}
+
+
+def energy_budget(a: dict[str, Any], start: float) -> dict[str, float]:
+    """What changes the out-of-plane amplitude from ``start`` (s) to the end, by (3D.55).
+
+    With E = I (phi'^2 + omega^2 phi^2) / 2 and phi'' = -(I'/I) phi' - (omega^2 + delta) phi,
+    dE/dt = I' (omega^2 phi^2 - phi'^2) / 2 - I delta phi phi': the reel-rate term and the
+    in-plane term, delta = (Theta' + Omega)^2 + 3 Omega^2 cos^2 Theta - 4 Omega^2 (V.3), from
+    the recorded series. Their effect on the amplitude referred to the final length (B, constant
+    under the adiabatic law), dB/dt = (dE/dt) / (I omega^2 A) x [I omega / (I omega)_end]^(1/2),
+    integrated over the span, against the change of B measured between the span's first and
+    last libration periods (deg each; NaN where there is no span of 3 h).
+    """
+    keys = ("budget_reel_deg", "budget_in_plane_deg", "budget_total_deg", "budget_measured_deg")
+    time, s, rod = a["time"], a["series"], a["rod"]
+    if time[-1] - start < 3 * 3600:
+        return dict.fromkeys(keys, math.nan)
+    l, phi, phd = s["length"], s["libration_out_of_plane"], s["libration_out_of_plane_rate"]
+    om_orbit = rod.orbit_rate
+    inertia, omega = rod.inertia(l), rod.frequency(l)
+    i_rate = 2 * s["length_rate"] * rod.first_moment(l)
+    amp = np.hypot(phi, (phd + 0.5 * i_rate / inertia * phi) / omega)  # the WKB amplitude
+    delta = (
+        (s["libration_rate"] + om_orbit) ** 2
+        + 3 * om_orbit**2 * np.cos(s["libration"]) ** 2
+        - 4 * om_orbit**2
+    )
+    scale = referred(a, l) / (inertia * omega**2 * amp)
+    reel = 0.5 * i_rate * (omega**2 * phi**2 - phd**2) * scale
+    in_plane = -inertia * delta * phi * phd * scale
+    period = 2 * math.pi / float(omega[-1])
+    first = (time >= start) & (time < start + period)
+    last = time > time[-1] - period
+    span = (time >= np.mean(time[first])) & (time <= np.mean(time[last]))
+
+    def integral(rate: np.ndarray) -> float:
+        return math.degrees(float(np.trapezoid(rate[span], time[span])))
+
+    b = amp * referred(a, l)
+    values = (
+        integral(reel),
+        integral(in_plane),
+        integral(reel + in_plane),
+        math.degrees(float(np.mean(b[last]) - np.mean(b[first]))),
+    )
+    return dict(zip(keys, values, strict=True))
 
 
 def verdict(row: dict[str, Any]) -> str:
