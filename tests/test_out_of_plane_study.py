@@ -12,6 +12,10 @@ the 3-D kernels:
   with solve_ivp through the simulated l(t) (``examples/out_of_plane/rigid_rod.py``), and its
   amplitude follows the adiabatic law phi_amp ~ (I omega)^(-1/2) (3D.56) with the tether's
   inertia, resolved from the dumbbell's 1/l;
+* default: at its target length (10 km, the retrieval's weights) the mission-function law damps
+  a 15 deg swing as dA/dt = -c A^3 / 2 with the c of the linearised closed loop of rod and law
+  (``mission_function_damping``: the tension beat, the reel's answer, the in-plane angle it
+  drives);
 * slow: the full study ``examples/out_of_plane/study.py --full`` (dx = 250 m, 20 h): the
   mission-function retrieval damps the swing far below the adiabatic law, by its reel-rate
   beat, which the rod with the simulated l(t) reproduces; the damping is cubic in the
@@ -34,7 +38,14 @@ from conftest import run_scenario, scenario
 
 STUDY = Path(__file__).resolve().parents[1] / "examples" / "out_of_plane"
 sys.path.insert(0, str(STUDY))
-from rigid_rod import Rod, accelerations, adiabatic_amplitude, integrate  # noqa: E402
+from rigid_rod import (  # noqa: E402
+    Rod,
+    accelerations,
+    adiabatic_amplitude,
+    envelope,
+    integrate,
+    mission_function_damping,
+)
 
 RATE = -2.0  # m/s
 START, STOP = 20e3, 12e3  # m
@@ -184,6 +195,60 @@ def test_out_of_plane_amplitude_follows_the_adiabatic_law_with_the_tether_inerti
     assert action[-1] / action[0] == pytest.approx(1.0, abs=5e-3)
 
 
+def test_mission_function_damps_the_swing_at_the_rate_of_the_linearised_closed_loop():
+    overrides = {
+        "numerics.dx": 1000.0,
+        "numerics.courant": 0.9,
+        "initial.length": 10e3,
+        "initial.libration_deg": 0.0,
+        "initial.v_amplitude": 0.0,
+        "initial.u_factor": 1.0,
+        "initial.out_of_plane_deg": 15.0,
+        "control.law": "mission_function",
+        "control.a2": 0.001,
+        "control.p": -1.0,
+        "control.target_length": 10e3,
+        "run.duration": 8 * 3600.0,
+        "output.snapshot_interval": 3600.0,
+    }
+    sc = scenario(overrides)
+    r = run_scenario(overrides)
+    sy, law = sc.system, sc.control
+    rod = Rod(
+        sy.subsatellite_mass,
+        sy.linear_density,
+        sy.drum_offset * math.cos(sy.drum_angle),
+        sy.orbit_rate,
+    )
+    predicted = mission_function_damping(
+        rod,
+        10e3,
+        a1=law.a1,
+        a2=law.a2,
+        a3=law.a3,
+        p=law.p,
+        k=law.k,
+        axial_stiffness=sy.youngs_modulus * sy.cross_section,
+        tether_length=sy.tether_length,
+    )
+    t_env, peaks = envelope(r.time, r.series["libration_out_of_plane"])
+    whole = (t_env > 0) & (t_env < r.time[-1])
+    y = 1 / np.degrees(peaks[whole]) ** 2
+    c, _ = np.polyfit(t_env[whole] / 3600, y, 1)
+    # 1/A^2 grows linearly: cubic damping (15 deg -> 11.5 deg in 8 h); c within 3 % of the
+    # closed loop's (measured 0.9 % above; 0.4 % on 500 m and from 10 deg)
+    assert c == pytest.approx(predicted["c_deg2_per_h"], rel=0.03), (c, predicted)
+    # the in-plane angle driven by the reel's beat gives back 31 % of what the reel takes:
+    # without it the prediction would be 43 % high
+    reel_only = predicted["reel_deg2_per_h"]
+    assert abs(c - reel_only) > 10 * abs(c - predicted["c_deg2_per_h"])
+    # the reel rate beats at A^2 x 5.6 m/s: over the last hour (11.6 deg) 0.234 m/s, 1.2 % above
+    last = r.time > r.time[-1] - 3600
+    amp = math.radians(float(np.mean(np.degrees(peaks[whole][-3:]))))
+    beat = 0.5 * np.ptp(r.series["length_rate"][last])
+    assert beat == pytest.approx(predicted["rate_beat"] * amp**2, rel=0.05), beat
+
+
 @pytest.mark.slow
 def test_full_study_the_mission_function_retrieval_damps_the_swing(tmp_path):
     """The study on the paper's mesh (about 2 min): the numbers of docs/out_of_plane_study.md."""
@@ -213,6 +278,11 @@ def test_full_study_the_mission_function_retrieval_damps_the_swing(tmp_path):
     # in-plane libration driven by the same beat gives back (measured within 3 %)
     c5, c2 = (float(rows[c]["damping_c_deg2_per_h"]) for c in ("retrieve", "retrieve_2deg"))
     assert c5 > 0 and c5 == pytest.approx(c2, rel=0.02)
+    # ... and the linearised closed loop's (3.846e-4; measured 1.1 % and 1.2 % above)
+    for case in ("retrieve", "retrieve_2deg"):
+        row = rows[case]
+        predicted = float(row["damping_c_closed_loop_deg2_per_h"])
+        assert float(row["damping_c_deg2_per_h"]) == pytest.approx(predicted, rel=0.03), case
     for case in ("retrieve", "retrieve_2deg"):
         row = rows[case]
         assert float(row["budget_reel_deg"]) < 0 < float(row["budget_in_plane_deg"])

@@ -210,3 +210,67 @@ def envelope(time: np.ndarray, angle: np.ndarray) -> tuple[np.ndarray, np.ndarra
         times.append(time[k])
         peaks.append(abs(angle[k]))
     return np.asarray(times), np.asarray(peaks)
+
+
+def mission_function_damping(
+    rod: Rod,
+    length: float,
+    *,
+    a1: float,
+    a2: float,
+    a3: float,
+    p: float,
+    k: float,
+    axial_stiffness: float,
+    tether_length: float,
+) -> dict[str, float]:
+    """The mission-function law's damping of a small out-of-plane swing at its target length.
+
+    The rod at l = l_m (m) swinging as phi = A cos(omega t): the tension at O beats at
+    nu = 2 omega, the law (Eqs. 14-15, linearised about the mission state) answers with a reel
+    rate l' at nu, which drives the in-plane angle at nu; averaged over a period, the energy
+    balance (3D.55) with the in-plane stiffness term of (V.3) gives dA/dt = -c A^3 / 2
+    (derivation: docs/validation.md, "Out-of-plane libration under length change").
+    ``axial_stiffness`` is E_T A_T (N), ``tether_length`` the total length L (m) of the law's
+    scaling (time L / c, c = (E_T A_T / rho_T)^(1/2)); a1, a2, a3, p, k the law's weights.
+
+    Returns c (``c``, 1/(rad^2 s); ``c_deg2_per_h``, 1/(deg^2 h)), its reel-rate and in-plane
+    parts (same units, ``reel_deg2_per_h``, ``in_plane_deg2_per_h``), and per A^2 (rad^-2) the
+    amplitudes of the tension beat relative to the mean tension 3 S_1 Omega^2
+    (``tension_beat``) and of the reel rate (``rate_beat``, m/s).
+    """
+    om = rod.orbit_rate
+    inertia, first = rod.inertia(length), rod.first_moment(length)
+    mass = rod.subsatellite_mass + rod.linear_density * length
+    omega = float(rod.frequency(length))
+    nu = 2.0 * omega
+    wave_speed = math.sqrt(axial_stiffness / rod.linear_density)
+    t_scale = tether_length / wave_speed
+    stiffness = a2 / a1 * (length / tether_length) ** p  # the artificial potential's, Eq. (10)
+    # the law: l' = gain * (tension beat at O), from l'' + (k/a1) l' + ... = (a3/a1) d(eps)
+    gain = (a3 / a1) * wave_speed / axial_stiffness
+    gain /= k / a1 + 1j * (nu * t_scale - stiffness / (nu * t_scale))
+    # phasors per A^2 (of cos(nu t)); phi^2 = (1 + cos nu t) / 2, phi'^2 = omega^2 (1 - cos nu t) / 2
+    geometric = -first * (omega**2 / 2 + 2 * om**2)  # S_1 [phi'^2 + Omega^2 (3 - 4 phi^2)]
+    # Theta'' + 3 Omega^2 Theta = -2 (S_1 / I) Omega l' + Omega (phi^2)'; Theta' = i nu Theta
+    theta_per_rate = 1j * nu / (3 * om**2 - nu**2)
+    theta_rate_swing = theta_per_rate * 1j * nu * om / 2
+    theta_rate_reel = theta_per_rate * (-2 * first / inertia * om)
+    # tension at O: geometric + 2 Omega S_1 Theta' - m l''
+    rate = gain * (geometric + 2 * om * first * theta_rate_swing)
+    rate /= 1 - gain * (2 * om * first * theta_rate_reel - 1j * nu * mass)
+    theta_rate = theta_rate_swing + theta_rate_reel * rate
+    tension = geometric + 2 * om * first * theta_rate - 1j * nu * mass * rate
+    # <dE/dt> = S_1 omega^2 A^4 Re(rate) / 2 - I Omega omega A^4 Im(theta_rate) / 2 and
+    # dA/dt = <dE/dt> / (I omega^2 A) = -c A^3 / 2
+    reel = -first * rate.real / inertia
+    in_plane = om * theta_rate.imag / omega
+    per_h = 3600.0 * (math.pi / 180.0) ** 2
+    return {
+        "c": reel + in_plane,
+        "c_deg2_per_h": (reel + in_plane) * per_h,
+        "reel_deg2_per_h": reel * per_h,
+        "in_plane_deg2_per_h": in_plane * per_h,
+        "tension_beat": abs(tension) / (3 * first * om**2),
+        "rate_beat": abs(rate),
+    }

@@ -45,7 +45,7 @@ import matplotlib.pyplot as plt
 from scipy.ndimage import uniform_filter1d
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rigid_rod import Rod, adiabatic_amplitude, envelope, integrate
+from rigid_rod import Rod, adiabatic_amplitude, envelope, integrate, mission_function_damping
 
 from tetherdyn.config import load_scenario
 from tetherdyn.results import open_results, save
@@ -165,6 +165,7 @@ def analyse(path: Path) -> dict[str, Any]:
         "driven": driven,
         "envelope": env,
         "adiabatic": adiabatic_amplitude(rod, phi0, s["length"][0], s["length"]),
+        "attrs": attrs,
         "status": str(attrs.get("status", "")),
         "message": str(attrs.get("message", "")),
         "dx": float(attrs["dx_m"]),
@@ -230,6 +231,7 @@ def summarise(name: str, a: dict[str, Any]) -> dict[str, Any]:
         "exponent_end": rod.amplitude_exponent(float(s["length"][-1])),
         "final_span_start_h": final_span(a) / 3600,
         **cubic_damping(a, final_span(a)),
+        "damping_c_closed_loop_deg2_per_h": closed_loop_damping(a),
         **energy_budget(a, final_span(a)),
     }
     for key, value in row.items():
@@ -279,6 +281,24 @@ def cubic_damping(a: dict[str, Any], start: float) -> dict[str, float]:
     slope, offset = np.polyfit(hours, y, 1)
     residual = float(np.max(np.abs(y - (slope * hours + offset))) / np.mean(y))
     return {"damping_c_deg2_per_h": float(slope), "damping_fit_residual": residual}
+
+
+def closed_loop_damping(a: dict[str, Any]) -> float:
+    """c (deg^-2 per hour) of the linearised closed loop of rod and mission-function law at the
+    final length (``mission_function_damping``); NaN for the other laws."""
+    attrs = a["attrs"]
+    if attrs.get("param.control.law") != "mission_function":
+        return math.nan
+    law = {key: float(attrs[f"param.control.{key}"]) for key in ("a1", "a2", "a3", "p", "k")}
+    damping = mission_function_damping(
+        a["rod"],
+        float(attrs["param.control.target_length"]),
+        **law,
+        axial_stiffness=float(attrs["param.system.youngs_modulus"])
+        * float(attrs["param.system.cross_section"]),
+        tether_length=float(attrs["param.system.tether_length"]),
+    )
+    return damping["c_deg2_per_h"]
 
 
 def energy_budget(a: dict[str, Any], start: float) -> dict[str, float]:
