@@ -1,9 +1,10 @@
 """Out-of-plane libration under the paper's law: simulation, adiabatic law and the rigid rod.
 
-Three 3-D runs started with an out-of-plane libration of ``--phi0`` degrees (5 by default,
-phi' = 0): the paper's deployment (``deploy``, 10 km -> 100 km) and retrieval (``retrieve``,
-100 km -> 10 km) under the mission-function law, and a retrieval at a constant reel rate
-(law ``prescribed_rate``, ``--rate`` m/s, to 10 km, from the retrieval's length and
+Five 3-D runs started with an out-of-plane libration (phi' = 0) of ``--phi0`` degrees (5 by
+default) or 2 degrees: the paper's deployment (``deploy``, 10 km -> 100 km) and retrieval
+(``retrieve``, ``retrieve_2deg``, 100 km -> 10 km) under the mission-function law, and
+retrievals at a constant reel rate (``retrieve_rate``, ``retrieve_rate_2deg``: law
+``prescribed_rate``, ``--rate`` m/s, to 10 km and no further, from the retrieval's length and
 longitudinal state but without its in-plane libration and transverse start). Each run is saved
 as a results file; everything after that is read back from the files. For each run:
 
@@ -11,21 +12,24 @@ as a results file; everything after that is read back from the files. For each r
 * the adiabatic prediction phi_amp(l) = phi_0 [I(l_0) omega(l_0) / (I(l) omega(l))]^(1/2)
   with I = m_S l^2 + rho_T l^3 / 3 (docs/model_3d.md, Eq. 3D.56) at the recorded length;
 * the nonlinear rigid rod (tip mass plus tether mass) integrated with scipy's solve_ivp through
-  the recorded l(t) and l'(t), its in-plane angle free ("rod") and, as a check, driven by the
-  recorded in-plane angle ("rod, recorded Theta").
+  the recorded l(t) and l'(t): its in-plane angle free ("rod"), driven by the recorded in-plane
+  angle, and through l(t) with the reel rate's beat at twice the libration frequency removed;
+* at the final length: the fit 1/A^2 = 1/A_0^2 + c t (cubic damping), the c of the linearised
+  closed loop of rod and mission-function law (V.5 of docs/validation.md), and the energy
+  budget (3D.55) of the amplitude's change, split into the reel-rate and in-plane terms.
 
-Printed: one ``key = value`` line per number (amplitudes in degrees), and the table
-``table.md`` / ``table.csv``; figures ``amplitude.png`` (the three runs), ``mechanism.png`` (phi
-and l' over the last hours of the retrieval) and ``length.png``.
+Printed: one ``key[case] = value`` line per number (angles in degrees), and the table
+``table.md`` / ``table.csv``; figures ``amplitude.png`` (the five runs), ``mechanism.png``
+(phi and l' over the last hours of the retrieval) and ``length.png``.
 
     python examples/out_of_plane/study.py                      # dx = 1000 m, 20 h (~1 min)
     python examples/out_of_plane/study.py --full               # dx = 250 m: the docs' figures
-    python examples/out_of_plane/study.py --hours 3 --dx 2000  # a quick look
+    python examples/out_of_plane/study.py --hours 4 --dx 2000  # a quick look (the example test)
     python examples/out_of_plane/study.py --replot             # figures from existing files
 
 The explicit scheme runs at Courant number 0.9, not the paper's 0.9974: the swings of up to
 35-55 deg raise the transverse slopes and with them the wave speed (the paper's step exceeds
-the explicit limit in the 3-D retrieval).
+the explicit limit in the 3-D retrieval). The findings: docs/out_of_plane_study.md.
 """
 
 from __future__ import annotations
