@@ -1,7 +1,7 @@
 """Scenarios: TOML files and ``--set`` overrides -> validated, immutable parameter objects.
 
-A scenario has the sections ``[system] [initial] [control] [numerics] [run] [output]``,
-all in SI units (angles in degrees where the key says ``_deg``).  Every value is
+A scenario has the sections ``[system] [orbit] [environment] [initial] [control]
+[numerics] [run] [output]`` (and ``[[forces]]`` tables), all in SI units (angles in degrees where the key says ``_deg``).  Every value is
 checked when the scenario is built; a refused value raises :class:`ConfigError`
 naming the key and the allowed range.
 """
@@ -31,7 +31,7 @@ from .control.laws import LAWS, LawSettings
 from .errors import ConfigError
 from .forces.terms import FORCES, ForceSettings
 from .numerics.schemes import SCHEMES, Scheme
-from .parameters import Length, Real, SystemParameters
+from .parameters import DEFAULT_ORBIT_RADIUS, DimensionlessSystem, Length, Real, SystemParameters
 from .units import parse_time
 
 Time = Annotated[float, BeforeValidator(parse_time)]
@@ -50,6 +50,194 @@ PAPER_COURANT = 0.9973698745534
 
 class _Section(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+#: The default epoch of the reference orbit (UTC, ISO 8601; the March equinox of 2025).
+DEFAULT_EPOCH = "2025-03-20T12:00:00"
+#: Earth's equatorial radius (WGS84), m: the orbit's perigee must be above it.
+_EARTH_RADIUS = 6378137.0
+
+
+def _epoch_text(value: Any) -> Any:
+    """A TOML date-time or an ISO 8601 text as ISO text (validated)."""
+    import datetime as _dt
+
+    if isinstance(value, _dt.datetime):
+        if value.tzinfo is not None:
+            value = value.astimezone(_dt.UTC).replace(tzinfo=None)
+        return value.isoformat()
+    if isinstance(value, _dt.date):
+        return value.isoformat() + "T00:00:00"
+    if not isinstance(value, str):
+        raise ValueError(f"{value!r} is not a date-time (ISO 8601 text, UTC)")
+    import numpy as np
+
+    try:
+        np.datetime64(value.rstrip("Z"), "ns")
+    except ValueError:
+        raise ValueError(f"{value!r} is not an ISO 8601 date-time (UTC)") from None
+    return value
+
+
+class OrbitSettings(_Section):
+    """The reference orbit of the centre of mass (classical elements at t = 0)."""
+
+    semi_major_axis: Length = Field(
+        DEFAULT_ORBIT_RADIUS,
+        gt=_EARTH_RADIUS,
+        allow_inf_nan=False,
+        description=(
+            "Semi-major axis a: the orbit radius R_0 of the circular orbit (Sec. V; enters "
+            "constant terms of H, Eq. 8, and the environment's altitudes)"
+        ),
+        json_schema_extra={"unit": "m"},
+    )
+    eccentricity: Real = Field(
+        0.0,
+        ge=0,
+        lt=1,
+        allow_inf_nan=False,
+        description="Eccentricity e (the kernels integrate e = 0 only)",
+        json_schema_extra={"unit": "1"},
+    )
+    inclination_deg: Real = Field(
+        0.0,
+        ge=0,
+        le=180,
+        allow_inf_nan=False,
+        description="Inclination i of the orbit plane to the equator",
+        json_schema_extra={"unit": "deg"},
+    )
+    raan_deg: Real = Field(
+        0.0,
+        ge=-360,
+        le=360,
+        allow_inf_nan=False,
+        description="Right ascension of the ascending node",
+        json_schema_extra={"unit": "deg"},
+    )
+    argument_of_perigee_deg: Real = Field(
+        0.0,
+        ge=-360,
+        le=360,
+        allow_inf_nan=False,
+        description="Argument of perigee (circular orbit: the reference of the true anomaly)",
+        json_schema_extra={"unit": "deg"},
+    )
+    true_anomaly_deg: Real = Field(
+        0.0,
+        ge=-360,
+        le=360,
+        allow_inf_nan=False,
+        description="True anomaly at t = 0",
+        json_schema_extra={"unit": "deg"},
+    )
+    epoch: Annotated[str, BeforeValidator(_epoch_text)] = Field(
+        DEFAULT_EPOCH, description="UTC date-time of t = 0 (ISO 8601)"
+    )
+    gravity: Literal["central", "j2"] = Field(
+        "central",
+        description="Gravity of the reference orbit: central (the kernels' circle) or j2",
+    )
+
+    @model_validator(mode="after")
+    def _perigee(self) -> OrbitSettings:
+        perigee = self.semi_major_axis * (1.0 - self.eccentricity)
+        if perigee <= _EARTH_RADIUS:
+            raise ConfigError(
+                "orbit.eccentricity",
+                f"{self.eccentricity:g} puts the perigee a (1 - e) = {perigee:.0f} m below the "
+                f"Earth's equatorial radius {_EARTH_RADIUS:.0f} m",
+            )
+        return self
+
+
+class EnvironmentSettings(_Section):
+    """What the surroundings put on the tether (docs/environment.md)."""
+
+    atmosphere: Literal["none", "exponential", "nrlmsis"] = Field(
+        "none",
+        description=(
+            "Atmospheric density for the drag force: none, exponential (one band: "
+            "reference_density, reference_altitude, scale_height) or nrlmsis (NRLMSIS 2.1 "
+            "table along the orbit, at f107, f107a, ap)"
+        ),
+    )
+    drag_coefficient_tether: Real = Field(
+        2.2,
+        gt=0,
+        le=10,
+        allow_inf_nan=False,
+        description=(
+            "Drag coefficient C_D of the tether in cross flow, on d x length (free-molecular "
+            "2.10 with diffuse re-emission; 2.2 the conventional value, Cook 1965)"
+        ),
+        json_schema_extra={"unit": "1"},
+    )
+    drag_coefficient_subsatellite: Real = Field(
+        2.2,
+        gt=0,
+        le=10,
+        allow_inf_nan=False,
+        description=(
+            "Drag coefficient C_D of the subsatellite on subsatellite_area (free-molecular "
+            "sphere 2.09; 2.2 conventional, Cook 1965)"
+        ),
+        json_schema_extra={"unit": "1"},
+    )
+    subsatellite_area: Real = Field(
+        1.0,
+        ge=0,
+        le=1e4,
+        allow_inf_nan=False,
+        description="Projected area A of the subsatellite facing the flow",
+        json_schema_extra={"unit": "m^2"},
+    )
+    f107: Real = Field(
+        150.0,
+        gt=0,
+        le=500,
+        allow_inf_nan=False,
+        description="Daily F10.7 solar flux of the previous day (nrlmsis; 150: moderate)",
+        json_schema_extra={"unit": "sfu"},
+    )
+    f107a: Real = Field(
+        150.0,
+        gt=0,
+        le=500,
+        allow_inf_nan=False,
+        description="81-day mean F10.7 centred on the day (nrlmsis)",
+        json_schema_extra={"unit": "sfu"},
+    )
+    ap: Real = Field(
+        4.0,
+        ge=0,
+        le=400,
+        allow_inf_nan=False,
+        description="Daily geomagnetic Ap index (nrlmsis; 4: quiet)",
+        json_schema_extra={"unit": "1"},
+    )
+    reference_density: Real = Field(
+        2.789e-10,
+        gt=0,
+        allow_inf_nan=False,
+        description="Density rho_0 at reference_altitude (exponential; Vallado's 200-250 km band)",
+        json_schema_extra={"unit": "kg/m^3"},
+    )
+    reference_altitude: Length = Field(
+        200e3,
+        ge=0,
+        allow_inf_nan=False,
+        description="Altitude h_0 of reference_density (exponential)",
+        json_schema_extra={"unit": "m"},
+    )
+    scale_height: Length = Field(
+        37105.0,
+        gt=0,
+        allow_inf_nan=False,
+        description="Scale height H of rho_0 exp(-(h - h_0)/H) (exponential)",
+        json_schema_extra={"unit": "m"},
+    )
 
 
 class InitialState(_Section):
@@ -200,8 +388,16 @@ def only_the_laws_keys(data: dict[str, Any]) -> dict[str, Any]:
     """``data`` (TOML layout) without the ``[control]`` keys its law does not have.
 
     For scenarios stored when one table held every law's settings (checkpoints of
-    earlier versions): their other laws' keys carried only defaults.
+    earlier versions): their other laws' keys carried only defaults.  A stored
+    ``system.orbit_radius`` becomes ``orbit.semi_major_axis``.
     """
+    system = data.get("system")
+    if isinstance(system, dict) and "orbit_radius" in system:
+        system = dict(system)
+        radius = system.pop("orbit_radius")
+        orbit = dict(data.get("orbit", {}))
+        orbit.setdefault("semi_major_axis", radius)
+        data = {**data, "system": system, "orbit": orbit}
     control = data.get("control")
     if not isinstance(control, dict):
         return data
@@ -246,6 +442,13 @@ def _force_settings(value: Any) -> tuple[ForceSettings, ...]:
         if not isinstance(kind, str) or kind not in FORCES:
             raise ConfigError(
                 f"{where}.kind", f"{kind!r} is not a force term (terms: {', '.join(FORCES)})"
+            )
+        env_key = FORCES[kind].environment_key
+        if env_key:
+            raise ConfigError(
+                f"{where}.kind",
+                f"{kind!r} is set by {env_key} in the scenario's [{env_key.split('.')[0]}] "
+                "section, not by a [[forces]] table",
             )
         model = FORCES[kind].Settings
         try:
@@ -397,6 +600,8 @@ class Scenario(_Section):
 
     name: str = Field("custom", description="Scenario name")
     system: SystemParameters = Field(default_factory=SystemParameters)
+    orbit: OrbitSettings = Field(default_factory=OrbitSettings)
+    environment: EnvironmentSettings = Field(default_factory=EnvironmentSettings)
     initial: InitialState = Field(default_factory=InitialState)
     control: ControlSettings = Field(default_factory=_default_control)
     numerics: NumericsSettings = Field(default_factory=NumericsSettings)
@@ -447,6 +652,7 @@ class Scenario(_Section):
                 "2 (planar) contradicts the non-zero out-of-plane initial keys "
                 "(initial.out_of_plane_deg, out_of_plane_rate, w_amplitude, w_modes)",
             )
+        self._check_orbit_and_environment()
         if self.numerics.dimensions == "2":
             for i, f in enumerate(self.forces):
                 if f.out_of_plane:
@@ -455,6 +661,13 @@ class Scenario(_Section):
                         f"2 (planar) contradicts forces[{i}], which pushes out of the orbit "
                         "plane (a non-zero Z component)",
                     )
+            if any(f.out_of_plane for f in self.environment_terms):
+                raise ConfigError(
+                    "numerics.dimensions",
+                    "2 (planar) contradicts the drag in an inclined orbit (orbit.inclination_deg "
+                    f"= {self.orbit.inclination_deg:g}): the co-rotating atmosphere's wind has a "
+                    "component across the orbit plane (give auto or 3)",
+                )
         if self.dimensions == 3 and not self.scheme.three_dimensional:
             raise ConfigError(
                 "numerics.scheme",
@@ -474,6 +687,100 @@ class Scenario(_Section):
                 f"{self.output.interval:g} s is shorter than the time step {self.dt:.4g} s",
             )
         return self
+
+    def _check_orbit_and_environment(self) -> None:
+        """What the kernels cannot integrate yet, and the NRLMSIS epochs (ConfigError)."""
+        orbit, env = self.orbit, self.environment
+        if orbit.eccentricity > 0.0:
+            raise ConfigError(
+                "orbit.eccentricity",
+                f"{orbit.eccentricity:g}: the kernels do not yet integrate an eccentric "
+                "reference frame (they fly a circular orbit; the standalone Kepler model "
+                "tetherdyn.environment.orbit.kepler_orbit exists): give 0",
+            )
+        if orbit.gravity == "j2":
+            raise ConfigError(
+                "orbit.gravity",
+                '"j2": the kernels do not yet integrate a J2-perturbed reference frame (they '
+                "fly a circular orbit under central gravity; the standalone model "
+                'tetherdyn.environment.orbit.j2_orbit exists): give "central"',
+            )
+        if env.atmosphere == "nrlmsis":
+            import numpy as np
+
+            start = np.datetime64(orbit.epoch.rstrip("Z"), "ns")
+            end = start + np.timedelta64(math.ceil(self.run.duration + 60.0), "s")
+            lo, hi = np.datetime64("1957-10-01", "ns"), np.datetime64("2100-01-01", "ns")
+            if start < lo or end >= hi:
+                raise ConfigError(
+                    "orbit.epoch",
+                    f"{orbit.epoch!r}: the run (epoch to epoch + run.duration) must lie within "
+                    "the NRLMSIS range 1957-10-01 to 2100-01-01",
+                )
+        if env.atmosphere != "none":
+            perigee_height = orbit.semi_major_axis - _EARTH_RADIUS
+            reach = self.longest_length
+            if self.system.deployment_direction == "down" and reach >= perigee_height:
+                raise ConfigError(
+                    "system.tether_length"
+                    if reach == self.system.tether_length
+                    else "initial.length",
+                    f"the deployed tether ({reach:g} m) would reach the ground from "
+                    f"{perigee_height:g} m altitude",
+                )
+
+    @property
+    def longest_length(self) -> float:
+        """The longest deployed length of the run, m: the initial or target length (the
+        tether length when the law has no target and pays out)."""
+        goal = self.control.goal_length
+        if goal is None:
+            return float(self.system.tether_length)
+        return float(max(self.initial.length, goal))
+
+    @property
+    def environment_terms(self) -> tuple[ForceSettings, ...]:
+        """The force terms that ``[orbit]`` and ``[environment]`` add (drag when
+        ``environment.atmosphere`` is not "none")."""
+        env, orbit = self.environment, self.orbit
+        if env.atmosphere == "none":
+            return ()
+        from .forces.drag import DragSettings, diameter_of
+
+        u0 = math.radians(orbit.argument_of_perigee_deg + orbit.true_anomaly_deg)
+        return (
+            DragSettings(
+                atmosphere=env.atmosphere,
+                direction=self.system.deployment_direction,
+                semi_major_axis=orbit.semi_major_axis,
+                inclination=math.radians(orbit.inclination_deg),
+                raan=math.radians(orbit.raan_deg),
+                argument_of_latitude=u0,
+                epoch=orbit.epoch,
+                duration=self.run.duration,
+                reach=1.05 * self.longest_length,
+                tether_diameter=diameter_of(self.system.cross_section),
+                drag_coefficient_tether=env.drag_coefficient_tether,
+                drag_coefficient_subsatellite=env.drag_coefficient_subsatellite,
+                subsatellite_area=env.subsatellite_area,
+                f107=env.f107,
+                f107a=env.f107a,
+                ap=env.ap,
+                reference_density=env.reference_density,
+                reference_altitude=env.reference_altitude,
+                scale_height=env.scale_height,
+            ),
+        )
+
+    @property
+    def force_terms(self) -> tuple[ForceSettings, ...]:
+        """Every force term of the run: the ``[[forces]]`` tables, then the terms of
+        ``[environment]`` (what the steppers see, as one force set)."""
+        return (*self.forces, *self.environment_terms)
+
+    def dimensionless_system(self) -> DimensionlessSystem:
+        """The system in the paper's variables, with R_0 = ``orbit.semi_major_axis``."""
+        return self.system.dimensionless(self.orbit.semi_major_axis)
 
     @property
     def dt(self) -> float:
@@ -524,7 +831,7 @@ class Scenario(_Section):
         term or when ``numerics.dimensions = 3``, otherwise 2 (the planar code)."""
         setting = self.numerics.dimensions
         if setting == "auto":
-            oop = self.initial.out_of_plane or any(f.out_of_plane for f in self.forces)
+            oop = self.initial.out_of_plane or any(f.out_of_plane for f in self.force_terms)
             return 3 if oop else 2
         return int(setting)
 
@@ -601,13 +908,15 @@ class Scenario(_Section):
         return d
 
 
-SECTIONS = ("system", "initial", "control", "numerics", "run", "output")
+SECTIONS = ("system", "orbit", "environment", "initial", "control", "numerics", "run", "output")
 
 
 def _section_models() -> dict[str, type[BaseModel]]:
     """The model of each section (for ``control``, the settings common to every law)."""
     return {
         "system": SystemParameters,
+        "orbit": OrbitSettings,
+        "environment": EnvironmentSettings,
         "initial": InitialState,
         "control": LawSettings,
         "numerics": NumericsSettings,
@@ -691,6 +1000,21 @@ def _describe(err: dict[str, Any], prefix: str = "") -> ConfigError:
     )
 
 
+#: Keys of earlier versions that a scenario may no longer give -> what replaced them.
+REPLACED_KEYS = {
+    "system.orbit_radius": (
+        "orbit.semi_major_axis",
+        "the orbit radius is the reference orbit's semi-major axis now (m; default 6620 km)",
+    ),
+}
+
+
+def _refuse_replaced(key: str) -> None:
+    if key in REPLACED_KEYS:
+        new, why = REPLACED_KEYS[key]
+        raise ConfigError(key, f"no longer a key: give {new} instead ({why})")
+
+
 def build_scenario(data: dict[str, Any]) -> Scenario:
     """Validate a nested dict (TOML layout) into a :class:`Scenario`."""
     for key in data:
@@ -703,6 +1027,7 @@ def build_scenario(data: dict[str, Any]) -> Scenario:
             raise ConfigError(sec, "must be a table of keys")
         for key in data.get(sec, {}):
             full = f"{sec}.{key}"
+            _refuse_replaced(full)
             if full not in valid_keys():
                 raise ConfigError(full, f"unknown key{_suggest(full)}")
     try:
@@ -736,6 +1061,7 @@ def apply_overrides(data: dict[str, Any], overrides: list[str] | dict[str, Any])
         if key == "name":
             out["name"] = value
             continue
+        _refuse_replaced(key)
         if key not in valid_keys():
             raise ConfigError(key, f"unknown key{_suggest(key)}")
         sec, name = key.split(".", 1)
@@ -863,6 +1189,8 @@ def _forces_toml(tables: list[dict[str, Any]]) -> list[str]:
         lines.append("")
     lines.append("# External force terms: one [[forces]] table per term, its kind one of")
     for kind, term in FORCES.items():
+        if term.environment_key:
+            continue
         keys = ", ".join(
             f"{k} [{_unit_of(i) or '1'}]"
             for k, i in term.Settings.model_fields.items()

@@ -1,6 +1,7 @@
 """System parameters (SI) and the paper's nondimensionalization.
 
-The defaults are Table 1 of the paper plus the orbit radius of Sec. V (6620 km).
+The defaults are Table 1 of the paper; the orbit radius of Sec. V (6620 km) is the default
+of the scenario's ``orbit.semi_major_axis`` (:data:`DEFAULT_ORBIT_RADIUS`).
 :class:`Scaling` is the *only* place where SI values are turned into the paper's
 dimensionless variables (length ``L``, time ``L / sqrt(E_T A_T / rho_T)``, mass
 ``rho_T L``) and back.
@@ -21,8 +22,22 @@ Length = Annotated[float, BeforeValidator(parse_length)]
 Real = Annotated[float, BeforeValidator(reject_bool)]
 
 Quantity = Literal[
-    "length", "time", "mass", "velocity", "acceleration", "rate", "force", "torque", "energy"
+    "length",
+    "time",
+    "mass",
+    "velocity",
+    "acceleration",
+    "rate",
+    "force",
+    "torque",
+    "energy",
+    "area",
+    "density",
+    "power",
 ]
+
+#: The paper's orbit radius R_0 (Sec. V), m: the default of ``orbit.semi_major_axis``.
+DEFAULT_ORBIT_RADIUS = 6620e3
 
 
 class SystemParameters(BaseModel):
@@ -104,12 +119,13 @@ class SystemParameters(BaseModel):
         description="Orbital angular velocity Omega",
         json_schema_extra={"unit": "rad/s"},
     )
-    orbit_radius: Length = Field(
-        6620e3,
-        gt=0,
-        allow_inf_nan=False,
-        description="Orbit radius R_0 (enters only constant terms of H, Eq. 8)",
-        json_schema_extra={"unit": "m"},
+    deployment_direction: Literal["up", "down"] = Field(
+        "up",
+        description=(
+            "Side of the main body the subsatellite goes to: up (radially out, the paper's "
+            "runs) or down (toward the Earth); the kernels' X axis points that way (drum_angle "
+            "is measured from it)"
+        ),
     )
 
     @property
@@ -126,8 +142,9 @@ class SystemParameters(BaseModel):
     def scaling(self) -> Scaling:
         return Scaling.from_parameters(self)
 
-    def dimensionless(self) -> DimensionlessSystem:
-        """The same system in the paper's dimensionless variables."""
+    def dimensionless(self, orbit_radius: float = DEFAULT_ORBIT_RADIUS) -> DimensionlessSystem:
+        """The same system in the paper's dimensionless variables; ``orbit_radius`` R_0 [m]
+        (the scenario's ``orbit.semi_major_axis``; it enters only constant terms of H, Eq. 8)."""
         s = self.scaling
         return DimensionlessSystem(
             omega=self.orbit_rate * s.time,
@@ -136,7 +153,7 @@ class SystemParameters(BaseModel):
             drum_radius=self.drum_radius / s.length,
             d_cos_alpha=self.drum_offset * math.cos(self.drum_angle) / s.length,
             d_sin_alpha=self.drum_offset * math.sin(self.drum_angle) / s.length,
-            orbit_radius=self.orbit_radius / s.length,
+            orbit_radius=orbit_radius / s.length,
         )
 
 
@@ -174,6 +191,9 @@ class Scaling:
             "force": M * L / T**2,
             "torque": M * L**2 / T**2,
             "energy": M * L**2 / T**2,
+            "area": L**2,
+            "density": M / L**3,
+            "power": M * L**2 / T**3,
         }[quantity]
 
     def to_dimensionless(self, value, quantity: Quantity):

@@ -113,14 +113,14 @@ class Problem:
     @classmethod
     def from_scenario(cls, sc: Scenario) -> Problem:
         scaling = sc.system.scaling
-        sys = sc.system.dimensionless()
+        sys = sc.dimensionless_system()
         dx = scaling.to_dimensionless(sc.numerics.dx, "length")
         dt = scaling.to_dimensionless(sc.dt, "time")
         prm = kernel_parameters(
             sys, dx, STRAIN_MODELS[sc.numerics.strain], COMPRESSION_LAWS[sc.numerics.compression]
         )
         ini = sc.initial
-        forces = build_forces(sc.forces, scaling, sys)
+        forces = build_forces(sc.force_terms, scaling, sys)
         state = initial_state(
             sys,
             dx,

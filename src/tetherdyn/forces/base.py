@@ -53,6 +53,9 @@ class ForceTerm:
     Settings: ClassVar[type[ForceSettings]]
     conservative: ClassVar[bool]
     function: ClassVar[Any]
+    #: the scenario key that adds the term (e.g. ``environment.atmosphere``), or None for a
+    #: term configured by a ``[[forces]]`` table
+    environment_key: ClassVar[str | None] = None
 
     @classmethod
     def parameters(cls, settings: Any, scaling: Scaling, system: DimensionlessSystem) -> np.ndarray:

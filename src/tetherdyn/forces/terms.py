@@ -7,6 +7,8 @@ steppers take it from there (docs/extending.md).
 
 * ``subsatellite_force``: a constant force on the subsatellite in the orbital frame --
   :mod:`.subsatellite_force`.
+* ``drag``: atmospheric drag on the tether and the subsatellite -- :mod:`.drag` (added by
+  the scenario's ``[environment] atmosphere``, not by a ``[[forces]]`` table).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 from ..parameters import DimensionlessSystem, Scaling
 from ..physics.force_terms import ForceSet
 from .base import ForceSettings, ForceTerm
+from .drag import Drag
 from .subsatellite_force import SubsatelliteForce
 
 FORCES: dict[str, type[ForceTerm]] = {}
@@ -29,6 +32,7 @@ def register(term: type[ForceTerm]) -> type[ForceTerm]:
 
 
 register(SubsatelliteForce)
+register(Drag)
 
 
 def build_forces(
