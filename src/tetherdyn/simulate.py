@@ -23,7 +23,8 @@ from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import ControlLaw, build_law
 from .errors import ConfigError
-from .forces.terms import build_forces
+from .forces.drag import subsatellite_drag
+from .forces.terms import FORCES, build_forces
 from .numerics import record as R
 from .numerics.mesh import (
     INTEGERS,
@@ -36,7 +37,7 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.force_terms import ForceSet
+from .physics.force_terms import X_OFFSET, X_SIZE, ForceSet
 from .physics.layout import Parameters, parameter_vector, parameters_of
 from .physics.reel import ReelControl
 from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
@@ -44,6 +45,31 @@ from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
 #: Time series recorded at every output time: name -> (unit, long name), from the one
 #: definition :data:`tetherdyn.numerics.record.SERIES` (the 3-D series included).
 SERIES: dict[str, tuple[str, str]] = {d.name: (d.unit, d.long_name) for d in R.SERIES}
+
+#: Series of a run with atmospheric drag (``environment.atmosphere`` not "none"), evaluated
+#: at output times from the recorded state (not per step): name -> (unit, long name, the
+#: scaling quantity of the dimensionless value).  ``drag_work`` is ``force_work`` when the
+#: drag is the only non-conservative term (the kernels integrate the work of the
+#: non-conservative terms together); otherwise it is not recorded.
+DRAG_SERIES: dict[str, tuple[str, str, str]] = {
+    "drag_work": (
+        "J",
+        "work done by the atmospheric drag on the tether and subsatellite",
+        "energy",
+    ),
+    "altitude_subsatellite": (
+        "m",
+        "altitude of the subsatellite (geodetic for nrlmsis, above the equatorial radius "
+        "for exponential)",
+        "length",
+    ),
+    "drag_force_subsatellite": (
+        "N",
+        "magnitude of the atmospheric drag on the subsatellite's body (tether drag excluded)",
+        "force",
+    ),
+}
+SERIES.update({name: (unit, long) for name, (unit, long, _) in DRAG_SERIES.items()})
 
 
 def series_names(ndim: int) -> tuple[str, ...]:
@@ -104,6 +130,10 @@ class Problem:
     steps_per_output: int
     n_outputs: int
     outputs_per_snapshot: int
+    #: the drag term's parameter vector (a view into ``forces.data``), None without drag
+    drag: np.ndarray | None = None
+    #: whether the drag is the only non-conservative term (``force_work`` is its work)
+    drag_only_nonconservative: bool = False
 
     @property
     def parameters(self) -> Parameters:
@@ -144,6 +174,15 @@ class Problem:
         steps_per_output = sc.steps_per_output
         n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
         per_snap = sc.outputs_per_snapshot
+        terms = sc.force_terms
+        kinds = [t.kind for t in terms]
+        drag = None
+        only = False
+        if "drag" in kinds:
+            k = kinds.index("drag")
+            off, size = forces.rows[k, X_OFFSET], forces.rows[k, X_SIZE]
+            drag = forces.data[off : off + size]
+            only = sum(not FORCES[t.kind].conservative for t in terms) == 1
         return cls(
             sc,
             scaling,
@@ -159,6 +198,8 @@ class Problem:
             steps_per_output,
             n_outputs,
             per_snap,
+            drag,
+            only,
         )
 
 
@@ -208,6 +249,12 @@ class _Recorder:
         )
         law = pb.law
         self._mission = law.mission_function if law.has_mission_function else None
+        # the drag series (dimensionless until result()), evaluated at output times
+        self.extra: dict[str, np.ndarray] = {}
+        if pb.drag is not None:
+            names = [n for n in DRAG_SERIES if n != "drag_work" or pb.drag_only_nonconservative]
+            self.extra = {name: np.full(n_out, np.nan) for name in names}
+            self._drag_out = np.zeros(4)
 
     @property
     def last_time(self) -> float:
@@ -294,6 +341,8 @@ class _Recorder:
             self.table[R.ROW.mission_function, k] = self._mission(
                 state.length, state.length_rate, d[T.DIAGNOSTICS.hat_h] - h_e
             )
+        if self.extra:
+            self._record_drag(state, k)
         if self.first_slack is None and d[T.DIAGNOSTICS.eps_min] <= 0.0:
             self.first_slack = (
                 float(self.time[k] * self.si_factors[R.ROW.time]),
@@ -307,6 +356,26 @@ class _Recorder:
             self.snap_v[self.ks] = self.v * L
             self.snap_w[self.ks] = self.w * L
             self.ks += 1
+
+    def _record_drag(self, state: State, k: int) -> None:
+        """The drag series at output k (one compiled call: the subsatellite's body drag and
+        altitude; the drag work is the integrated ``force_work``)."""
+        out = self._drag_out
+        subsatellite_drag(state.time, self.pb.drag, state.pos, state.vel, out)
+        self.extra["altitude_subsatellite"][k] = out[3]
+        self.extra["drag_force_subsatellite"][k] = math.sqrt(
+            out[0] * out[0] + out[1] * out[1] + out[2] * out[2]
+        )
+        if "drag_work" in self.extra:
+            self.extra["drag_work"][k] = self.table[R.ROW.force_work, k]
+
+    def si_extra(self) -> dict[str, np.ndarray]:
+        """The drag series recorded so far, in SI."""
+        sc = self.pb.scaling
+        return {
+            name: arr[: self.k] * sc.unit(DRAG_SERIES[name][2])  # type: ignore[arg-type]
+            for name, arr in self.extra.items()
+        }
 
 
 ProgressCallback = Callable[[float, float], None]
@@ -448,7 +517,7 @@ class Run:
         return Result(
             scenario=self.scenario,
             time=si[R.ROW.time],
-            series={name: si[R.ROWS.index(name)] for name in rec.series},
+            series={name: si[R.ROWS.index(name)] for name in rec.series} | rec.si_extra(),
             snapshot_time=rec.snap_t[: rec.ks].copy(),
             snapshot_u=rec.snap_u[: rec.ks].copy(),
             snapshot_v=rec.snap_v[: rec.ks].copy(),
@@ -487,6 +556,8 @@ class Run:
         }
         for name, arr in rec.series.items():
             arrays[f"series.{name}"] = arr[:k]
+        for name, arr in rec.extra.items():
+            arrays[f"extra.{name}"] = arr[:k]
         return arrays
 
     def save_checkpoint(self, path: str | Path) -> Path:
@@ -540,6 +611,8 @@ class Run:
         rec.time[:k] = data["time"]
         for name in rec.series:
             rec.series[name][:k] = data[f"series.{name}"]
+        for name in rec.extra:
+            rec.extra[name][:k] = data[f"extra.{name}"]
         rec.snap_t[:ks] = data["snap_t"]
         rec.snap_u[:ks] = data["snap_u"]
         rec.snap_v[:ks] = data["snap_v"]

@@ -1,0 +1,391 @@
+"""Atmospheric drag in the simulation (``[orbit]``, ``[environment]``; src/tetherdyn/forces/drag.py).
+
+* energy balance: H(t) - H(0) = force_work (the drag work) at stationkeeping, and
+  H_hat(t) - H_hat(0) + reel_work - energy_inflow = force_work while deploying, both
+  schemes; the residual falls at least as dt^2 (the order is measured);
+* the static libration angle of a stationkept tether in a uniform atmosphere against the
+  rigid balance of the gravity-gradient and drag torques (derived below), both deployment
+  directions;
+* the NRLMSIS density the term reads (its parameter vector, its compiled lookup, at the
+  nodes' altitudes) against direct pymsis calls at the nodes' exact geodetic coordinates;
+* refusals through the CLI: space weather out of range, an epoch outside NRLMSIS, the
+  replaced ``system.orbit_radius``, an eccentric or J2 orbit (exit 2, one line).
+
+The IMEX cases compile a kernel variant of their own (about 2 min cold): marked slow.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import itertools
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tetherdyn.cli import app
+from tetherdyn.config import load_scenario
+from tetherdyn.environment.atmosphere import msis_density
+from tetherdyn.environment.constants import EARTH_ROTATION_RATE
+from tetherdyn.environment.earth import ecef_to_geodetic, eci_to_ecef, gmst
+from tetherdyn.environment.orbit import kepler_orbit
+from tetherdyn.forces.drag import Drag, drag_state
+from tetherdyn.simulate import Problem, simulate
+
+IMEX = pytest.param("imex", marks=pytest.mark.slow)
+SCHEMES = ["explicit", IMEX]
+
+#: stationkeeping at 10 km on 10 nodes, 5 deg of libration, a large subsatellite (100 m^2)
+#: so that the drag takes about as much energy as the libration holds
+STATION = [
+    "numerics.dx=1000",
+    "run.duration=1200",
+    'environment.atmosphere="exponential"',
+    "environment.subsatellite_area=100",
+]
+
+
+def _libration_energy(sc) -> float:
+    """(3/2) Omega^2 S_2 sin^2 Theta_0 (J): the energy of the initial libration, the
+    energy scale of the motion (S_2 = m_S l^2 + rho_T l^3 / 3)."""
+    s, ini = sc.system, sc.initial
+    l = ini.length
+    s2 = s.subsatellite_mass * l**2 + s.linear_density * l**3 / 3.0
+    return 1.5 * s.orbit_rate**2 * s2 * math.sin(math.radians(ini.libration_deg)) ** 2
+
+
+def _station(scheme: str, *over: str):
+    return load_scenario("stationkeep", [*STATION, f'numerics.scheme="{scheme}"', *over])
+
+
+# --------------------------------------------------------------------------------------
+# energy balance
+# --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_energy_balance_at_stationkeeping(scheme):
+    """H(t) - H(0) = force_work (= drag_work) within 1e-5 of the libration energy.
+
+    Measured (1200 s, dx = 1000 m): the drag's work reaches 867 J (E = 818 J); the residual is
+    3.8e-4 J explicit (its own energy error: 3.7e-4 J without drag) and 1.5e-3 J IMEX at
+    dt = 1 s (5.5e-4 J without drag).
+    """
+    over = ["numerics.dt=1"] if scheme == "imex" else []
+    sc = _station(scheme, *over)
+    r = simulate(sc)
+    assert r.status == "completed"
+    energy = _libration_energy(sc)
+    h, work = r["hamiltonian"], r["force_work"]
+    assert np.array_equal(r["drag_work"], work)  # drag is the only non-conservative term
+    # the drag (nearly constant, against the orbital velocity) swings the tether and does
+    # work back and forth, as much as the libration holds
+    assert np.max(np.abs(work)) > 0.5 * energy
+    residual = np.max(np.abs(h - h[0] - work))
+    assert residual <= 1e-5 * energy, residual / energy
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_energy_balance_while_deploying(scheme):
+    """H_hat(t) - H_hat(0) + reel_work - energy_inflow = force_work while the reel pays out
+    at 10 m/s, 600 s from 10 km on dx = 250 m.  The energy scale of a deployment is
+    |reel_work| (1.35e5 J here): the residual is within 1e-5 of it (the moving boundary's own
+    residual, docs/validation_deploy_retrieve.md), and within 1e-6 of it of the residual of
+    the same run without drag; the drag's work (1723 J, 1.3e-2 of the scale) is accounted.
+
+    Measured: explicit 0.689 J with drag, 0.693 J without; their difference 0.118, 0.032,
+    0.0050 J at dx = 1000, 500, 250 m (the moving boundary's discretization, which the drag
+    moves a little by changing the motion).  IMEX at dt = 0.25 s: 0.740 and 0.784 J, the
+    difference 0.157, 0.073, 0.044, 0.036 J at dx = 1000 to 125 m (a floor of 2e-5 of the
+    drag's work; at dt = 1 s the IMEX's own residual is 6.0 J, 4.4e-5 of the scale)."""
+    over = [
+        "numerics.dx=250",
+        "run.duration=600",
+        'control.law="prescribed_rate"',
+        "control.rate=10",
+        "initial.length_rate=10",
+        "initial.libration_deg=5",
+        "environment.subsatellite_area=100",
+        f'numerics.scheme="{scheme}"',
+        *(["numerics.dt=0.25"] if scheme == "imex" else []),
+    ]
+
+    def residual(atmosphere: str):
+        r = simulate(load_scenario("deploy", [*over, f'environment.atmosphere="{atmosphere}"']))
+        assert r.status == "completed"
+        s = r.series
+        h = s["modified_hamiltonian"]
+        return (h - h[0]) + s["reel_work"] - s["energy_inflow"] - s["force_work"], r
+
+    with_drag, r = residual("exponential")
+    without, _ = residual("none")
+    sc = r.scenario
+    travel = 10.0 * (r.time[-1] - r.time[0])
+    assert r["length"][-1] == pytest.approx(sc.initial.length + travel, rel=1e-9)
+    scale = abs(r["reel_work"][-1])
+    assert abs(r["force_work"][-1]) > 1e-3 * scale  # work the balance has to account for
+    assert np.max(np.abs(with_drag)) <= 1e-5 * scale
+    err = np.max(np.abs(with_drag - without))
+    assert err <= 1e-6 * scale, err / scale
+
+
+@pytest.mark.slow
+def test_energy_residual_falls_at_least_as_dt_squared():
+    """The IMEX residual of the balance against the step: measured 0.22, 0.019, 1.5e-3 J at
+    dt = 4, 2, 1 s (orders 3.5 and 3.7; the rounding floor of H is about 6e-5 J); the
+    explicit residual 3.8e-4 and 1.1e-4 J at dt = 0.146, 0.073 s (order 1.7: its own
+    energy error, near the floor)."""
+    errors = []
+    for dt in (4.0, 2.0, 1.0):
+        r = simulate(_station("imex", f"numerics.dt={dt}"))
+        h, work = r["hamiltonian"], r["force_work"]
+        errors.append(np.max(np.abs(h - h[0] - work)))
+    orders = [math.log2(a / b) for a, b in itertools.pairwise(errors)]
+    assert min(orders) >= 1.8, (errors, orders)
+
+
+# --------------------------------------------------------------------------------------
+# static angle
+# --------------------------------------------------------------------------------------
+
+
+def _static_angle(sc) -> float:
+    """The libration angle (rad, kernel frame) at which a rigid straight tether at rest
+    balances the gravity-gradient and drag torques about O in a uniform atmosphere (an
+    equatorial orbit, so the wind is in the plane).
+
+    A point at distance s from O along e_x = (cos T, sin T) is at R = g (d_c + s cos T,
+    d_s + s sin T) from the centre of mass in physical components (g = +1 up, -1 down;
+    d_c, d_s = d cos(alpha), d sin(alpha)) and meets the wind v = k (-R_Y, a + R_X),
+    k = Omega - omega_E.  Moments about O (positive along Z):
+
+    * gravity gradient: -3 Omega^2 sin T (d_c S_1 + cos T S_2), S_1 = sum m_j s_j,
+      S_2 = sum m_j s_j^2 over the lumped node masses;
+    * body drag F = -1/2 rho C_S A |v| v at s = l: r x F;
+    * tether cross flow: the normal wind v . n = k (A_0 + s), A_0 = g a cos T + d_c cos T
+      + d_s sin T, gives -1/2 rho C_T d_T |v.n| (v.n) per unit length at arm s, so
+      -1/2 rho C_T d_T k^2 sgn(A_0) (A_0^2 l^2/2 + 2 A_0 l^3/3 + l^4/4).
+
+    The angle is the root of their sum (tan T ~ -drag torque / (3 Omega^2 S_2) to leading
+    order).
+    """
+    from scipy.optimize import brentq
+
+    s, env, ini = sc.system, sc.environment, sc.initial
+    g = 1.0 if s.deployment_direction == "up" else -1.0
+    a = sc.orbit.semi_major_axis
+    om = s.orbit_rate
+    k = om - EARTH_ROTATION_RATE
+    rho = env.reference_density
+    dc = s.drum_offset * math.cos(s.drum_angle)
+    ds = s.drum_offset * math.sin(s.drum_angle)
+    l, dx = ini.length, sc.numerics.dx
+    n = int(l // dx)
+    m = n - 1 if l - (n - 1) * dx >= dx else n  # the last deployed node: h in [dx, 2 dx)
+    while l - m * dx < dx:
+        m -= 1
+    h = l - m * dx
+    sj = l - dx * np.arange(m + 1)
+    mj = np.full(m + 1, dx * s.linear_density)
+    mj[0] = s.subsatellite_mass + 0.5 * dx * s.linear_density
+    mj[m] = 0.5 * (dx + h) * s.linear_density
+    s1, s2 = float(np.sum(mj * sj)), float(np.sum(mj * sj**2))
+    cb = 0.5 * env.drag_coefficient_subsatellite * env.subsatellite_area
+    ct = 0.5 * env.drag_coefficient_tether * math.sqrt(4.0 * s.cross_section / math.pi)
+
+    def torque(t: float) -> float:
+        c, sn = math.cos(t), math.sin(t)
+        gg = -3.0 * om**2 * sn * (dc * s1 + c * s2)
+        rx, ry = g * (dc + l * c), g * (ds + l * sn)
+        vx, vy = -k * ry, k * (a + rx)
+        speed = math.hypot(vx, vy)
+        fx, fy = -cb * rho * speed * vx, -cb * rho * speed * vy
+        arm_x, arm_y = g * l * c, g * l * sn
+        body = arm_x * fy - arm_y * fx
+        a0 = g * a * c + dc * c + ds * sn
+        tether = -ct * rho * k**2 * math.copysign(1.0, a0)
+        tether *= a0**2 * l**2 / 2 + 2 * a0 * l**3 / 3 + l**4 / 4
+        return gg + body + tether
+
+    return brentq(torque, -0.5, 0.5, xtol=1e-14)
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_static_libration_angle_in_a_uniform_atmosphere(direction):
+    """Started at the rigid static angle at rest, the stationkept tether stays within 0.5 %
+    of it over a libration period (2 pi / (sqrt 3 Omega) = 3074 s).  Uniform density:
+    scale height 10^9 m (the density changes by 1e-5 over the tether).  The wind blows
+    against the orbital velocity, so the tether trails: Theta < 0 up (Y along the velocity),
+    > 0 down (the kernel's Y points against it).  Measured: -3.466 deg up, +3.446 deg down
+    (the drum offset and the wind's growth with the radius differ between the sides); the
+    runs stay within 0.12 % of them (elasticity and the sag under the distributed load), and
+    started on the vertical they swing to 2.00 times the angle."""
+    base = [
+        "numerics.dx=1000",
+        'environment.atmosphere="exponential"',
+        "environment.subsatellite_area=100",
+        "environment.reference_density=2e-10",
+        "environment.scale_height=1e9",
+        "environment.reference_altitude=241863",
+        "initial.v_amplitude=0",
+        "initial.u_factor=1",
+        f'system.deployment_direction="{direction}"',
+        "run.duration=3100",
+        "output.interval=5",
+    ]
+    sc = load_scenario("stationkeep", [*base, "initial.libration_deg=0"])
+    theta = _static_angle(sc)
+    assert (theta < 0) == (direction == "up")
+    assert 1.5 < abs(math.degrees(theta)) < 4.0  # the drag tilts the tether visibly
+    r = simulate(
+        load_scenario("stationkeep", [*base, f"initial.libration_deg={math.degrees(theta)}"])
+    )
+    assert r.status == "completed"
+    dev = np.max(np.abs(r["libration"] - theta)) / abs(theta)
+    assert dev <= 5e-3, dev
+    # started on the vertical instead, it swings by about twice the static angle
+    r0 = simulate(sc)
+    assert np.max(np.abs(r0["libration"])) > 1.5 * abs(theta)
+
+
+# --------------------------------------------------------------------------------------
+# NRLMSIS as the term sees it
+# --------------------------------------------------------------------------------------
+
+
+def test_nrlmsis_table_as_the_term_reads_it_matches_pymsis():
+    """The density the compiled term reads (its parameter vector: the table along a 51.6 deg
+    orbit over 3 h, the node's geodetic altitude from its position) against direct pymsis
+    calls at the node's exact geodetic coordinates, 300 random (time, node) points with
+    radial offsets -100..100 km: within 0.1 % (measured 3e-4)."""
+    sc = load_scenario(
+        "deploy",
+        [
+            'environment.atmosphere="nrlmsis"',
+            "orbit.inclination_deg=51.6",
+            "orbit.raan_deg=40",
+            "orbit.true_anomaly_deg=30",
+            'orbit.epoch="2024-06-01T03:00:00"',
+            "environment.f107=180",
+            "environment.f107a=160",
+            "environment.ap=12",
+            "run.duration=3h",
+        ],
+    )
+    (settings,) = sc.environment_terms
+    scaling, system = sc.system.scaling, sc.dimensionless_system()
+    p = Drag.parameters(settings, scaling, system)
+    rng = np.random.default_rng(7)
+    times = rng.uniform(0.0, sc.run.duration, 300)
+    offsets = rng.uniform(-100e3, 100e3, 300)
+    L = scaling.length
+    seen = np.empty(300)
+    out = np.empty(8)
+    dc = sc.system.drum_offset * math.cos(sc.system.drum_angle)
+    ds = sc.system.drum_offset * math.sin(sc.system.drum_angle)
+    for i, (t, x) in enumerate(zip(times, offsets, strict=True)):
+        pos = np.array([[x / L, 0.0, 0.0]])
+        drag_state(scaling.to_dimensionless(t, "time"), p, pos, np.zeros((1, 3)), 0, out)
+        seen[i] = scaling.to_si(out[3], "density")
+    # the exact node: the reference orbit (the kernels' circle) plus the offset from O
+    rate = sc.system.orbit_rate
+    orbit = kepler_orbit(settings.elements(rate), times)
+    rel = np.stack([dc + offsets, np.full_like(offsets, ds), np.zeros_like(offsets)], axis=-1)
+    node = orbit.position + np.einsum("nji,nj->ni", orbit.rotation, rel)
+    lat, lon, alt = ecef_to_geodetic(eci_to_ecef(node, gmst(orbit.epoch, times)))
+    direct = msis_density(orbit.epoch, times, lat, lon, alt, _weather(settings))
+    err = np.max(np.abs(seen / direct - 1.0))
+    assert err <= 1e-3, err
+
+
+def _weather(settings):
+    from tetherdyn.environment.atmosphere import SpaceWeather
+
+    return SpaceWeather(settings.f107, settings.f107a, settings.ap)
+
+
+def test_probe_scenario_flies_downward_through_nrlmsis():
+    """The built-in probe scenario: downward, NRLMSIS drag; a short coarse run records the
+    drag series in SI (the subsatellite 10 km below the 241.9 km orbit at t = 0)."""
+    sc = load_scenario("probe", ["numerics.dx=1000", "run.duration=300"])
+    assert sc.system.deployment_direction == "down"
+    assert sc.environment.atmosphere == "nrlmsis"
+    assert sc.dimensions == 2  # equatorial: the wind is in the orbit plane
+    r = simulate(sc)
+    assert r.status == "completed"
+    alt = r["altitude_subsatellite"]
+    assert alt[0] == pytest.approx(sc.orbit.semi_major_axis - 6378137.0 - sc.initial.length, abs=50)
+    assert np.all(alt[1:] < alt[0])  # it goes down
+    assert np.all(r["drag_force_subsatellite"] > 0)
+    assert r["drag_work"][-1] != 0.0
+
+
+def test_inclined_orbit_with_drag_is_three_dimensional():
+    """The co-rotating wind crosses the plane of an inclined orbit: auto runs 3-D, and a
+    forced planar run is refused naming the inclination."""
+    from tetherdyn.errors import ConfigError
+
+    over = ['environment.atmosphere="exponential"', "orbit.inclination_deg=28.5"]
+    assert load_scenario("stationkeep", over).dimensions == 3
+    assert load_scenario("stationkeep", over[:1]).dimensions == 2
+    with pytest.raises(ConfigError, match=r"orbit\.inclination_deg"):
+        load_scenario("stationkeep", [*over, 'numerics.dimensions="2"'])
+
+
+def test_drag_problem_holds_the_parameters_once():
+    """The recorder reads the drag term's parameters from the force set (no second table)."""
+    pb = Problem.from_scenario(load_scenario("stationkeep", STATION))
+    assert pb.drag is not None and pb.drag_only_nonconservative
+    assert np.shares_memory(pb.drag, pb.forces.data)
+
+
+# --------------------------------------------------------------------------------------
+# refusals through the CLI
+# --------------------------------------------------------------------------------------
+
+RUNNER = CliRunner()
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [
+        ("environment.f107=600", "environment.f107"),
+        ("environment.f107a=0", "environment.f107a"),
+        ("environment.ap=401", "environment.ap"),
+        ('orbit.epoch="1950-01-01T00:00:00"', "orbit.epoch"),
+        ('orbit.epoch="2099-12-31T23:00:00"', "orbit.epoch"),
+        ('orbit.epoch="not a date"', "orbit.epoch"),
+        ("system.orbit_radius=7000000", "orbit.semi_major_axis"),
+        ("orbit.eccentricity=0.01", "eccentric"),
+        ('orbit.gravity="j2"', "J2"),
+        ('environment.atmosphere="jacchia"', "environment.atmosphere"),
+    ],
+)
+def test_refusals_are_one_line_with_exit_2(tmp_path, override, named):
+    args = ["run", "stationkeep", "--set", 'environment.atmosphere="nrlmsis"', "--set", override]
+    args += ["--out", str(tmp_path / "x.nc")]
+    with contextlib.chdir(tmp_path):
+        result = RUNNER.invoke(app, args)
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("tetherdyn: error: ") and named in lines[0], lines[0]
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_orbit_radius_in_a_scenario_file_is_refused_naming_its_replacement(tmp_path):
+    path = tmp_path / "old.toml"
+    path.write_text("[system]\norbit_radius = 6620000.0\n")
+    with contextlib.chdir(tmp_path):
+        result = RUNNER.invoke(app, ["run", str(path), "--out", str(tmp_path / "x.nc")])
+    assert result.exit_code == 2
+    assert "system.orbit_radius" in result.stderr and "orbit.semi_major_axis" in result.stderr
+
+
+def test_drag_is_not_a_forces_table():
+    from tetherdyn.config import build_scenario
+    from tetherdyn.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"environment\.atmosphere"):
+        build_scenario({"forces": [{"kind": "drag"}]})
