@@ -30,7 +30,8 @@ from tetherdyn.environment.atmosphere import msis_density
 from tetherdyn.environment.constants import EARTH_ROTATION_RATE
 from tetherdyn.environment.earth import ecef_to_geodetic, eci_to_ecef, gmst
 from tetherdyn.environment.orbit import kepler_orbit
-from tetherdyn.forces.drag import Drag, drag_state
+from tetherdyn.forces.drag import Drag, drag, drag_state
+from tetherdyn.physics.force_terms import F_FORCE, F_JACOBIAN, F_POWER
 from tetherdyn.simulate import Problem, simulate
 
 IMEX = pytest.param("imex", marks=pytest.mark.slow)
@@ -143,6 +144,69 @@ def test_energy_residual_falls_at_least_as_dt_squared():
         errors.append(np.max(np.abs(h - h[0] - work)))
     orders = [math.log2(a / b) for a, b in itertools.pairwise(errors)]
     assert min(orders) >= 1.8, (errors, orders)
+
+
+# --------------------------------------------------------------------------------------
+# the compiled term: force paths, Jacobians, power
+# --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("ndim", "over"),
+    [
+        (2, ['system.deployment_direction="down"']),
+        (2, ['environment.atmosphere="nrlmsis"']),
+        (3, ["orbit.inclination_deg=51.6", 'environment.atmosphere="nrlmsis"']),
+    ],
+)
+def test_term_force_jacobian_and_power_agree(ndim, over):
+    """On a bent, moving 12-node tether: the force-only pass (the planar one vectorizable)
+    equals the force of the Jacobian pass; the velocity Jacobian blocks equal central
+    differences of the node's force in its own velocity (the force on node j depends on
+    v_j only); the power is sum f_j . v_j."""
+    sc = load_scenario("stationkeep", ['environment.atmosphere="exponential"', *over])
+    (settings,) = sc.environment_terms
+    scaling = sc.system.scaling
+    p = Drag.parameters(settings, scaling, sc.dimensionless_system())
+    rng = np.random.default_rng(3)
+    n, m = 14, 11
+    x = np.linspace(10e3, 0.0, m + 2)[: m + 1] + rng.normal(0, 20, m + 1)
+    pos = np.zeros((n, ndim))
+    pos[: m + 1, 0] = x
+    pos[: m + 1, 1] = 800.0 * np.sin(np.pi * x / 10e3) + rng.normal(0, 20, m + 1)
+    vel = np.zeros((n, ndim))
+    vel[: m + 1] = rng.normal(0, 30.0, (m + 1, ndim))
+    if ndim == 3:
+        pos[: m + 1, 2] = rng.normal(0, 300, m + 1)
+    pos /= scaling.length
+    vel /= scaling.unit("velocity")
+    t = scaling.to_dimensionless(1234.0, "time")
+    mass = np.ones(n)
+    nn = ndim * ndim
+
+    def run(flags, v=vel):
+        f, jr, jv = np.zeros((n, ndim)), np.zeros((n, nn)), np.zeros((n, nn))
+        w = drag(t, p, pos, v, mass, m, f, jr, jv, flags)
+        return f, jr, jv, w
+
+    f1, _, _, _ = run(F_FORCE)
+    f2, _, jv, _ = run(F_FORCE | F_JACOBIAN)
+    assert np.max(np.abs(f1)) > 0
+    np.testing.assert_allclose(f1, f2, rtol=1e-12, atol=1e-14 * np.max(np.abs(f1)))
+    assert np.all(f1[m + 1 :] == 0.0)
+    _, _, _, power = run(F_POWER)
+    assert power == pytest.approx(float(np.sum(f1 * vel)), rel=1e-12)
+    for j in (0, 4, m):
+        for c in range(ndim):
+            step = 1e-6 * np.max(np.abs(vel))
+            vp, vm = vel.copy(), vel.copy()
+            vp[j, c] += step
+            vm[j, c] -= step
+            col = (run(F_FORCE, vp)[0][j] - run(F_FORCE, vm)[0][j]) / (2 * step)
+            block = jv[j].reshape(ndim, ndim)
+            np.testing.assert_allclose(
+                block[:, c], col, rtol=1e-5, atol=1e-6 * np.max(np.abs(block))
+            )
 
 
 # --------------------------------------------------------------------------------------
@@ -281,7 +345,7 @@ def test_nrlmsis_table_as_the_term_reads_it_matches_pymsis():
     offsets = rng.uniform(-100e3, 100e3, 300)
     L = scaling.length
     seen = np.empty(300)
-    out = np.empty(8)
+    out = np.empty(9)
     dc = sc.system.drum_offset * math.cos(sc.system.drum_angle)
     ds = sc.system.drum_offset * math.sin(sc.system.drum_angle)
     for i, (t, x) in enumerate(zip(times, offsets, strict=True)):

@@ -63,11 +63,13 @@ from ..environment.atmosphere import (
     DEFAULT_BODY_DRAG_COEFFICIENT,
     DEFAULT_TETHER_DRAG_COEFFICIENT,
     SpaceWeather,
+    exponential_density,
     msis_density_table,
     tether_diameter,
 )
 from ..environment.constants import EARTH_RADIUS, EARTH_ROTATION_RATE, WGS84_FLATTENING
 from ..environment.orbit import OrbitalElements, kepler_orbit
+from ..environment.tables import check_uniform
 from ..parameters import DimensionlessSystem, Real, Scaling
 from ..physics.force_terms import F_FORCE, F_JACOBIAN, F_POWER
 from .base import ForceSettings, ForceTerm
@@ -91,19 +93,14 @@ P_OFFSET_X = 7  # d cos(alpha) (kernel frame)
 P_OFFSET_Y = 8  # d sin(alpha) (kernel frame)
 P_TETHER = 9  # 1/2 C_T d_T
 P_BODY = 10  # 1/2 C_S A_S
-P_MODEL = 11  # 0 exponential, 1 table
-P_RHO0 = 12
-P_H0 = 13
-P_SCALE = 14
-P_EARTH_RADIUS = 15
-P_FLATTENING = 16
-P_T0 = 17
-P_DT = 18
-P_HT0 = 19
-P_DH = 20
-P_NT = 21
-P_NH = 22
-P_HEADER = 23  # then h_ref(t) (nt values), then ln rho (nt x nh, row-major)
+P_SHAPE = 11  # R_E f for the geodetic altitude (nrlmsis), 0 for the geocentric (exponential)
+P_T0 = 12  # table: first time, time step, first altitude, altitude step, sizes
+P_DT = 13
+P_HT0 = 14
+P_DH = 15
+P_NT = 16
+P_NH = 17
+P_HEADER = 18  # then h_ref(t) (nt values), then rho (nt x nh, row-major)
 
 
 class DragSettings(ForceSettings):
@@ -167,10 +164,10 @@ def density_table(settings: DragSettings, rate: float):
 
 
 @njit(cache=True, inline="always")
-def _lookup(p, t, h):
-    """(ln rho, d ln rho / dh) of the table at time t and altitude h (clamped to the grid)."""
+def _time_cell(p, t):
+    """(row offset of the time cell in the density table, weight, h_ref(t)) at time t
+    (clamped to the table's times)."""
     nt = int(p[P_NT])
-    nh = int(p[P_NH])
     s = (t - p[P_T0]) / p[P_DT]
     if s < 0.0:
         s = 0.0
@@ -178,6 +175,15 @@ def _lookup(p, t, h):
         s = nt - 1.0
     i = min(int(s), nt - 2)
     w = s - i
+    href = (1.0 - w) * p[P_HEADER + i] + w * p[P_HEADER + i + 1]
+    return P_HEADER + nt + i * int(p[P_NH]), w, href
+
+
+@njit(cache=True, inline="always")
+def _density(p, row, w, h):
+    """(rho, d rho / dh) at altitude h in the time cell (``row``, ``w``) of the table:
+    bilinear in rho (clamped: constant beyond the table's altitudes)."""
+    nh = int(p[P_NH])
     q = (h - p[P_HT0]) / p[P_DH]
     inside = 1.0
     if q < 0.0:
@@ -188,49 +194,32 @@ def _lookup(p, t, h):
         inside = 0.0
     k = min(int(q), nh - 2)
     u = q - k
-    base = P_HEADER + nt + i * nh + k
-    a00 = p[base]
-    a01 = p[base + 1]
-    a10 = p[base + nh]
-    a11 = p[base + nh + 1]
-    value = (1.0 - w) * ((1.0 - u) * a00 + u * a01) + w * ((1.0 - u) * a10 + u * a11)
-    slope = inside * ((1.0 - w) * (a01 - a00) + w * (a11 - a10)) / p[P_DH]
-    return value, slope
+    b = row + k
+    a00 = p[b]
+    a01 = p[b + 1]
+    a10 = p[b + nh]
+    a11 = p[b + nh + 1]
+    lo = (1.0 - w) * a00 + w * a10
+    hi = (1.0 - w) * a01 + w * a11
+    return lo + u * (hi - lo), inside * (hi - lo) / p[P_DH]
 
 
 @njit(cache=True, inline="always")
-def _reference_altitude(p, t):
-    """Geodetic altitude of the reference point at time t (linear in the table's times)."""
-    nt = int(p[P_NT])
-    s = (t - p[P_T0]) / p[P_DT]
-    if s < 0.0:
-        s = 0.0
-    if s > nt - 1:
-        s = nt - 1.0
-    i = min(int(s), nt - 2)
-    w = s - i
-    return (1.0 - w) * p[P_HEADER + i] + w * p[P_HEADER + i + 1]
-
-
-@njit(cache=True, inline="always")
-def _node_density(p, t, href, sx, sy, cz, rx, ry, rz):
-    """(rho, d ln rho / d R along the radial direction) at the node R_abs = (rx, ry, rz)
-    (physical orbital components from the Earth's centre)."""
-    r = math.sqrt(rx * rx + ry * ry + rz * rz)
-    if p[P_MODEL] == 0.0:
-        h = r - p[P_EARTH_RADIUS]
-        return p[P_RHO0] * math.exp(-(h - p[P_H0]) / p[P_SCALE]), -1.0 / p[P_SCALE], r
-    sin_node = (rx * sx + ry * sy + rz * cz) / r
-    shape = p[P_EARTH_RADIUS] * p[P_FLATTENING] * (sin_node * sin_node - sx * sx)
-    h = href + r - p[P_RADIUS] + shape
-    ln_rho, slope = _lookup(p, t, h)
-    return math.exp(ln_rho), slope, r
+def _altitude(p, href, sx, sy, cz, ax, ry, rz, r):
+    """Altitude of the node at (ax, ry, rz) from the Earth's centre (|.| = r): geodetic
+    (nrlmsis: h_ref + r - a + R_E f (sin^2 psi_node - sin^2 psi_ref)) or geocentric above
+    the equatorial radius (exponential: P_SHAPE = 0, h_ref = a - R_E)."""
+    h = href + r - p[P_RADIUS]
+    if p[P_SHAPE] != 0.0:
+        sin_node = (ax * sx + ry * sy + rz * cz) / r
+        h += p[P_SHAPE] * (sin_node * sin_node - sx * sx)
+    return h
 
 
 @njit(cache=True)
 def drag_state(t, p, pos, vel, j, out):
-    """Node j's physical relative wind and density: ``out`` (8,) = (v_rel (3), rho,
-    d ln rho / dh, R_abs (3)) in physical orbital components (dimensionless).  The
+    """Node j's physical relative wind and density: ``out`` (9,) = (v_rel (3), rho,
+    d rho / dh, R_abs (3), altitude) in physical orbital components (dimensionless).  The
     recorder's and the tests' view of what the term sees."""
     ndim = pos.shape[1]
     sg = p[P_SIGN]
@@ -241,38 +230,215 @@ def drag_state(t, p, pos, vel, j, out):
     sx = p[P_SIN_I] * math.sin(u)
     sy = p[P_SIN_I] * math.cos(u)
     cz = p[P_COS_I]
-    href = _reference_altitude(p, t) if p[P_MODEL] != 0.0 else 0.0
-    rx = sg * (p[P_OFFSET_X] + pos[j, 0])
+    row, w, href = _time_cell(p, t)
+    ax = a + sg * (p[P_OFFSET_X] + pos[j, 0])
     ry = sg * (p[P_OFFSET_Y] + pos[j, 1])
     rz = pos[j, 2] if ndim == 3 else 0.0
     vx = sg * vel[j, 0]
     vy = sg * vel[j, 1]
     vz = vel[j, 2] if ndim == 3 else 0.0
-    ax = a + rx
-    wx = vx - om * ry - we * (sy * rz - cz * ry)
-    wy = vy + om * ax - we * (cz * ax - sx * rz)
-    wz = vz - we * (sx * ry - sy * ax)
-    rho, slope, _ = _node_density(p, t, href, sx, sy, cz, ax, ry, rz)
-    out[0] = wx
-    out[1] = wy
-    out[2] = wz
+    r = math.sqrt(ax * ax + ry * ry + rz * rz)
+    h = _altitude(p, href, sx, sy, cz, ax, ry, rz, r)
+    rho, drho = _density(p, row, w, h)
+    out[0] = vx - om * ry - we * (sy * rz - cz * ry)
+    out[1] = vy + om * ax - we * (cz * ax - sx * rz)
+    out[2] = vz - we * (sx * ry - sy * ax)
     out[3] = rho
-    out[4] = slope
+    out[4] = drho
     out[5] = ax
     out[6] = ry
     out[7] = rz
+    out[8] = h
 
 
 @njit(cache=True)
 def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
     """Drag on nodes 0..m (module doc): force into ``out``, Jacobian blocks into ``jac_r``,
     ``jac_v`` (row-major ndim x ndim), or the power ``sum_j f_j . v_j`` (dimensionless)."""
-    ndim = pos.shape[1]
     want_jac = (flags & F_JACOBIAN) != 0
     want_power = (flags & F_POWER) != 0
     want_force = (flags & F_FORCE) != 0
     if not (want_jac or want_power or want_force):
         return 0.0
+    if pos.shape[1] == 2:
+        if want_jac or m < 2:
+            return _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, 0, m)
+        return _drag_planar_fast(t, p, pos, vel, m, out, want_force)
+    return _drag_3d(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac)
+
+
+@njit(cache=True)
+def _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, j_lo, j_hi):
+    """The planar drag (an equatorial orbit: the wind is in the plane).  In the plane the
+    cross flow is along the segment's normal n~ = (-d_Y, d_X) (d the segment, |n~| = l_k),
+    so each half segment's force is ``-1/2 c rho (v.n~) |v.n~| n~ / l_k^2`` (c = 1/2 C_T d_T
+    times 2 for the two halves' 1/2: no square root) and its velocity Jacobian
+    ``-c rho |v.n~| n~ n~^T / l_k^2``.  Nodes j_lo..j_hi only (of the deployed 0..m).
+    Returns their power."""
+    sg = p[P_SIGN]
+    a = p[P_RADIUS]
+    om = p[P_RATE]
+    we = p[P_EARTH_RATE]
+    cz = p[P_COS_I]
+    k_rot = om - we * cz  # the wind is (Omega - w_E cos i) e_Z x R in the plane
+    ct = p[P_TETHER]
+    row, w, href = _time_cell(p, t)
+    ox = a + sg * p[P_OFFSET_X]
+    oy = sg * p[P_OFFSET_Y]
+    power = 0.0
+    # the unnormalized normal and squared length of the segment j-1 (node j-1 to node j)
+    npx = 0.0
+    npy = 0.0
+    inv_p = 0.0
+    if j_lo > 0:
+        dx = sg * (pos[j_lo - 1, 0] - pos[j_lo, 0])
+        dy = sg * (pos[j_lo - 1, 1] - pos[j_lo, 1])
+        l2 = dx * dx + dy * dy
+        inv_p = 1.0 / l2 if l2 > 0.0 else 0.0
+        npx = -dy
+        npy = dx
+    for j in range(j_lo, j_hi + 1):
+        px = sg * pos[j, 0]
+        py = sg * pos[j, 1]
+        vx = sg * vel[j, 0]
+        vy = sg * vel[j, 1]
+        if j < m:
+            dx = px - sg * pos[j + 1, 0]
+            dy = py - sg * pos[j + 1, 1]
+        else:
+            dx = px
+            dy = py
+        l2 = dx * dx + dy * dy
+        inv = 1.0 / l2 if l2 > 0.0 else 0.0
+        nx = -dy
+        ny = dx
+        ax = ox + px
+        ry = oy + py
+        wx = vx - k_rot * ry
+        wy = vy + k_rot * ax
+        r = math.sqrt(ax * ax + ry * ry)
+        h = href + r - a  # in an equatorial orbit the node's latitude is the reference's
+        rho, drho = _density(p, row, w, h)
+        c = 0.5 * ct * rho
+        vn = wx * nx + wy * ny
+        g = -c * abs(vn) * vn * inv
+        fx = g * nx
+        fy = g * ny
+        if want_jac:
+            e = -2.0 * c * abs(vn) * inv
+            j00 = e * nx * nx
+            j01 = e * nx * ny
+            j11 = e * ny * ny
+        if j > 0:
+            vp = wx * npx + wy * npy
+            g = -c * abs(vp) * vp * inv_p
+            fx += g * npx
+            fy += g * npy
+            if want_jac:
+                e = -2.0 * c * abs(vp) * inv_p
+                j00 += e * npx * npx
+                j01 += e * npx * npy
+                j11 += e * npy * npy
+        else:  # the subsatellite's body drag
+            cb = p[P_BODY] * rho
+            sp = math.sqrt(wx * wx + wy * wy)
+            fx -= cb * sp * wx
+            fy -= cb * sp * wy
+            if want_jac:
+                isp = 1.0 / sp if sp > 0.0 else 0.0
+                j00 -= cb * (sp + wx * wx * isp)
+                j01 -= cb * (wx * wy * isp)
+                j11 -= cb * (sp + wy * wy * isp)
+        if want_force:
+            out[j, 0] += sg * fx
+            out[j, 1] += sg * fy
+        power += fx * vx + fy * vy
+        if want_jac:
+            jac_v[j, 0] += j00
+            jac_v[j, 1] += j01
+            jac_v[j, 2] += j01
+            jac_v[j, 3] += j11
+            # J_r = J_v A + f grad(ln rho)^T, A = dv_rel/dR = k_rot [[0, -1], [1, 0]]
+            gl = drho / (rho * r) if rho > 0.0 else 0.0
+            jac_r[j, 0] += k_rot * j01 + fx * gl * ax
+            jac_r[j, 1] += -k_rot * j00 + fx * gl * ry
+            jac_r[j, 2] += k_rot * j11 + fy * gl * ax
+            jac_r[j, 3] += -k_rot * j01 + fy * gl * ry
+        npx = nx
+        npy = ny
+        inv_p = inv
+    return power
+
+
+@njit(cache=True)
+def _drag_planar_fast(t, p, pos, vel, m, out, want_force):
+    """:func:`_drag_planar` without the Jacobian (the explicit scheme's force pass, the
+    power): the interior nodes 1..m-1 in one branch-free loop that the compiler vectorizes
+    (both neighbouring segments recomputed per node), the end nodes 0 and m (the body drag,
+    the segment to O) by :func:`_drag_planar` on their own.  The same floats up to the
+    order of the two halves' sum."""
+    sg = p[P_SIGN]
+    a = p[P_RADIUS]
+    om = p[P_RATE]
+    k_rot = om - p[P_EARTH_RATE] * p[P_COS_I]
+    half_ct = 0.5 * p[P_TETHER]
+    row, w, href = _time_cell(p, t)
+    ox = a + sg * p[P_OFFSET_X]
+    oy = sg * p[P_OFFSET_Y]
+    nh = int(p[P_NH])
+    qmax = nh - 1.0
+    kmax = nh - 2
+    h_off = href - a - p[P_HT0]
+    idh = 1.0 / p[P_DH]
+    w0 = 1.0 - w
+    power = 0.0
+    for j in range(1, m):
+        x0 = sg * pos[j - 1, 0]
+        y0 = sg * pos[j - 1, 1]
+        px = sg * pos[j, 0]
+        py = sg * pos[j, 1]
+        x2 = sg * pos[j + 1, 0]
+        y2 = sg * pos[j + 1, 1]
+        vx = sg * vel[j, 0]
+        vy = sg * vel[j, 1]
+        dxa = px - x2
+        dya = py - y2
+        dxb = x0 - px
+        dyb = y0 - py
+        inva = 1.0 / (dxa * dxa + dya * dya)
+        invb = 1.0 / (dxb * dxb + dyb * dyb)
+        ax = ox + px
+        ry = oy + py
+        wx = vx - k_rot * ry
+        wy = vy + k_rot * ax
+        q = (math.sqrt(ax * ax + ry * ry) + h_off) * idh
+        q = min(max(q, 0.0), qmax)
+        k = min(int(q), kmax)
+        u = q - k
+        b = row + k
+        lo = w0 * p[b] + w * p[b + nh]
+        hi = w0 * p[b + 1] + w * p[b + nh + 1]
+        c = half_ct * (lo + u * (hi - lo))
+        vna = wy * dxa - wx * dya
+        vnb = wy * dxb - wx * dyb
+        ga = -c * abs(vna) * vna * inva
+        gb = -c * abs(vnb) * vnb * invb
+        fx = -(ga * dya + gb * dyb)
+        fy = ga * dxa + gb * dxb
+        if want_force:
+            out[j, 0] += sg * fx
+            out[j, 1] += sg * fy
+        power += fx * vx + fy * vy
+    # the end nodes: the body drag on node 0, the segment to O on node m
+    dummy = np.zeros((1, 4))
+    power += _drag_planar(t, p, pos, vel, m, out, dummy, dummy, want_force, False, 0, 0)
+    power += _drag_planar(t, p, pos, vel, m, out, dummy, dummy, want_force, False, m, m)
+    return power
+
+
+@njit(cache=True)
+def _drag_3d(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac):
+    """The 3-D drag (any inclination).  Returns the power."""
     sg = p[P_SIGN]
     a = p[P_RADIUS]
     om = p[P_RATE]
@@ -283,7 +449,7 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
     cz = p[P_COS_I]
     ct = p[P_TETHER]
     cb = p[P_BODY]
-    href = _reference_altitude(p, t) if p[P_MODEL] != 0.0 else 0.0
+    row, w, href = _time_cell(p, t)
     power = 0.0
     # the tangent and length of the segment j-1 (node j-1 to node j), carried along
     tpx = 0.0
@@ -291,18 +457,16 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
     tpz = 0.0
     lp = 0.0
     for j in range(m + 1):
-        # physical components of the node's position from O and velocity
         px = sg * pos[j, 0]
         py = sg * pos[j, 1]
-        pz = pos[j, 2] if ndim == 3 else 0.0
+        pz = pos[j, 2]
         vx = sg * vel[j, 0]
         vy = sg * vel[j, 1]
-        vz = vel[j, 2] if ndim == 3 else 0.0
-        # segment j: node j to node j + 1 (to O for j = m)
+        vz = vel[j, 2]
         if j < m:
             qx = sg * pos[j + 1, 0]
             qy = sg * pos[j + 1, 1]
-            qz = pos[j + 1, 2] if ndim == 3 else 0.0
+            qz = pos[j + 1, 2]
         else:
             qx = 0.0
             qy = 0.0
@@ -315,18 +479,18 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
         tx = dx * inv
         ty = dy * inv
         tz = dz * inv
-        # the node from the Earth's centre, the relative wind
         ax = a + sg * p[P_OFFSET_X] + px
         ry = sg * p[P_OFFSET_Y] + py
         rz = pz
         wx = vx - om * ry - we * (sy * rz - cz * ry)
         wy = vy + om * ax - we * (cz * ax - sx * rz)
         wz = vz - we * (sx * ry - sy * ax)
-        rho, slope, r = _node_density(p, t, href, sx, sy, cz, ax, ry, rz)
+        r = math.sqrt(ax * ax + ry * ry + rz * rz)
+        h = _altitude(p, href, sx, sy, cz, ax, ry, rz, r)
+        rho, drho = _density(p, row, w, h)
         fx = 0.0
         fy = 0.0
         fz = 0.0
-        # velocity Jacobian (physical components), symmetric
         j00 = j01 = j02 = j11 = j12 = j22 = 0.0
         for side in range(2):
             if side == 0:
@@ -369,10 +533,8 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
         if want_force:
             out[j, 0] += sg * fx
             out[j, 1] += sg * fy
-            if ndim == 3:
-                out[j, 2] += fz
-        if want_power:
-            power += fx * vx + fy * vy + fz * vz
+            out[j, 2] += fz
+        power += fx * vx + fy * vy + fz * vz
         if want_jac:
             # kernel blocks S J S (S = diag(s, s, 1)): the X-Z and Y-Z couplings take s
             jv = (j00, j01, sg * j02, j01, j11, sg * j12, sg * j02, sg * j12, j22)
@@ -380,9 +542,9 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
             a00, a01, a02 = 0.0, -om + we * cz, -we * sy
             a10, a11, a12 = om - we * cz, 0.0, we * sx
             a20, a21, a22 = we * sy, -we * sx, 0.0
-            g = slope / r  # d ln rho / dR = slope R_abs / r (radial)
+            g = drho / (rho * r) if rho > 0.0 else 0.0
             gx, gy, gz = g * ax, g * ry, g * rz
-            # physical J_r = J_v A + f g^T
+            # physical J_r = J_v A + f grad(ln rho)^T
             jr0 = j00 * a00 + j01 * a10 + j02 * a20 + fx * gx
             jr1 = j00 * a01 + j01 * a11 + j02 * a21 + fx * gy
             jr2 = j00 * a02 + j01 * a12 + j02 * a22 + fx * gz
@@ -393,46 +555,25 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
             jr7 = j02 * a01 + j12 * a11 + j22 * a21 + fz * gy
             jr8 = j02 * a02 + j12 * a12 + j22 * a22 + fz * gz
             jr = (jr0, jr1, sg * jr2, jr3, jr4, sg * jr5, sg * jr6, sg * jr7, jr8)
-            if ndim == 3:
-                for i in range(9):
-                    jac_v[j, i] += jv[i]
-                    jac_r[j, i] += jr[i]
-            else:
-                jac_v[j, 0] += jv[0]
-                jac_v[j, 1] += jv[1]
-                jac_v[j, 2] += jv[3]
-                jac_v[j, 3] += jv[4]
-                jac_r[j, 0] += jr[0]
-                jac_r[j, 1] += jr[1]
-                jac_r[j, 2] += jr[3]
-                jac_r[j, 3] += jr[4]
+            for i in range(9):
+                jac_v[j, i] += jv[i]
+                jac_r[j, i] += jr[i]
         tpx, tpy, tpz, lp = tx, ty, tz, ln
-    if want_power:
-        return power
-    return 0.0
+    return power
 
 
 @njit(cache=True)
 def subsatellite_drag(t, p, pos, vel, out):
     """The body drag on the subsatellite alone: ``out`` (4,) = (F (3) physical orbital
-    components, geodetic or geocentric altitude of node 0), dimensionless."""
-    st = np.empty(8)
+    components, altitude of node 0: geodetic for nrlmsis, geocentric for exponential),
+    dimensionless."""
+    st = np.empty(9)
     drag_state(t, p, pos, vel, 0, st)
     sp = math.sqrt(st[0] * st[0] + st[1] * st[1] + st[2] * st[2])
     c = p[P_BODY] * st[3]
     for k in range(3):
         out[k] = -c * sp * st[k]
-    ax, ry, rz = st[5], st[6], st[7]
-    r = math.sqrt(ax * ax + ry * ry + rz * rz)
-    if p[P_MODEL] == 0.0:
-        out[3] = r - p[P_EARTH_RADIUS]
-    else:
-        u = p[P_U0] + p[P_RATE] * t
-        sx = p[P_SIN_I] * math.sin(u)
-        sy = p[P_SIN_I] * math.cos(u)
-        sin_node = (ax * sx + ry * sy + rz * p[P_COS_I]) / r
-        shape = p[P_EARTH_RADIUS] * p[P_FLATTENING] * (sin_node * sin_node - sx * sx)
-        out[3] = _reference_altitude(p, t) + r - p[P_RADIUS] + shape
+    out[3] = st[8]
 
 
 class Drag(ForceTerm):
@@ -465,30 +606,38 @@ class Drag(ForceTerm):
         head[P_BODY] = (
             0.5 * s.drag_coefficient_subsatellite * sc.to_dimensionless(s.subsatellite_area, "area")
         )
-        head[P_EARTH_RADIUS] = EARTH_RADIUS / length
-        head[P_FLATTENING] = WGS84_FLATTENING
         if s.atmosphere == "exponential":
-            head[P_MODEL] = 0.0
-            head[P_RHO0] = sc.to_dimensionless(s.reference_density, "density")
-            head[P_H0] = s.reference_altitude / length
-            head[P_SCALE] = s.scale_height / length
-            return head
-        table = density_table(s, rate)
-        t0, dt, h0, dh, log_density = table.kernel_args()
-        head[P_MODEL] = 1.0
+            times, href, altitude, rho = exponential_table(s)
+        else:
+            table = density_table(s, rate)
+            times, href = table.time, table.reference_altitude
+            altitude, rho = table.altitude, np.exp(table.log_density)
+            head[P_SHAPE] = EARTH_RADIUS * WGS84_FLATTENING / length
+        t0, dt = check_uniform(times, "time")
+        h0, dh = check_uniform(altitude, "altitude")
         head[P_T0] = sc.to_dimensionless(t0, "time")
         head[P_DT] = sc.to_dimensionless(dt, "time")
         head[P_HT0] = h0 / length
         head[P_DH] = dh / length
-        head[P_NT], head[P_NH] = log_density.shape
-        ln_unit = math.log(sc.unit("density"))
+        head[P_NT], head[P_NH] = rho.shape
         return np.concatenate(
-            [
-                head,
-                table.reference_altitude / length,
-                (log_density - ln_unit).reshape(-1),
-            ]
+            [head, np.asarray(href) / length, (rho / sc.unit("density")).reshape(-1)]
         )
+
+
+def exponential_table(s: DragSettings):
+    """(times, h_ref, altitudes, rho) of the exponential atmosphere as the term reads it: two
+    time rows (it does not change in time), the geocentric altitudes the tether can reach
+    by TABLE_ALTITUDE_STEP, rho_0 exp(-(h - h_0)/H)."""
+    h_orbit = s.semi_major_axis - EARTH_RADIUS
+    lo = max(h_orbit - s.reach - TABLE_ALTITUDE_MARGIN, 0.0)
+    hi = h_orbit + s.reach + TABLE_ALTITUDE_MARGIN
+    lo = TABLE_ALTITUDE_STEP * math.floor(lo / TABLE_ALTITUDE_STEP)
+    count = math.ceil((hi - lo) / TABLE_ALTITUDE_STEP) + 1
+    altitude = lo + TABLE_ALTITUDE_STEP * np.arange(count)
+    rho = exponential_density(altitude, s.reference_density, s.reference_altitude, s.scale_height)
+    times = np.array([0.0, max(s.duration, TABLE_TIME_STEP)])
+    return times, np.full(2, h_orbit), altitude, np.vstack([rho, rho])
 
 
 def diameter_of(cross_section: float) -> float:
