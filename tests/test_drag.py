@@ -385,6 +385,17 @@ def test_probe_scenario_flies_downward_through_nrlmsis():
     assert r["drag_work"][-1] != 0.0
 
 
+def test_downward_without_drag_is_the_upward_run():
+    """Without drag the deployment side is a frame rotation by pi about Z that the kernels
+    do not see: the probe scenario without its atmosphere gives deploy's series exactly."""
+    short = ["numerics.dx=1000", "run.duration=600"]
+    down = simulate(load_scenario("probe", [*short, 'environment.atmosphere="none"']))
+    up = simulate(load_scenario("deploy", short))
+    assert down.series.keys() == up.series.keys()
+    for name, values in up.series.items():
+        assert np.array_equal(down.series[name], values, equal_nan=True), name
+
+
 def test_inclined_orbit_with_drag_is_three_dimensional():
     """The co-rotating wind crosses the plane of an inclined orbit: auto runs 3-D, and a
     forced planar run is refused naming the inclination."""

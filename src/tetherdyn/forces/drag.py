@@ -373,10 +373,10 @@ def _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, j_l
 @njit(cache=True)
 def _drag_planar_fast(t, p, pos, vel, m, out, want_force):
     """:func:`_drag_planar` without the Jacobian (the explicit scheme's force pass, the
-    power): the interior nodes 1..m-1 in one branch-free loop that the compiler vectorizes
-    (both neighbouring segments recomputed per node), the end nodes 0 and m (the body drag,
-    the segment to O) by :func:`_drag_planar` on their own.  The same floats up to the
-    order of the two halves' sum."""
+    power): the interior nodes 1..m-1 in one loop without branches (both neighbouring
+    segments recomputed per node; LLVM does not vectorize it: about 20-30 ns per node on
+    the shared machine), the end nodes 0 and m (the body drag, the segment to O) by
+    :func:`_drag_planar` on their own.  The same forces to rounding (tests/test_drag.py)."""
     sg = p[P_SIGN]
     a = p[P_RADIUS]
     om = p[P_RATE]
