@@ -396,6 +396,22 @@ def test_downward_without_drag_is_the_upward_run():
         assert np.array_equal(down.series[name], values, equal_nan=True), name
 
 
+def test_checkpoint_resume_reproduces_the_drag_series(tmp_path):
+    """A run with drag checkpointed halfway and resumed gives the uninterrupted run's
+    series, the drag series included, float for float."""
+    from tetherdyn.simulate import Run, resume
+
+    sc = load_scenario("probe", ["numerics.dx=1000", "run.duration=200"])
+    whole = simulate(sc)
+    run = Run(sc)
+    for _ in range(run.pb.n_outputs // 2):
+        run.advance_output()
+    path = run.save_checkpoint(tmp_path / "half.ckpt.npz")
+    again = resume(path)
+    for name in ("drag_work", "altitude_subsatellite", "drag_force_subsatellite", "libration"):
+        assert np.array_equal(again.series[name], whole.series[name]), name
+
+
 def test_inclined_orbit_with_drag_is_three_dimensional():
     """The co-rotating wind crosses the plane of an inclined orbit: auto runs 3-D, and a
     forced planar run is refused naming the inclination."""
