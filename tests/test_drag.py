@@ -480,3 +480,151 @@ def test_drag_is_not_a_forces_table():
 
     with pytest.raises(ConfigError, match=r"environment\.atmosphere"):
         build_scenario({"forces": [{"kind": "drag"}]})
+
+
+# --------------------------------------------------------------------------------------
+# the electrodynamic force (environment.magnetic_field, current)
+# --------------------------------------------------------------------------------------
+
+
+def _electrodynamic_angle(sc) -> float:
+    """The libration angle (rad, kernel frame) at which a rigid straight tether at rest in
+    an equatorial orbit balances the gravity-gradient moment about O and the Lorentz force's.
+
+    The aligned dipole gives B = B_0 (R_E / r)^3 e_Z in the orbit plane (prograde orbit).
+    With the current I from O to the subsatellite along e_x (kernel frame, either side: the
+    frame turn by pi flips dl and the force's components together), I e_x x B has the moment
+    density -I s B_Z(r(s)) about O, r(s) = |g (d_c + s cos T, d_s + s sin T) + a e_X|; with
+    Q(s) = r(s)^2 = s^2 + 2 beta s + gamma,
+
+        int_0^l s Q^(-3/2) ds = [-(beta s + gamma) / (D sqrt(Q))]_0^l,  D = gamma - beta^2,
+
+    so the moment is -I B_0 R_E^3 times that (for a uniform B it does not depend on the
+    tether's shape: -I B |r_0|^2 / 2).  It balances -3 Omega^2 sin T (d_c S_1 + cos T S_2)
+    (S_1, S_2 over the lumped masses, as for the drag) plus the moment of the bow: the
+    distributed load bends the tether by v ~ (tan T / 4) l off the chord, which moves its
+    mass and changes the gravity-gradient moment by -3 Omega^2 rho_T int v (d_c cos T +
+    x cos 2T) dx (0.74 % of the angle here), v from the string equation
+    (T v')' = I B with T(x) = 3 Omega^2 cos^2 T (m_S l + rho_T (l^2 - x^2) / 2), in closed
+    form up to the quadrature."""
+    from scipy.optimize import brentq
+
+    from tetherdyn.environment.magnetic import DIPOLE_B0
+
+    s, env, ini = sc.system, sc.environment, sc.initial
+    g = 1.0 if s.deployment_direction == "up" else -1.0
+    a = sc.orbit.semi_major_axis
+    om = s.orbit_rate
+    dc = s.drum_offset * math.cos(s.drum_angle)
+    ds = s.drum_offset * math.sin(s.drum_angle)
+    l, dx = ini.length, sc.numerics.dx
+    m = round(l / dx) - 1
+    h = l - m * dx
+    sj = l - dx * np.arange(m + 1)
+    mj = np.full(m + 1, dx * s.linear_density)
+    mj[0] = s.subsatellite_mass + 0.5 * dx * s.linear_density
+    mj[m] = 0.5 * (dx + h) * s.linear_density
+    s1, s2 = float(np.sum(mj * sj)), float(np.sum(mj * sj**2))
+    k = env.current * DIPOLE_B0 * 6378137.0**3
+
+    def torque(t: float) -> float:
+        c, sn = math.cos(t), math.sin(t)
+        x0, y0 = a + g * dc, g * ds
+        beta = g * (x0 * c + y0 * sn)
+        gamma = x0 * x0 + y0 * y0
+        d = gamma - beta * beta
+
+        def prim(x: float) -> float:
+            return -(beta * x + gamma) / (d * math.sqrt(x * x + 2 * beta * x + gamma))
+
+        lorentz = -k * (prim(l) - prim(0.0))
+        return -3.0 * om**2 * sn * (dc * s1 + c * s2) + lorentz + bow(t)
+
+    def bow(t: float) -> float:
+        # the tether bows under the distributed load q0 = -I B (along e_y), held by the
+        # tension T(x) = A - B2 x^2 = 3 Omega^2 cos^2 T (m_S l + rho_T (l^2 - x^2) / 2)
+        # (x from O): (T v')' = -q0, v(0) = v(l) = 0, so T v' = C - q0 x; the bow moves the
+        # tether's mass off the chord, -3 Omega^2 rho_T int v (d_c cos T + x' cos 2T) dx
+        # (x along the chord from O; to first order in v)
+        c = math.cos(t)
+        q0 = -env.current * DIPOLE_B0 * (6378137.0 / a) ** 3
+        aa = 3.0 * om**2 * c * c * (s.subsatellite_mass * l + 0.5 * s.linear_density * l * l)
+        bb = 1.5 * om**2 * c * c * s.linear_density
+        x = np.linspace(0.0, l, 4001)
+        f1 = 1.0 / (aa - bb * x * x)
+        f2 = x * f1
+        i1 = np.concatenate([[0.0], np.cumsum(0.5 * (f1[1:] + f1[:-1]) * np.diff(x))])
+        i2 = np.concatenate([[0.0], np.cumsum(0.5 * (f2[1:] + f2[:-1]) * np.diff(x))])
+        cc = q0 * i2[-1] / i1[-1]
+        v = cc * i1 - q0 * i2
+        arm = dc * c + x * math.cos(2.0 * t)
+        return -3.0 * om**2 * s.linear_density * float(np.trapezoid(v * arm, x))
+
+    return brentq(torque, -0.5, 0.5, xtol=1e-14)
+
+
+def _bow_modes(sc, theta: float) -> list[float]:
+    """The sine amplitudes (m) of the static bow v = q0 x (l - x) / (2 T0) under the uniform
+    load q0 = -I B (constant tension T0, its value a quarter of the way from the
+    subsatellite: the start of the run on the bowed shape)."""
+    from tetherdyn.environment.magnetic import DIPOLE_B0
+
+    s, l = sc.system, sc.initial.length
+    c = math.cos(theta)
+    t0 = 3 * s.orbit_rate**2 * c * c * (s.subsatellite_mass * l + 0.375 * s.linear_density * l * l)
+    q0 = -sc.environment.current * DIPOLE_B0 * (6378137.0 / sc.orbit.semi_major_axis) ** 3
+    return [q0 / (2 * t0) * 8 * l * l / (math.pi**3 * n**3) if n % 2 else 0.0 for n in range(1, 6)]
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_electrodynamic_static_angle_in_an_aligned_dipole(direction):
+    """Equatorial orbit, aligned dipole, I = 3 A: started at the static angle (and on the
+    static bow) at rest, the stationkept tether stays within 0.5 % of the angle over a
+    libration period; from the vertical, H(t) - H(0) = force_work (the Lorentz force's work).
+    A positive current pushes along -e_y in the kernel frame on both sides (up: against the
+    orbital velocity, a drag; down: along it).  Measured: -1.1008 deg (up), -1.1075 deg
+    (down), the runs within 0.43 % (the mean over the period within 0.03 %); the rigid
+    balance without the bow is 0.74 % off, and started straight the tether's transverse
+    oscillation swings the angle by 1.7 %."""
+    base = [
+        "numerics.dx=1000",
+        'environment.magnetic_field="dipole"',
+        "environment.current=3",
+        "initial.u_factor=1",
+        f'system.deployment_direction="{direction}"',
+        "run.duration=3100",
+        "output.interval=5",
+    ]
+    sc = load_scenario("stationkeep", [*base, "initial.libration_deg=0", "initial.v_amplitude=0"])
+    assert sc.dimensions == 2
+    theta = _electrodynamic_angle(sc)
+    assert -1.5 < math.degrees(theta) < -0.8
+    modes = ", ".join(repr(a) for a in _bow_modes(sc, theta))
+    start = [f"initial.libration_deg={math.degrees(theta)}", f"initial.v_modes=[{modes}]"]
+    r = simulate(load_scenario("stationkeep", [*base, *start]))
+    assert r.status == "completed"
+    dev = np.max(np.abs(r["libration"] - theta)) / abs(theta)
+    assert dev <= 5e-3, dev
+    r0 = simulate(sc)  # from the vertical it swings to about twice the angle, doing work
+    assert np.max(np.abs(r0["libration"])) > 1.5 * abs(theta)
+    h, work = r0["hamiltonian"], r0["force_work"]
+    assert np.max(np.abs(work)) > 10.0
+    assert np.max(np.abs(h - h[0] - work)) <= 1e-5 * np.max(np.abs(work))
+
+
+def test_electrodynamic_force_out_of_the_plane_is_three_dimensional():
+    """IGRF (or an inclined orbit) gives B components in the orbit plane: I dl x B leaves it."""
+    from tetherdyn.errors import ConfigError
+
+    igrf = ['environment.magnetic_field="igrf"', "environment.current=1"]
+    assert load_scenario("stationkeep", igrf).dimensions == 3
+    tilted = [
+        'environment.magnetic_field="dipole"',
+        "environment.current=1",
+        "orbit.inclination_deg=30",
+    ]
+    assert load_scenario("stationkeep", tilted).dimensions == 3
+    with pytest.raises(ConfigError, match="electrodynamic"):
+        load_scenario("stationkeep", [*tilted, 'numerics.dimensions="2"'])
+    with pytest.raises(ConfigError, match="IGRF"):
+        load_scenario("stationkeep", [*igrf, 'orbit.epoch="2031-01-01T00:00:00"'])

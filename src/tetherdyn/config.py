@@ -217,6 +217,24 @@ class EnvironmentSettings(_Section):
         description="Daily geomagnetic Ap index (nrlmsis; 4: quiet)",
         json_schema_extra={"unit": "1"},
     )
+    magnetic_field: Literal["none", "dipole", "igrf"] = Field(
+        "none",
+        description=(
+            "Geomagnetic field for the electrodynamic force I dl x B (with current): none, "
+            "dipole (aligned with the Earth's axis, 3.12e-5 T at the equator) or igrf (IGRF-14)"
+        ),
+    )
+    current: Real = Field(
+        0.0,
+        ge=-1e3,
+        le=1e3,
+        allow_inf_nan=False,
+        description=(
+            "Current I in the tether, uniform (> 0 flows from the main body to the "
+            "subsatellite; with magnetic_field)"
+        ),
+        json_schema_extra={"unit": "A"},
+    )
     reference_density: Real = Field(
         2.789e-10,
         gt=0,
@@ -661,13 +679,23 @@ class Scenario(_Section):
                         f"2 (planar) contradicts forces[{i}], which pushes out of the orbit "
                         "plane (a non-zero Z component)",
                     )
-            if any(f.out_of_plane for f in self.environment_terms):
-                raise ConfigError(
-                    "numerics.dimensions",
-                    "2 (planar) contradicts the drag in an inclined orbit (orbit.inclination_deg "
-                    f"= {self.orbit.inclination_deg:g}): the co-rotating atmosphere's wind has a "
-                    "component across the orbit plane (give auto or 3)",
-                )
+            for f in self.environment_terms:
+                if f.out_of_plane and f.kind == "drag":
+                    raise ConfigError(
+                        "numerics.dimensions",
+                        "2 (planar) contradicts the drag in an inclined orbit "
+                        f"(orbit.inclination_deg = {self.orbit.inclination_deg:g}): the "
+                        "co-rotating atmosphere's wind has a component across the orbit plane "
+                        "(give auto or 3)",
+                    )
+                if f.out_of_plane:
+                    raise ConfigError(
+                        "numerics.dimensions",
+                        "2 (planar) contradicts the electrodynamic force of "
+                        f"environment.magnetic_field = {self.environment.magnetic_field!r} "
+                        f"(orbit.inclination_deg = {self.orbit.inclination_deg:g}): the field "
+                        "has components in the orbit plane, so I dl x B leaves it (give auto or 3)",
+                    )
         if self.dimensions == 3 and not self.scheme.three_dimensional:
             raise ConfigError(
                 "numerics.scheme",
@@ -717,6 +745,18 @@ class Scenario(_Section):
                     f"{orbit.epoch!r}: the run (epoch to epoch + run.duration) must lie within "
                     "the NRLMSIS range 1957-10-01 to 2100-01-01",
                 )
+        if env.magnetic_field == "igrf" and env.current != 0.0:
+            import numpy as np
+
+            start = np.datetime64(orbit.epoch.rstrip("Z"), "ns")
+            end = start + np.timedelta64(math.ceil(self.run.duration + 60.0), "s")
+            lo, hi = np.datetime64("1900-01-01", "ns"), np.datetime64("2030-01-01", "ns")
+            if start < lo or end > hi:
+                raise ConfigError(
+                    "orbit.epoch",
+                    f"{orbit.epoch!r}: the run (epoch to epoch + run.duration) must lie within "
+                    "the IGRF-14 range 1900-01-01 to 2030-01-01",
+                )
         if env.atmosphere != "none":
             perigee_height = orbit.semi_major_axis - _EARTH_RADIUS
             reach = self.longest_length
@@ -743,22 +783,34 @@ class Scenario(_Section):
         """The force terms that ``[orbit]`` and ``[environment]`` add (drag when
         ``environment.atmosphere`` is not "none")."""
         env, orbit = self.environment, self.orbit
-        if env.atmosphere == "none":
-            return ()
         from .forces.drag import DragSettings, diameter_of
+        from .forces.electrodynamic import ElectrodynamicSettings
 
         u0 = math.radians(orbit.argument_of_perigee_deg + orbit.true_anomaly_deg)
+        placement = {
+            "direction": self.system.deployment_direction,
+            "semi_major_axis": orbit.semi_major_axis,
+            "inclination": math.radians(orbit.inclination_deg),
+            "raan": math.radians(orbit.raan_deg),
+            "argument_of_latitude": u0,
+            "epoch": orbit.epoch,
+            "duration": self.run.duration,
+            "reach": 1.05 * self.longest_length,
+        }
+        terms: list[ForceSettings] = []
+        if env.magnetic_field != "none" and env.current != 0.0:
+            terms.append(
+                ElectrodynamicSettings(
+                    magnetic_field=env.magnetic_field, current=env.current, **placement
+                )
+            )
+        if env.atmosphere == "none":
+            return tuple(terms)
         return (
+            *terms,
             DragSettings(
                 atmosphere=env.atmosphere,
-                direction=self.system.deployment_direction,
-                semi_major_axis=orbit.semi_major_axis,
-                inclination=math.radians(orbit.inclination_deg),
-                raan=math.radians(orbit.raan_deg),
-                argument_of_latitude=u0,
-                epoch=orbit.epoch,
-                duration=self.run.duration,
-                reach=1.05 * self.longest_length,
+                **placement,
                 tether_diameter=diameter_of(self.system.cross_section),
                 drag_coefficient_tether=env.drag_coefficient_tether,
                 drag_coefficient_subsatellite=env.drag_coefficient_subsatellite,

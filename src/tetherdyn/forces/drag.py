@@ -103,11 +103,10 @@ P_NH = 17
 P_HEADER = 18  # then h_ref(t) (nt values), then rho (nt x nh, row-major)
 
 
-class DragSettings(ForceSettings):
-    """Atmospheric drag on the tether and the subsatellite (from [orbit] and [environment])."""
+class OrbitalTermSettings(ForceSettings):
+    """What a term of the environment needs of the orbit: the reference circle, the side of
+    the deployment, the run's duration and the tether's reach (for its tables)."""
 
-    kind: Literal["drag"] = Field("drag", description="Force term")
-    atmosphere: Literal["exponential", "nrlmsis"] = Field(description="Density model")
     direction: Literal["up", "down"] = Field("up", description="Deployment direction")
     semi_major_axis: Real = Field(description="Orbit radius a", json_schema_extra={"unit": "m"})
     inclination: Real = Field(0.0, description="Inclination i", json_schema_extra={"unit": "rad"})
@@ -120,6 +119,21 @@ class DragSettings(ForceSettings):
     reach: Real = Field(
         0.0, description="Longest deployed length (table range)", json_schema_extra={"unit": "m"}
     )
+
+    def elements(self, rate: float) -> OrbitalElements:
+        """The circular reference orbit turning at ``rate`` [rad/s] (mu = rate^2 a^3)."""
+        a = self.semi_major_axis
+        return OrbitalElements(
+            a, 0.0, self.inclination, self.raan, 0.0, self.argument_of_latitude,
+            self.epoch, rate * rate * a**3,
+        )  # fmt: skip
+
+
+class DragSettings(OrbitalTermSettings):
+    """Atmospheric drag on the tether and the subsatellite (from [orbit] and [environment])."""
+
+    kind: Literal["drag"] = Field("drag", description="Force term")
+    atmosphere: Literal["exponential", "nrlmsis"] = Field(description="Density model")
     tether_diameter: Real = Field(description="Tether diameter", json_schema_extra={"unit": "m"})
     drag_coefficient_tether: Real = Field(DEFAULT_TETHER_DRAG_COEFFICIENT)
     drag_coefficient_subsatellite: Real = Field(DEFAULT_BODY_DRAG_COEFFICIENT)
@@ -135,14 +149,6 @@ class DragSettings(ForceSettings):
     def out_of_plane(self) -> bool:
         """An inclined orbit: the co-rotating wind has a component across the orbit plane."""
         return abs(math.sin(self.inclination)) > 1e-12
-
-    def elements(self, rate: float) -> OrbitalElements:
-        """The circular reference orbit turning at ``rate`` [rad/s] (mu = rate^2 a^3)."""
-        a = self.semi_major_axis
-        return OrbitalElements(
-            a, 0.0, self.inclination, self.raan, 0.0, self.argument_of_latitude,
-            self.epoch, rate * rate * a**3,
-        )  # fmt: skip
 
 
 def density_table(settings: DragSettings, rate: float):

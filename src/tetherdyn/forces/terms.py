@@ -9,6 +9,8 @@ steppers take it from there (docs/extending.md).
   :mod:`.subsatellite_force`.
 * ``drag``: atmospheric drag on the tether and the subsatellite -- :mod:`.drag` (added by
   the scenario's ``[environment] atmosphere``, not by a ``[[forces]]`` table).
+* ``electrodynamic``: the Lorentz force I dl x B on a current-carrying tether --
+  :mod:`.electrodynamic` (added by ``[environment] magnetic_field`` and ``current``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from ..parameters import DimensionlessSystem, Scaling
 from ..physics.force_terms import ForceSet
 from .base import ForceSettings, ForceTerm
 from .drag import Drag
+from .electrodynamic import Electrodynamic
 from .subsatellite_force import SubsatelliteForce
 
 FORCES: dict[str, type[ForceTerm]] = {}
@@ -33,6 +36,7 @@ def register(term: type[ForceTerm]) -> type[ForceTerm]:
 
 register(SubsatelliteForce)
 register(Drag)
+register(Electrodynamic)
 
 
 def build_forces(
