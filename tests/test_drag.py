@@ -628,3 +628,26 @@ def test_electrodynamic_force_out_of_the_plane_is_three_dimensional():
         load_scenario("stationkeep", [*tilted, 'numerics.dimensions="2"'])
     with pytest.raises(ConfigError, match="IGRF"):
         load_scenario("stationkeep", [*igrf, 'orbit.epoch="2031-01-01T00:00:00"'])
+
+
+@pytest.mark.slow
+def test_electrodynamic_force_in_igrf_is_3d_and_balances_energy():
+    """IGRF-14 along a 28.5 deg orbit, I = 3 A, 20 min stationkeeping in 3-D: the field's
+    in-plane components push the tether out of the plane, and H(t) - H(0) = force_work.
+    Measured: 836 J of work, residual 3.8e-4 J, out-of-plane angle 0.75 deg."""
+    sc = load_scenario(
+        "stationkeep",
+        [
+            "numerics.dx=1000",
+            "run.duration=1200",
+            'environment.magnetic_field="igrf"',
+            "environment.current=3",
+            "orbit.inclination_deg=28.5",
+        ],
+    )
+    r = simulate(sc)
+    assert r.status == "completed" and sc.dimensions == 3
+    h, work = r["hamiltonian"], r["force_work"]
+    assert np.max(np.abs(work)) > 100.0
+    assert np.max(np.abs(h - h[0] - work)) <= 1e-5 * np.max(np.abs(work))
+    assert np.max(np.abs(r["libration_out_of_plane"])) > math.radians(0.1)
