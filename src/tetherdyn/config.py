@@ -691,12 +691,11 @@ class Scenario(_Section):
     def _check_orbit_and_environment(self) -> None:
         """What the kernels cannot integrate yet, and the NRLMSIS epochs (ConfigError)."""
         orbit, env = self.orbit, self.environment
-        if orbit.eccentricity > 0.0:
+        if orbit.eccentricity > 0.0 and env.atmosphere != "none":
             raise ConfigError(
                 "orbit.eccentricity",
-                f"{orbit.eccentricity:g}: the kernels do not yet integrate an eccentric "
-                "reference frame (they fly a circular orbit; the standalone Kepler model "
-                "tetherdyn.environment.orbit.kepler_orbit exists): give 0",
+                f"{orbit.eccentricity:g} with environment.atmosphere = {env.atmosphere!r}: the "
+                'drag term reads a circular reference orbit; give 0, or atmosphere = "none"',
             )
         if orbit.gravity == "j2":
             raise ConfigError(

@@ -37,6 +37,7 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
+from .physics.environment import kepler_vector
 from .physics.force_terms import X_OFFSET, X_SIZE, ForceSet
 from .physics.layout import Parameters, parameter_vector, parameters_of
 from .physics.reel import ReelControl
@@ -134,11 +135,13 @@ class Problem:
     drag: np.ndarray | None = None
     #: whether the drag is the only non-conservative term (``force_work`` is its work)
     drag_only_nonconservative: bool = False
+    #: the eccentric reference orbit (``physics.environment.kepler_vector``), None: circular
+    orbit: np.ndarray | None = None
 
     @property
     def parameters(self) -> Parameters:
         """The kernel parameters by name."""
-        return parameters_of(self.prm)
+        return parameters_of(self.prm, self.orbit)
 
     @classmethod
     def from_scenario(cls, sc: Scenario) -> Problem:
@@ -200,7 +203,23 @@ class Problem:
             per_snap,
             drag,
             only,
+            reference_orbit(sc, sys),
         )
+
+
+def reference_orbit(sc: Scenario, sys: DimensionlessSystem) -> np.ndarray | None:
+    """The kernels' eccentric reference orbit of the scenario (mean motion ``system.orbit_rate``,
+    ``orbit.eccentricity``, ``orbit.true_anomaly_deg`` at t = 0, ``orbit.semi_major_axis``;
+    dimensionless), or None for a circular orbit."""
+    orbit = sc.orbit
+    if orbit.eccentricity == 0.0:
+        return None
+    return kepler_vector(
+        sys.omega,
+        orbit.eccentricity,
+        math.radians(orbit.true_anomaly_deg),
+        sc.system.scaling.to_dimensionless(orbit.semi_major_axis, "length"),
+    )
 
 
 def control_law(sc: Scenario) -> ControlLaw:
@@ -336,6 +355,7 @@ class _Recorder:
             k,
             self.pb.forces.data,
             self.pb.forces.rows,
+            self.pb.orbit,
         )
         if self._mission is not None:
             self.table[R.ROW.mission_function, k] = self._mission(
@@ -383,7 +403,7 @@ ProgressCallback = Callable[[float, float], None]
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
 # terms' work in the state's scalars
-CHECKPOINT_VERSION = 4
+CHECKPOINT_VERSION = 5
 
 
 class Run:
@@ -416,6 +436,7 @@ class Run:
                 0,
                 self.rec.work,
                 self.pb.forces,
+                self.pb.orbit,
             )
             self.rec.record(self.pb.state, snapshot=True)
 
@@ -431,7 +452,7 @@ class Run:
         """Advance one output interval and record; sets ``status`` on a fault."""
         pb, state = self.pb, self.pb.state
         n = min(pb.steps_per_output, self.total_steps - self.done)
-        ok = pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, n, self.rec.work, pb.forces)
+        ok = pb.scheme.advance(state, pb.prm, pb.ctrl, pb.dt, n, self.rec.work, pb.forces, pb.orbit)
         if self.first_output_wall is None:
             self.first_output_wall = _time.perf_counter() - self._wall0
         self.done += n

@@ -27,7 +27,7 @@ from numba import njit
 
 from ..physics import environment, force_terms, reel
 from ..physics.layout import unpack
-from ..physics.tether import elastic_forces_nd, node_mass
+from ..physics.tether import elastic_forces_nd, frame_power_nd, node_mass
 from ..physics.vector import ZERO2, ZERO3, row_as, tuple_setitem
 from .boundary import (
     activation_thresholds,
@@ -215,6 +215,7 @@ def advance(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a planar state (node arrays of shape (n, 2)): :func:`advance_nd`."""
     return advance_nd(
@@ -235,6 +236,7 @@ def advance(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -256,6 +258,7 @@ def advance_3d(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a 3-D state (node arrays of shape (n, 3)): :func:`advance_nd`."""
     return advance_nd(
@@ -276,6 +279,7 @@ def advance_3d(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -298,6 +302,7 @@ def advance_nd(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance the state ``n_steps`` steps of ``dt`` in place (any reel law: ``ctrl`` and
     ``law_addresses`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`;
@@ -317,7 +322,7 @@ def advance_nd(
     Stops early, setting ``integers[INTEGERS.status]``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
-    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
+    prm = unpack(prm_vec, orbit)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
     dx = prm.dx
     half = 0.5 * dt
@@ -370,6 +375,7 @@ def advance_nd(
     else:
         scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
     power_a = power_b = 0.0
+    frame_p0 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
         if findex is not None:  # (pruned without force terms)
@@ -467,6 +473,10 @@ def advance_nd(
             if force_work:
                 power_b = force_terms.power_of(f_nc, vel, m)
                 scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
+        if env.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
+            frame_p1 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
+            scalars[SCALARS.frame_work] += half * (frame_p0 + frame_p1)
+            frame_p0 = frame_p1
         end_of_step(
             scalars,
             integers,
@@ -544,6 +554,7 @@ def advance_locked(pos, vel, scalars, integers, prm_vec, dt, n_steps, force, eps
         acc,
         np.zeros((JAC_ROWS, 1, ndim * ndim)),
         np.zeros(2 + ndim * ndim),
+        None,
         None,
         None,
     )

@@ -46,7 +46,14 @@ from ..physics.strain import (
     strain,
     tension,
 )
-from ..physics.tether import axis_frame_as, elastic_forces_nd, frame_of, node_mass, project
+from ..physics.tether import (
+    axis_frame_as,
+    elastic_forces_nd,
+    frame_of,
+    frame_power_nd,
+    node_mass,
+    project,
+)
 from ..physics.vector import (
     ZERO2,
     ZERO3,
@@ -880,6 +887,7 @@ def advance_imex(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a planar state (node arrays of shape (n, 2)): :func:`advance_imex_nd`."""
     return advance_imex_nd(
@@ -900,6 +908,7 @@ def advance_imex(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -921,6 +930,7 @@ def advance_imex_3d(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a 3-D state (node arrays of shape (n, 3)): :func:`advance_imex_nd`."""
     return advance_imex_nd(
@@ -941,6 +951,7 @@ def advance_imex_3d(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -963,6 +974,7 @@ def advance_imex_nd(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
@@ -981,7 +993,7 @@ def advance_imex_nd(
     ZERO = proto
     ZERO_T = proto[1:]
     ZERO_MAT = zero_mat(proto)
-    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
+    prm = unpack(prm_vec, orbit)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
     nn = NDIM * NDIM
     dx = prm.dx
@@ -1062,6 +1074,7 @@ def advance_imex_nd(
             force_terms.node_masses_of(m, length, dx, ms),
             m,
         )
+    frame_p0 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
     for _ in range(n_steps):
         t_start = scalars[SCALARS.time]
         env0 = env1
@@ -1329,6 +1342,10 @@ def advance_imex_nd(
             )
             scalars[SCALARS.force_work] += half_dt * (power0 + power1)
             power0 = power1
+        if env1.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
+            frame_p1 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
+            scalars[SCALARS.frame_work] += half_dt * (frame_p0 + frame_p1)
+            frame_p0 = frame_p1
         end_of_step(
             scalars,
             integers,

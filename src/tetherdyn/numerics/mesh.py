@@ -34,6 +34,7 @@ SCALARS = slots(
     torque="drum torque at the last step",
     torque_integral="integral of the drum torque over time (interval means)",
     force_work="integral of the power of the non-conservative force terms ([[forces]])",
+    frame_work="integral of dH_hat/dt from an eccentric orbit's time-dependent frame",
 )
 
 # layout of State.integers

@@ -142,6 +142,13 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "J",
         "work done by the non-conservative force terms ([[forces]]; 0 without any)",
     ),
+    SeriesDefinition(
+        "frame_work",
+        "energy",
+        "J",
+        "work done by the time dependence of an eccentric orbit's frame (Euler force, "
+        "varying gravity gradient and frame rate; 0 on a circular orbit)",
+    ),
 )
 
 #: Row names of the series table: row 0 the output time (dimensionless), then :data:`SERIES`.
@@ -213,6 +220,7 @@ def record_output(
     k,
     fdata,
     findex,
+    orbit,
 ):
     """:func:`record_output_nd` of a planar state."""
     return record_output_nd(
@@ -233,6 +241,7 @@ def record_output(
         k,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -254,6 +263,7 @@ def record_output_3d(
     k,
     fdata,
     findex,
+    orbit,
 ):
     """:func:`record_output_nd` of a 3-D state (node arrays with a Z column)."""
     return record_output_nd(
@@ -274,6 +284,7 @@ def record_output_3d(
         k,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -296,6 +307,7 @@ def record_output_nd(
     k,
     fdata,
     findex,
+    orbit,
 ):
     """Fill column ``k`` of ``table`` (rows ``R_*``, dimensionless) from the state; see the
     module doc.  ``probe`` is the probe's fractional node index; ndim = ``len(proto)``.
@@ -310,7 +322,7 @@ def record_output_nd(
     planar ones).  The rows of the 3-D series are written by the 3-D specialization only.
     Returns ``(H_hat_e, q_e[0])``.
     """
-    prm = unpack(prm_vec)
+    prm = unpack(prm_vec, orbit)
     m = integers[INTEGERS.m]
     length = scalars[SCALARS.length]
     rate = scalars[SCALARS.rate]
@@ -318,8 +330,8 @@ def record_output_nd(
     u = uv[0]
     v = uv[1]
     w = uv[2]
-    T.diagnostics_nd(proto, pos, vel, m, length, rate, prm, force, eps, d)
     time = scalars[SCALARS.time]
+    T.diagnostics_nd(proto, pos, vel, m, length, rate, prm, force, eps, d, time)
     if findex.shape[0] > 0:  # the conservative force terms' potential joins H and H_hat
         v_f = force_terms.potential_energy(
             time, fdata, findex, pos, vel, m, length, dx, prm.subsatellite_mass
@@ -403,6 +415,7 @@ def record_output_nd(
     table[ROW.energy_inflow, k] = scalars[SCALARS.inflow]
     table[ROW.deployed_nodes, k] = m + 1
     table[ROW.force_work, k] = scalars[SCALARS.force_work]
+    table[ROW.frame_work, k] = scalars[SCALARS.frame_work]
     # maxima for the physical-bounds check
     u_max = 0.0
     v_max = 0.0

@@ -189,12 +189,15 @@ class Scheme:
         n_steps: int,
         work: Workspace,
         forces: ForceSet | None = None,
+        orbit: np.ndarray | None = None,
     ) -> bool:
         """Advance ``state`` in place by ``n_steps`` steps of size ``dt`` (dimensionless).
 
         ``ctrl`` is the compiled control law (:class:`tetherdyn.physics.reel.ReelControl`,
         from a :mod:`tetherdyn.control` law); ``forces`` the configured force terms
-        (:class:`tetherdyn.physics.force_terms.ForceSet`; None: none).  Returns False when
+        (:class:`tetherdyn.physics.force_terms.ForceSet`; None: none); ``orbit`` the eccentric
+        reference orbit (``physics.layout.Parameters.orbit``; None: the circular orbit, whose
+        kernels compile without the eccentric terms).  Returns False when
         the run stopped on a fault (``state.integers[INTEGERS.status]`` says which).  A state
         with a Z column runs the scheme's 3-D kernel.
         """
@@ -222,6 +225,7 @@ class Scheme:
                 # no force terms: None, so the kernels compile without their branches
                 forces.data if forces.n_terms else None,
                 forces.rows if forces.n_terms else None,
+                orbit,
             )
         )
 

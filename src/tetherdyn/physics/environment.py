@@ -74,43 +74,184 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-from numba import njit
+import numpy as np
+from numba import njit, types
+from numba.extending import overload
 
 from .vector import tuple_setitem, zero_mat
 
 #: The environment at one time (a numba named tuple of scalars): ``time``; ``omega`` the
-#: orbit rate Omega; ``gradient`` the radial gravity-gradient coefficient 3 Omega^2;
-#: ``offset`` the radial coordinate d cos(alpha) of O from the centre of mass; ``normal`` the
-#: out-of-plane gravity-gradient coefficient Omega^2 (3-D runs).
-Environment = namedtuple("Environment", ["time", "omega", "gradient", "offset", "normal"])
+#: frame rate (Omega; nu' on an eccentric orbit); ``gradient`` the radial coefficient
+#: (3 Omega^2; nu'^2 + 2 mu/R^3); ``offset`` the radial coordinate d cos(alpha) of O from the
+#: centre of mass; ``normal`` the out-of-plane coefficient (Omega^2; mu/R^3); and, used only
+#: on an eccentric orbit (``kind`` not None): ``along`` the along-track coefficient
+#: nu'^2 - mu/R^3 (0 on a circle), ``euler`` the frame's angular acceleration nu'', the
+#: time derivatives ``gradient_rate``, ``along_rate``, ``normal_rate`` of the three
+#: coefficients (the frame's work), and ``anomaly`` the true anomaly nu.  ``kind`` is None
+#: for the circular orbit, so the eccentric terms are compiled out of its kernels.
+Environment = namedtuple(
+    "Environment",
+    [
+        "time",
+        "omega",
+        "gradient",
+        "offset",
+        "normal",
+        "along",
+        "euler",
+        "gradient_rate",
+        "along_rate",
+        "normal_rate",
+        "anomaly",
+        "kind",
+    ],
+)
 
-#: Zero accumulators of :func:`potential_accumulate` (one per conservative term: the radial
-#: sum m X_abs^2 and the out-of-plane sum m Z^2, zero in a planar run).
-POTENTIAL_ZERO = (0.0, 0.0)
+#: Zero accumulators of :func:`potential_accumulate` (the radial sum m X_abs^2, the
+#: out-of-plane sum m Z^2, zero in a planar run, and the along-track sum m Y^2, used on an
+#: eccentric orbit only).
+POTENTIAL_ZERO = (0.0, 0.0, 0.0)
+
+#: Entries of the eccentric orbit's vector (:func:`kepler_vector`, dimensionless).
+KEPLER_MEAN_MOTION = 0
+KEPLER_ECCENTRICITY = 1
+KEPLER_MEAN_ANOMALY = 2
+KEPLER_SEMI_MAJOR_AXIS = 3
+KEPLER_SIZE = 4
+
+
+def kepler_vector(
+    mean_motion: float, eccentricity: float, true_anomaly: float, semi_major_axis: float
+) -> np.ndarray:
+    """The eccentric reference orbit as the kernels take it (``Parameters.orbit``):
+    mean motion n, eccentricity e, mean anomaly at t = 0 (from the true anomaly, rad) and
+    semi-major axis a, dimensionless.  The gravitational parameter is ``mu = n^2 a^3``, so
+    that e -> 0 is the circular orbit at ``Omega = n`` exactly (docs/model.md, eccentric
+    orbit)."""
+    e = float(eccentricity)
+    if not 0.0 < e < 1.0:
+        raise ValueError(f"eccentricity {e:g} must lie in (0, 1) for the eccentric kernels")
+    half = 0.5 * float(true_anomaly)
+    ecc_anomaly = 2.0 * math.atan2(
+        math.sqrt(1.0 - e) * math.sin(half), math.sqrt(1.0 + e) * math.cos(half)
+    )
+    mean_anomaly = ecc_anomaly - e * math.sin(ecc_anomaly)
+    out = np.zeros(KEPLER_SIZE)
+    out[KEPLER_MEAN_MOTION] = mean_motion
+    out[KEPLER_ECCENTRICITY] = e
+    out[KEPLER_MEAN_ANOMALY] = mean_anomaly
+    out[KEPLER_SEMI_MAJOR_AXIS] = semi_major_axis
+    return out
 
 
 @njit(cache=True, inline="always")
 def orbit_rate(t, prm):
-    """Orbit rate Omega at time ``t`` (constant: a circular orbit)."""
+    """Orbit rate Omega of the circular orbit (constant)."""
     return prm.omega
 
 
-@njit(cache=True, inline="always")
-def at(t, prm):
+@njit(cache=True)
+def kepler_state(t, orbit):
+    """``(R, nu, nu', nu'', R')`` of the eccentric reference orbit at time ``t``
+    (dimensionless): Kepler's equation ``E - e sin E = M0 + n t`` by Newton's method to
+    round-off, ``R = a (1 - e cos E)``, the true anomaly ``nu``, ``nu' = h / R^2`` with
+    ``h = sqrt(mu p)``, ``R' = (mu / h) e sin(nu)`` and ``nu'' = -2 nu' R' / R``."""
+    n = orbit[KEPLER_MEAN_MOTION]
+    e = orbit[KEPLER_ECCENTRICITY]
+    a = orbit[KEPLER_SEMI_MAJOR_AXIS]
+    mean = orbit[KEPLER_MEAN_ANOMALY] + n * t
+    big_e = mean + e * math.sin(mean)
+    for _ in range(50):
+        step = (big_e - e * math.sin(big_e) - mean) / (1.0 - e * math.cos(big_e))
+        big_e -= step
+        if abs(step) < 1e-15 * (1.0 + abs(big_e)):
+            break
+    cos_e = math.cos(big_e)
+    radius = a * (1.0 - e * cos_e)
+    nu = 2.0 * math.atan2(
+        math.sqrt(1.0 + e) * math.sin(0.5 * big_e), math.sqrt(1.0 - e) * math.cos(0.5 * big_e)
+    )
+    mu = n * n * a * a * a
+    h = math.sqrt(mu * a * (1.0 - e * e))
+    nu_dot = h / (radius * radius)
+    r_dot = mu / h * e * math.sin(nu)
+    nu_ddot = -2.0 * nu_dot * r_dot / radius
+    return radius, nu, nu_dot, nu_ddot, r_dot
+
+
+def at(t, prm):  # pragma: no cover - compiled only (the overload below)
     """The :class:`Environment` at time ``t`` from the kernel parameters ``prm``."""
-    omega = orbit_rate(t, prm)
-    return Environment(t, omega, 3.0 * omega * omega, prm.d_cos_alpha, omega * omega)
+    raise NotImplementedError("compiled only (numba)")
+
+
+@overload(at, inline="always")
+def _at_overload(t, prm):
+    """Circular orbit (``prm.orbit`` None): today's constant terms; eccentric: the Kepler
+    state at t (the frame's rate and acceleration, the gravity gradient mu/R^3)."""
+    orbit_type = prm.types[prm.fields.index("orbit")] if hasattr(prm, "fields") else None
+    if orbit_type is None or isinstance(orbit_type, (types.NoneType, types.Omitted)):
+
+        def circular(t, prm):
+            omega = orbit_rate(t, prm)
+            return Environment(
+                t,
+                omega,
+                3.0 * omega * omega,
+                prm.d_cos_alpha,
+                omega * omega,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                omega * t,
+                None,
+            )
+
+        return circular
+
+    def eccentric(t, prm):
+        radius, nu, nu_dot, nu_ddot, r_dot = kepler_state(t, prm.orbit)
+        n = prm.orbit[KEPLER_MEAN_MOTION]
+        a = prm.orbit[KEPLER_SEMI_MAJOR_AXIS]
+        k = n * n * (a / radius) ** 3  # mu / R^3
+        spin = nu_dot * nu_dot
+        spin_rate = 2.0 * nu_dot * nu_ddot
+        k_rate = -3.0 * k * r_dot / radius
+        return Environment(
+            t,
+            nu_dot,
+            spin + 2.0 * k,
+            prm.d_cos_alpha,
+            k,
+            spin - k,
+            nu_ddot,
+            spin_rate + 2.0 * k_rate,
+            spin_rate - k_rate,
+            k_rate,
+            nu,
+            1,
+        )
+
+    return eccentric
 
 
 @njit(cache=True, inline="always")
 def add_acceleration(env, r, v, j, a):
     """``a`` (node j's acceleration, a tuple of the run's dimension) plus the environment's
     acceleration of node j without the Coriolis term: gravity gradient and centrifugal force
-    ``3 Omega^2 (d cos(alpha) + X_j) e_X`` (Eq. 2c), and in 3-D ``-Omega^2 Z_j e_Z`` (3D.3)."""
+    ``3 Omega^2 (d cos(alpha) + X_j) e_X`` (Eq. 2c), and in 3-D ``-Omega^2 Z_j e_Z`` (3D.3).
+    On an eccentric orbit (docs/model.md): ``(nu'^2 + 2 mu/R^3) X_abs + nu'' Y`` along X and
+    ``(nu'^2 - mu/R^3) Y - nu'' X_abs`` along Y (centrifugal, gravity gradient and the
+    frame's angular acceleration, the Euler term ``-nu'' z x rho``)."""
     a = tuple_setitem(a, 0, a[0] + env.gradient * (env.offset + r[0]))
     if len(a) == 3:
         k = len(a) - 1
         a = tuple_setitem(a, k, a[k] - env.normal * r[k])
+    if env.kind is not None:
+        x_abs = env.offset + r[0]
+        a = tuple_setitem(a, 0, a[0] + env.euler * r[1])
+        a = tuple_setitem(a, 1, a[1] + (env.along * r[1] - env.euler * x_abs))
     return a
 
 
@@ -122,6 +263,10 @@ def add_force(env, r, v, j, mass, f):
     if len(f) == 3:
         k = len(f) - 1
         f = tuple_setitem(f, k, f[k] - mass * env.normal * r[k])
+    if env.kind is not None:
+        x_abs = env.offset + r[0]
+        f = tuple_setitem(f, 0, f[0] + mass * (env.euler * r[1]))
+        f = tuple_setitem(f, 1, f[1] + mass * (env.along * r[1] - env.euler * x_abs))
     return f
 
 
@@ -169,6 +314,10 @@ def jacobian(env, r, v, j):
     jr = tuple_setitem(zm, 0, env.gradient)
     if nd == 3:
         jr = tuple_setitem(jr, nd * nd - 1, -env.normal)
+    if env.kind is not None:  # eccentric: the along-track and Euler terms
+        jr = tuple_setitem(jr, 1, env.euler)
+        jr = tuple_setitem(jr, nd, -env.euler)
+        jr = tuple_setitem(jr, nd + 1, env.along)
     jv = tuple_setitem(zm, 1, 2.0 * env.omega)
     jv = tuple_setitem(jv, nd, -2.0 * env.omega)
     return jr, jv
@@ -180,10 +329,13 @@ def potential_accumulate(env, r, j, mass, acc):
     ``acc`` (from :data:`POTENTIAL_ZERO`): ``m X_abs^2`` for the gravity gradient, and in 3-D
     ``m Z^2`` for its out-of-plane part.  ``j = -1`` is the material at O (``r`` = 0)."""
     x = env.offset + r[0]
+    y2 = acc[2]
+    if env.kind is not None:
+        y2 = acc[2] + mass * r[1] * r[1]
     if len(r) == 3:
         z = r[len(r) - 1]
-        return (acc[0] + mass * x * x, acc[1] + mass * z * z)
-    return (acc[0] + mass * x * x, acc[1])
+        return (acc[0] + mass * x * x, acc[1] + mass * z * z, y2)
+    return (acc[0] + mass * x * x, acc[1], y2)
 
 
 @njit(cache=True, inline="always")
@@ -191,6 +343,8 @@ def potential_energy(env, acc):
     """Potential energy from the accumulators: ``-(3/2) Omega^2 sum m X_abs^2`` (Eq. 8), plus
     ``(1/2) Omega^2 sum m Z^2`` out of the plane (3D.40; that sum is exactly 0 in a planar
     run, and adding 0.0 leaves the planar value's bits unchanged)."""
+    if env.kind is not None:  # eccentric: V = -(1/2)(g_X X_abs^2 + g_Y Y^2 - g_Z Z^2) per mass
+        return -0.5 * (env.gradient * acc[0] + env.along * acc[2]) + 0.5 * env.normal * acc[1]
     return -(1.5 * env.omega * env.omega * acc[0]) + 0.5 * env.normal * acc[1]
 
 
@@ -198,6 +352,8 @@ def potential_energy(env, acc):
 def inflow_potential(env):
     """Minus the potential per unit mass at O, ``(3/2) Omega^2 (d cos(alpha))^2``: the energy
     that the material reeled out at O carries in besides its kinetic energy (Sec. 2.7)."""
+    if env.kind is not None:
+        return 0.5 * env.gradient * env.offset * env.offset
     return 1.5 * env.omega * env.omega * env.offset * env.offset
 
 
@@ -206,4 +362,25 @@ def reel_gravity_force(env, length, r_d):
     """G(l) = 3 r_D Omega^2 sin(l/r_D) [d cos(alpha) + r_D sin(l/r_D)/2], the gravity-gradient
     force of the wound tether on the reel coordinate (Eq. 2a)."""
     s = math.sin(length / r_d)
+    if env.kind is not None:  # eccentric: the radial coefficient nu'^2 + 2 mu/R^3 for 3 Omega^2
+        return r_d * env.gradient * s * (env.offset + 0.5 * r_d * s)
     return 3.0 * r_d * env.omega * env.omega * s * (env.offset + 0.5 * r_d * s)
+
+
+@njit(cache=True, inline="always")
+def frame_power(env, r, v, mass):
+    """The power the frame's time dependence puts into the Hamiltonian at a point mass
+    ``mass`` at ``r`` moving at ``v`` (dH/dt = sum of it; 0 on a circular orbit): the Euler
+    force's ``mass nu'' (v_X Y - v_Y X_abs)`` and ``dV/dt = -(mass/2)(g_X' X_abs^2 +
+    g_Y' Y^2 - g_Z' Z^2)`` (docs/model.md, eccentric orbit)."""
+    if env.kind is None:
+        return 0.0
+    x = env.offset + r[0]
+    y = r[1]
+    p = env.euler * (v[0] * y - v[1] * x) - 0.5 * (
+        env.gradient_rate * x * x + env.along_rate * y * y
+    )
+    if len(r) == 3:
+        z = r[len(r) - 1]
+        p += 0.5 * env.normal_rate * z * z
+    return mass * p

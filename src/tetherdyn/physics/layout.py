@@ -33,16 +33,24 @@ class Parameters(NamedTuple):
     orbit_radius: float  # R_0 (constant terms of Eq. 8 only)
     strain_model: int  # strain model code (strain.py)
     compression: int  # tension law code (strain.py)
+    #: the reference orbit of an eccentric run (:func:`tetherdyn.physics.environment.kepler_vector`,
+    #: float array) or None: the circular orbit at ``omega`` (its kernels compile without the
+    #: eccentric terms; environment)
+    orbit: Any = None
 
 
-#: Number of parameters (the length of the flat vector).
-PARAMETER_COUNT = len(Parameters._fields)
+#: Number of float parameters (the length of the flat vector; ``orbit`` is passed beside it).
+PARAMETER_COUNT = len(Parameters._fields) - 1
 
 
 def parameters(
-    sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
+    sys: DimensionlessSystem,
+    dx: float,
+    strain_model: int = 0,
+    compression: int = 0,
+    orbit: np.ndarray | None = None,
 ) -> Parameters:
-    """The kernel parameters of a run (dimensionless)."""
+    """The kernel parameters of a run (dimensionless; ``orbit`` as :attr:`Parameters.orbit`)."""
     return Parameters(
         omega=float(sys.omega),
         d_cos_alpha=float(sys.d_cos_alpha),
@@ -53,26 +61,31 @@ def parameters(
         orbit_radius=float(sys.orbit_radius),
         strain_model=int(strain_model),
         compression=int(compression),
+        orbit=orbit,
     )
 
 
 def parameter_vector(
     sys: DimensionlessSystem, dx: float, strain_model: int = 0, compression: int = 0
 ) -> np.ndarray:
-    """:func:`parameters` as the flat float vector (field order) of the compiled entry points."""
-    return np.array(parameters(sys, dx, strain_model, compression), dtype=np.float64)
+    """:func:`parameters` as the flat float vector (field order) of the compiled entry points
+    (without ``orbit``, which they take beside it)."""
+    return np.array(
+        parameters(sys, dx, strain_model, compression)[:PARAMETER_COUNT], dtype=np.float64
+    )
 
 
-def parameters_of(vector: np.ndarray) -> Parameters:
-    """:class:`Parameters` from the flat vector (Python side of :func:`unpack`)."""
+def parameters_of(vector: np.ndarray, orbit: np.ndarray | None = None) -> Parameters:
+    """:class:`Parameters` from the flat vector and the orbit (Python side of :func:`unpack`)."""
     v = [float(x) for x in vector]
-    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]))
+    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]), orbit)
 
 
 @njit(cache=True, inline="always")
-def unpack(v):
-    """:class:`Parameters` from the flat vector in field order (the compiled entry points)."""
-    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]))
+def unpack(v, orbit):
+    """:class:`Parameters` from the flat vector in field order and the orbit (None or the
+    eccentric orbit's vector: a compile-time distinction, the compiled entry points)."""
+    return Parameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], int(v[7]), int(v[8]), orbit)
 
 
 def slots(typename: str, **docs: str) -> Any:

@@ -307,21 +307,22 @@ def modified_hamiltonian(
 ) -> float:
     """Discrete modified Hamiltonian H_hat, Eq. (9), of the deployed tether and subsatellite
     (a planar state; :func:`modified_hamiltonian_nd` for either dimension)."""
-    return modified_hamiltonian_nd(ZERO, pos, vel, m, length, length_rate, prm, strain_energy)
+    return modified_hamiltonian_nd(ZERO, pos, vel, m, length, length_rate, prm, strain_energy, 0.0)
 
 
 @njit(cache=True)
-def modified_hamiltonian_nd(proto, pos, vel, m, length, length_rate, prm, strain_energy):
+def modified_hamiltonian_nd(proto, pos, vel, m, length, length_rate, prm, strain_energy, time):
     """Discrete modified Hamiltonian H_hat, Eq. (9) (3D.40 in 3-D), ndim = ``len(proto)``.
 
     Kinetic energy relative to the orbital frame, the environment's potential
     (``-(3/2) Omega^2 X^2``, and ``+(1/2) Omega^2 Z^2`` out of the plane,
     :func:`tetherdyn.physics.environment.potential_energy`) and strain
     energy.  The half segment at the reel-out point (mass h/2, at O, moving with the reel
-    at l') is included so the deployed mass is l.
+    at l') is included so the deployed mass is l.  ``time``: the time of the state (an
+    eccentric orbit's frame makes the potential depend on it; a circular orbit's does not).
     """
     NDIM = len(proto)  # the specialization's dimension (shadows the planar constant)
-    env = env_mod.at(0.0, prm)
+    env = env_mod.at(time, prm)
     dx = prm.dx
     h = first_segment_length(length, m, dx)
     kinetic = 0.0
@@ -363,6 +364,31 @@ def reel_hamiltonian(length: float, length_rate: float, prm: Parameters) -> floa
 
 
 @njit(cache=True)
+def frame_power_nd(proto, env, pos, vel, m, length, length_rate, prm):
+    """The rate dH_hat/dt that an eccentric orbit's time-dependent frame puts into the
+    modified Hamiltonian (:func:`tetherdyn.physics.environment.frame_power` of nodes 0..m and
+    of the half segment at O, moving out along the reel-out segment at l'); 0.0 on a
+    circular orbit.  The steppers integrate it into ``SCALARS.frame_work``."""
+    if env.kind is None:
+        return 0.0
+    dx = prm.dx
+    h = first_segment_length(length, m, dx)
+    p = 0.0
+    for j in range(m + 1):
+        mj = node_mass(j, m, h, dx, prm.subsatellite_mass)
+        p += env_mod.frame_power(env, row_as(pos, j, proto), row_as(vel, j, proto), mj)
+    r_m = row_as(pos, m, proto)
+    norm = 0.0
+    for c in range(len(proto)):
+        norm += r_m[c] * r_m[c]
+    scale = length_rate / math.sqrt(norm) if norm > 0.0 else 0.0
+    v_o = proto
+    for c in range(len(proto)):
+        v_o = tuple_setitem(v_o, c, scale * r_m[c])
+    return p + env_mod.frame_power(env, proto, v_o, 0.5 * h)
+
+
+@njit(cache=True)
 def diagnostics(
     pos: np.ndarray,
     vel: np.ndarray,
@@ -375,11 +401,11 @@ def diagnostics(
     out: np.ndarray,
 ) -> None:
     """Fill ``out`` (layout ``D_*``) with the scalar diagnostics of a planar state."""
-    diagnostics_nd(ZERO, pos, vel, m, length, length_rate, prm, force, eps, out)
+    diagnostics_nd(ZERO, pos, vel, m, length, length_rate, prm, force, eps, out, 0.0)
 
 
 @njit(cache=True)
-def diagnostics_nd(proto, pos, vel, m, length, length_rate, prm, force, eps, out):
+def diagnostics_nd(proto, pos, vel, m, length, length_rate, prm, force, eps, out, time):
     """Fill ``out`` (layout ``D_*``) with the scalar diagnostics of the current state,
     ndim = ``len(proto)``: Theta = atan2(Y_0, X_0), phi = atan2(Z_0, (X_0^2 + Y_0^2)^(1/2))
     (3D.28) and their rates."""
@@ -406,7 +432,7 @@ def diagnostics_nd(proto, pos, vel, m, length, length_rate, prm, force, eps, out
         out[DIAGNOSTICS.out_of_plane] = 0.0
         out[DIAGNOSTICS.out_of_plane_rate] = 0.0
     out[DIAGNOSTICS.distance] = rho
-    hh = modified_hamiltonian_nd(proto, pos, vel, m, length, length_rate, prm, energy)
+    hh = modified_hamiltonian_nd(proto, pos, vel, m, length, length_rate, prm, energy, time)
     out[DIAGNOSTICS.hat_h] = hh
     out[DIAGNOSTICS.h] = hh + reel_hamiltonian(length, length_rate, prm)
     jmin = 0
