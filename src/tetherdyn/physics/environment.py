@@ -179,12 +179,18 @@ def kepler_state(t, orbit):
     return radius, nu, nu_dot, nu_ddot, r_dot
 
 
-def at(t, prm):  # pragma: no cover - compiled only (the overload below)
-    """The :class:`Environment` at time ``t`` from the kernel parameters ``prm``."""
+@njit(cache=True, inline="always")
+def at(t, prm):
+    """The :class:`Environment` at time ``t`` from the kernel parameters ``prm`` (the
+    circular or the eccentric orbit, as ``prm.orbit`` is None or not)."""
+    return _at(t, prm)
+
+
+def _at(t, prm):  # pragma: no cover - compiled only (the overload below)
     raise NotImplementedError("compiled only (numba)")
 
 
-@overload(at, inline="always")
+@overload(_at, inline="always")
 def _at_overload(t, prm):
     """Circular orbit (``prm.orbit`` None): today's constant terms; eccentric: the Kepler
     state at t (the frame's rate and acceleration, the gravity gradient mu/R^3)."""
