@@ -166,3 +166,19 @@ def test_small_eccentricity_approaches_the_circular_run():
     lib_a, lib_b = a.series["libration"], b.series["libration"]
     assert np.max(np.abs(lib_a - lib_b)) < 1e-5 * np.max(np.abs(lib_b))
     assert np.max(np.abs(lib_a - lib_b)) > 0.0  # the eccentric kernels did run
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [['environment.atmosphere="exponential"'], ['environment.magnetic_field="dipole"']],
+)
+def test_eccentric_orbit_with_a_circular_orbit_force_term_is_refused(extra):
+    """Drag and the electrodynamic force read a circular reference orbit: refused with e > 0
+    (one ConfigError naming orbit.eccentricity)."""
+    from tetherdyn.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="orbit.eccentricity"):
+        load_scenario(
+            "stationkeep",
+            ["orbit.eccentricity=0.01", "initial.length=10km", *extra],
+        )

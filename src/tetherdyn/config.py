@@ -725,6 +725,13 @@ class Scenario(_Section):
                 f"{orbit.eccentricity:g} with environment.atmosphere = {env.atmosphere!r}: the "
                 'drag term reads a circular reference orbit; give 0, or atmosphere = "none"',
             )
+        if orbit.eccentricity > 0.0 and env.magnetic_field != "none":
+            raise ConfigError(
+                "orbit.eccentricity",
+                f"{orbit.eccentricity:g} with environment.magnetic_field = "
+                f"{env.magnetic_field!r}: the electrodynamic term reads a circular reference "
+                'orbit; give 0, or magnetic_field = "none"',
+            )
         if orbit.gravity == "j2":
             raise ConfigError(
                 "orbit.gravity",
