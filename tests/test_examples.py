@@ -83,3 +83,22 @@ def test_out_of_plane_study(tmp_path):
     assert number(out, "final_deg[deploy]") < 0.15 * number(out, "initial_deg[deploy]")
     for name in ("amplitude.png", "mechanism.png", "length.png", "table.md", "table.csv"):
         assert (tmp_path / name).is_file(), name
+
+
+def test_control_study(tmp_path):
+    out = run_example("control_study/study.py", "--out", str(tmp_path), cwd=tmp_path)
+    # every torque law holds the shared 500 N m limit (a kinematic law's torque is not cut)
+    for scenario in ("deploy", "retrieve"):
+        for label in (
+            "mission_function",
+            "Rupp,_quintic_reference_10_h",
+            "PD_torque,_critical,_10_h",
+        ):
+            assert number(out, f"peak_abs_torque_Nm[{scenario}:{label}]") <= 500.0 * (1 + 1e-12)
+    assert 0.0005 <= number(out, "tuned_a2") <= 0.01  # within the tuning's bounds
+    assert 0.3 <= number(out, "tuned_k") <= 3.0
+    for name in ("study_deploy", "study_retrieve", "study_gains"):
+        assert (tmp_path / f"{name}.csv").is_file() and (tmp_path / f"{name}.md").is_file()
+    assert (tmp_path / "tune" / "best.toml").is_file()
+    with Image.open(tmp_path / "retrieve_3d" / "compare_libration_out_of_plane.png") as im:
+        assert im.format == "PNG" and im.size[0] >= 600

@@ -1,0 +1,166 @@
+"""The control-law study (examples/compare/*_3d.toml, examples/control_study/study.py): physics
+of the comparison on coarse grids (seconds), the full study ``slow``.
+
+* every torque law of the 3-D retrieval comparison keeps |Tr| within the shared
+  ``control.torque_limit``, in the recorded torque and its interval means, and the limit
+  binds (some run is held at it), so the check can fail;
+* the kinematic laws of the 3-D deployment stop the reel at their target length exactly
+  and stay there;
+* a slow uniform retrieval keeps the adiabatic invariant of the out-of-plane libration: at
+  2 Omega, whatever the length, the action I(l) (2 Omega) A^2 / 2 is constant while l
+  changes slowly, so A sqrt(I(l)) stays at its start value, I(l) = m_S l^2 + rho_T l^3 / 3
+  the inertia of a rigid tether with its subsatellite about the reel point; for the point
+  mass alone this is A ~ 1/l, which the tether's own mass (471 kg at 100 km beside
+  m_S = 500 kg) makes drift.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.signal import argrelmax
+
+from tetherdyn.compare import build_runs, read_compare
+from tetherdyn.config import load_scenario
+from tetherdyn.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+COMPARE = ROOT / "examples" / "compare"
+TORQUE_LAWS = ("mission_function", "rupp_tension", "pd_torque")
+KINEMATIC_LAWS = ("prescribed_rate", "exponential_rate")
+
+
+def _study():
+    spec = importlib.util.spec_from_file_location(
+        "control_study", ROOT / "examples" / "control_study" / "study.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["control_study"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _coarse(name: str, extra: tuple[str, ...] = ()):
+    spec = read_compare(COMPARE / f"{name}_3d.toml")
+    return dataclasses.replace(spec, overrides=spec.overrides + _study().COARSE + extra)
+
+
+def _limit(spec) -> float:
+    return next(
+        float(o.split("=", 1)[1]) for o in spec.overrides if o.startswith("control.torque_limit=")
+    )
+
+
+def test_comparison_files_share_the_limit_and_out_of_plane_start():
+    for name in ("deploy", "retrieve"):
+        spec = read_compare(COMPARE / f"{name}_3d.toml")
+        laws = set()
+        for run, sc in build_runs(spec):
+            laws.add(sc.control.law)
+            assert sc.control.torque_limit == 500.0, run.label
+            assert sc.initial.out_of_plane_deg == 5.0, run.label
+            assert sc.control.goal_length == (100e3 if name == "deploy" else 10e3), run.label
+        # every law with a target length is in the comparison
+        assert laws >= {*TORQUE_LAWS, *KINEMATIC_LAWS, "reference_profile"}, laws
+
+
+def test_torque_laws_stay_within_the_limit():
+    spec = _coarse("retrieve")
+    limit = _limit(spec)
+    saturated = 0
+    for run, sc in build_runs(spec):
+        if sc.control.law not in TORQUE_LAWS:
+            continue
+        r = simulate(sc)
+        assert r.status == "completed", (run.label, r.message)
+        for name in ("torque", "torque_mean"):
+            peak = float(np.max(np.abs(r.series[name])))
+            assert peak <= limit * (1 + 1e-12), (run.label, name, peak)
+        saturated += int(r.attrs["torque_saturated_steps"])
+    # measured: Rupp's law is held at 500 N m at the start of the retrieval (it asks for more)
+    assert saturated > 0
+
+
+def test_kinematic_laws_stop_at_their_target_exactly():
+    # 6 h: the uniform reel reaches 100 km at 2.5 h, the exponential one at 5.4 h
+    spec = _coarse("deploy", ("run.duration=6h",))
+    for run, sc in build_runs(spec):
+        if sc.control.law not in KINEMATIC_LAWS:
+            continue
+        r = simulate(sc)
+        assert r.status == "completed", (run.label, r.message)
+        length = np.asarray(r.series["length"])
+        target = sc.control.goal_length
+        reached = np.flatnonzero(length >= target)
+        assert reached.size, run.label
+        # from the first sample at the target on, the length is the target to rounding
+        np.testing.assert_allclose(length[reached[0] :], target, rtol=1e-12, atol=0)
+        assert np.all(np.abs(r.series["length_rate"][reached[0] + 1 :]) == 0.0), run.label
+
+
+def test_uniform_retrieval_keeps_the_out_of_plane_action():
+    """A sqrt(I(l)) at every peak of |phi| while reeling stays within 5 % of its start.
+
+    Uniform retrieval 100 km -> 10 km at 2.5 m/s (10 h; the adiabatic parameter
+    |l'| / (2 Omega l) is 0.011 at the start and 0.11 at 10 km), from phi = 1 deg at rest
+    and no in-plane libration, on dx = 2000 m.  Measured: A sqrt(I) from 0.960 to 1.023 of
+    its start over the 26 peaks; A l (the point mass's invariant) from 1.002 to 1.143: the
+    tether's mass counts, and the rigid-tether invariant holds better than the point mass's.
+    """
+    omega = 0.00118
+    duration = 90e3 / 2.5 + 2 * math.pi / omega
+    sc = load_scenario(
+        "retrieve",
+        [
+            'control.law="prescribed_rate"',
+            "control.rate=-2.5",
+            "control.target_length=10km",
+            "initial.out_of_plane_deg=1",
+            "initial.libration_deg=0",
+            "initial.v_amplitude=0",
+            "initial.u_factor=1",
+            "numerics.dx=2000",
+            "numerics.courant=0.8",
+            f"run.duration={duration}",
+        ],
+    )
+    r = simulate(sc)
+    assert r.status == "completed", r.message
+    length = np.asarray(r.series["length"])
+    assert length[-1] == pytest.approx(10e3, abs=1e-6)
+    phi = np.degrees(np.abs(np.asarray(r.series["libration_out_of_plane"])))
+    m_s, rho = sc.system.subsatellite_mass, sc.system.linear_density
+
+    def inertia(x):
+        return m_s * x**2 + rho * x**3 / 3.0
+
+    peaks = argrelmax(phi)[0]
+    peaks = peaks[np.abs(np.asarray(r.series["length_rate"]))[peaks] > 0.1]  # while reeling
+    assert peaks.size >= 20  # 2 Omega over 10 h: 26 peaks of |phi|
+    a0 = 1.0  # deg, at rest at l0 = 100 km
+    action = phi[peaks] * np.sqrt(inertia(length[peaks])) / (a0 * math.sqrt(inertia(length[0])))
+    assert np.all(np.abs(action - 1.0) <= 0.05), action
+    point_mass = phi[peaks] * length[peaks] / (a0 * length[0])
+    assert np.max(np.abs(point_mass - 1.0)) > np.max(np.abs(action - 1.0))
+    # the amplitude grew by the ratio the invariant predicts (11.3; a point mass: 10)
+    assert phi[peaks[-1]] / a0 == pytest.approx(
+        math.sqrt(inertia(length[0]) / inertia(length[peaks[-1]])), rel=0.05
+    )
+
+
+@pytest.mark.slow
+def test_full_study(tmp_path):
+    """The study at full size: both comparisons, the tuning (30 evaluations), the reruns."""
+    study = _study()
+    assert study.main(["--full", "--out", str(tmp_path)]) == 0
+    for name in ("deploy", "retrieve", "gains"):
+        assert (tmp_path / f"study_{name}.csv").is_file()
+    text = (tmp_path / "study_deploy.md").read_text()
+    assert "mission function" in text
