@@ -64,6 +64,7 @@ nav:
   - Performance: performance.md
   - Scenario files: scenarios.md
   - Control laws: control.md
+  - "Control-law study in 3-D": control_study.md
   - "Extending: a force term, a control law": extending.md
   - Sweeps on Dask: sweeps.md
   - API reference: api.md
