@@ -13,7 +13,8 @@ Runs, through the Python APIs of :mod:`tetherdyn.compare` and :mod:`tetherdyn.tu
 
 Writes into ``--out`` (default ``out/control_study``): ``deploy_3d/`` and ``retrieve_3d/`` (the
 comparison folders of ``tetherdyn compare``: ``runs/*.nc``, ``comparison.md/.csv``, the
-overlaid figures), ``study_deploy.md/.csv`` and ``study_retrieve.md/.csv`` (the study's
+overlaid figures; the coarse check draws those of the retrieval only),
+``study_deploy.md/.csv`` and ``study_retrieve.md/.csv`` (the study's
 columns, below), ``tune/`` (the tuning folder of ``tetherdyn tune``), ``gains/`` (the rerun
 of the paper's and the tuned gains) with ``study_gains.md/.csv``, and ``study.md`` (all the
 tables).
@@ -39,7 +40,9 @@ otherwise, the explicit scheme at Courant number 0.8 both.  ``--workers N`` /
 The out-of-plane metrics are not among the metrics ``tetherdyn.tune`` knows (those of
 ``tetherdyn.metrics.summarize``): the tuning's evaluations go through :func:`evaluate`,
 ``sweep.run_case``'s metrics plus those, by a thin client that hands ``tune`` this task
-instead of ``run_case`` (in this process, or on the Dask client given).
+instead of ``run_case`` (in this process, or on the Dask client given).  What should move
+into tetherdyn: the out-of-plane metrics in ``metrics.summarize`` (then ``run_case`` and
+``tune`` have them), and a way to add columns to ``compare``'s table.
 
 Prints ``key = value`` lines (the numbers ``tests/test_examples.py`` reads).
 """
@@ -211,29 +214,33 @@ def write_table(rows: Sequence[dict[str, Any]], stem: Path, title: str, note: st
 
 
 def evaluate(data: dict[str, Any]) -> dict[str, Any]:
-    """One tuning evaluation: ``sweep.run_case`` plus the out-of-plane metrics (deg).
+    """One tuning evaluation: the record of ``sweep.run_case`` plus the out-of-plane metrics.
 
-    ``peak_libration_out_of_plane_deg``: max |phi| over the run;
-    ``late_libration_out_of_plane_deg``: max |phi| over the last quarter."""
-    import os
-    import tempfile
+    ``peak_libration_out_of_plane_deg``: max |phi| over the run (deg);
+    ``late_libration_out_of_plane_deg``: max |phi| over the last quarter (deg).  Runs the
+    scenario as ``run_case`` does (status, message, wall time, ``Result.summary()``) and
+    keeps its series for phi; never raises (a failure is ``status = "error"``)."""
+    import time
 
-    from tetherdyn.sweep import run_case
+    from tetherdyn.config import build_scenario
+    from tetherdyn.simulate import simulate
 
-    fd, tmp = tempfile.mkstemp(suffix=".nc")
-    os.close(fd)
+    t0 = time.perf_counter()
+    rec: dict[str, Any] = {"status": "error", "message": "", "metrics": {}}
     try:
-        rec = run_case(data, tmp)  # its results file, for the out-of-plane series
-        if rec.get("status") == "completed" and rec.get("run_file"):
-            with open_results(tmp) as ds:
-                t = np.asarray(ds["time"].values, dtype=float)
-                phi = np.degrees(np.abs(np.asarray(ds["libration_out_of_plane"].values)))
-            late = t >= t[0] + 0.75 * (t[-1] - t[0])
-            rec["metrics"]["peak_libration_out_of_plane_deg"] = float(np.max(phi))
-            rec["metrics"]["late_libration_out_of_plane_deg"] = float(np.max(phi[late]))
-        rec.pop("run_file", None)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+        result = simulate(build_scenario(data))
+        rec.update(status=result.status, message=result.message)
+        rec["wall_time_s"] = float(result.attrs["wall_time_s"])
+        metrics = {k: float(v) for k, v in result.summary().items()}
+        t = np.asarray(result.time, dtype=float)
+        phi = np.degrees(np.abs(np.asarray(result.series["libration_out_of_plane"])))
+        late = t >= t[0] + 0.75 * (t[-1] - t[0])
+        metrics["peak_libration_out_of_plane_deg"] = float(np.max(phi))
+        metrics["late_libration_out_of_plane_deg"] = float(np.max(phi[late]))
+        rec["metrics"] = metrics
+    except Exception as exc:  # recorded, as run_case does: one bad case cannot stop a tuning
+        rec.update(status="error", message=" ".join(f"{type(exc).__name__}: {exc}".split()))
+        rec["wall_time_s"] = time.perf_counter() - t0
     return rec
 
 
@@ -338,7 +345,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     for name in STUDIES:
         spec = _spec(name, args.full)
-        c = compare(spec, out / f"{name}_3d", progress=say, **dask)
+        plot = args.full or name == "retrieve"  # coarse: one set of figures is check enough
+        c = compare(spec, out / f"{name}_3d", progress=say, plot=plot, **dask)
         rows = study_rows(c.runs, _limit(spec))
         note = "Shared overrides: " + ", ".join(f"`{o}`" for o in spec.overrides)
         report.append(write_table(rows, out / f"study_{name}", f"{name}, 3-D", note))
@@ -377,7 +385,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             window=base.window,
             base_dir=base.base_dir,
         )
-        c = compare(gains, out / "gains", progress=say, **dask)
+        c = compare(gains, out / "gains", progress=say, plot=args.full, **dask)
         rows = study_rows(c.runs, _limit(gains))
         note = (
             f"Tuned on `{', '.join(f'{k}={v}' for k, v in spec.overrides.items())}` "
