@@ -157,10 +157,27 @@ def test_uniform_retrieval_keeps_the_out_of_plane_action():
 
 @pytest.mark.slow
 def test_full_study(tmp_path):
-    """The study at full size: both comparisons, the tuning (30 evaluations), the reruns."""
+    """The study at full size (about 6 min): both comparisons, the tuning, the reruns.
+
+    Checked on its tables: the torque laws within the limit, the kinematic deployments at
+    100 km exactly, and the rate loop's deployment (kinematic and smooth: the invariant's
+    case) ending with the out-of-plane amplitude the adiabatic invariant predicts, within
+    2 % (measured 0.2 %)."""
+    import csv
+
     study = _study()
     assert study.main(["--full", "--out", str(tmp_path)]) == 0
+    tables = {}
     for name in ("deploy", "retrieve", "gains"):
-        assert (tmp_path / f"study_{name}.csv").is_file()
-    text = (tmp_path / "study_deploy.md").read_text()
-    assert "mission function" in text
+        with open(tmp_path / f"study_{name}.csv") as fh:
+            tables[name] = list(csv.DictReader(fh))
+    for name, rows in tables.items():
+        for r in rows:
+            if r["law"] in TORQUE_LAWS and r["peak_abs_torque_Nm"] != "nan":
+                assert float(r["peak_abs_torque_Nm"]) <= 500.0 * (1 + 1e-12), (name, r["label"])
+    for r in tables["deploy"]:
+        assert r["status"] == "completed", r["label"]
+        if r["law"] in KINEMATIC_LAWS or r["law"] == "reference_profile":
+            assert float(r["length_error_m"]) == pytest.approx(0.0, abs=1e-6), r["label"]
+        if r["law"] == "reference_profile":
+            assert float(r["oop_ratio"]) == pytest.approx(float(r["oop_ratio_adiabatic"]), rel=0.02)
