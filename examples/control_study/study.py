@@ -73,7 +73,8 @@ COARSE = ("numerics.dx=2000", "run.duration=2h")
 #: the tuning's grid with --full: about 2 s per 20-h evaluation
 TUNE_FULL = {"numerics.dx": 1000, "numerics.courant": 0.8}
 TUNE_COARSE = {"numerics.dx": 2000, "numerics.courant": 0.8, "run.duration": 7200}
-#: out-of-plane libration frequency of a tether along the local vertical: 2 Omega
+#: out-of-plane periods (pi/Omega: a tether along the local vertical swings out of the
+#: plane at 2 Omega) over which the amplitude at the end of a run is taken
 OOP_PERIODS_END = 2
 
 
