@@ -177,7 +177,7 @@ def test_eccentric_orbit_with_a_circular_orbit_force_term_is_refused(extra):
     (one ConfigError naming orbit.eccentricity)."""
     from tetherdyn.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="orbit.eccentricity"):
+    with pytest.raises(ConfigError, match=r"orbit\.eccentricity"):
         load_scenario(
             "stationkeep",
             ["orbit.eccentricity=0.01", "initial.length=10km", *extra],
