@@ -412,7 +412,8 @@ def _inverse3_impl(d):
     # s = d_ZZ - c^T A^-1 b.  ``rdet`` is A's reciprocal determinant and ``adj`` the inverse
     # over it.  Without Z coupling (b = c = 0: a planar state) u, w are exact zeros, and the
     # XY entries are the planar adjugate and inverse to the last bit.
-    rdet = 1.0 / fma(d[0], d[4], -(d[1] * d[3]))
+    det = fma(d[0], d[4], -(d[1] * d[3]))
+    rdet = 1.0 / det
     a00, a01, a10, a11 = d[4], -d[1], -d[3], d[0]  # adj(A)
     u0 = a00 * d[2] + a01 * d[5]  # adj(A) b
     u1 = a10 * d[2] + a11 * d[5]
@@ -430,7 +431,7 @@ def _inverse3_impl(d):
         -u1 * inv_s,
         -w0 * inv_s,
         -w1 * inv_s,
-        inv_s / rdet,
+        inv_s * det,  # (not inv_s / rdet: a diverging state overflows det, and rdet = 0)
     )
     inv = (
         adj[0] * rdet,
