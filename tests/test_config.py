@@ -226,3 +226,17 @@ def test_boolean_is_not_a_number(override):
         load_scenario("stationkeep", [override])
     assert info.value.key == override.split("=")[0]
     assert "boolean" in info.value.reason
+
+
+def test_a_folder_named_like_a_builtin_scenario_does_not_shadow_it(tmp_path, monkeypatch):
+    """An output folder called ``deploy`` in the working directory: ``deploy`` is still the
+    built-in scenario; a folder of another name is refused as a directory, one line."""
+    from tetherdyn.config import load_scenario
+    from tetherdyn.errors import ConfigError
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "deploy").mkdir()
+    (tmp_path / "results").mkdir()
+    assert load_scenario("deploy").name == "deploy"
+    with pytest.raises(ConfigError, match="is a directory"):
+        load_scenario("results")

@@ -1178,7 +1178,10 @@ def read_text_file(path: Path, key: str, what: str) -> str:
 def read_toml(source: str | Path) -> dict[str, Any]:
     """The raw table of a built-in scenario name or a TOML file; syntax errors name file, line and column."""
     path = Path(source)
-    if path.suffix == ".toml" or path.exists():
+    # a built-in name is the built-in scenario unless a file of that name exists (a folder
+    # named like it, e.g. an output folder "deploy", does not shadow it)
+    builtin = path.suffix != ".toml" and not path.is_file() and str(source) in builtin_scenarios()
+    if not builtin and (path.suffix == ".toml" or path.exists()):
         if not path.exists():
             raise ConfigError("scenario", f"no such file: {path}")
         text, where = read_text_file(path, "scenario", "scenario file (TOML)"), str(path)
