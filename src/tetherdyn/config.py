@@ -97,7 +97,7 @@ class OrbitSettings(_Section):
         ge=0,
         lt=1,
         allow_inf_nan=False,
-        description="Eccentricity e (the kernels integrate e = 0 only)",
+        description="Eccentricity e of the reference orbit (mean motion system.orbit_rate; e > 0: the frame of docs/model.md 4.16, not with drag or the electrodynamic force)",
         json_schema_extra={"unit": "1"},
     )
     inclination_deg: Real = Field(
