@@ -387,7 +387,7 @@ def test_runs_without_forces_take_the_kernel_variant_without_force_branches(
         calls: list[tuple[Any, Any]] = []
 
         def spy(*args, _calls=calls):
-            _calls.append((args[-2], args[-1]))
+            _calls.append((args[-3], args[-2]))  # fdata, findex (the orbit is last)
             return kernel(*args)
 
         with monkeypatch.context() as mp:
@@ -398,7 +398,7 @@ def test_runs_without_forces_take_the_kernel_variant_without_force_branches(
             assert all(a is None and b is None for a, b in calls)
         else:
             assert all(isinstance(a, np.ndarray) and isinstance(b, np.ndarray) for a, b in calls)
-    assert (types.none, types.none) in [tuple(sig[-2:]) for sig in kernel.signatures]
+    assert (types.none, types.none) in [tuple(sig[-3:-1]) for sig in kernel.signatures]
 
 
 # --------------------------------------------------------------------------------------
