@@ -15,6 +15,8 @@ law object, and the time steppers call its compiled function without knowing it.
   :mod:`.exponential_rate`.
 * ``reference_profile``: a smooth l_ref(t) tracked by a rate loop -- :mod:`.reference_profile`.
 * ``rupp_tension``: Rupp's tension law realized by the drum torque -- :mod:`.rupp_tension`.
+* ``boundary_damper``: the mission-function law with a boundary damper near the target --
+  :mod:`.boundary_damper`.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 
 from ..parameters import Scaling
 from .base import ControlLaw, LawSettings
+from .boundary_damper import BoundaryDamper
 from .exponential_rate import ExponentialRate
 from .locked import Locked
 from .mission_function import MissionFunction
@@ -49,6 +52,7 @@ register(ExponentialRate)
 register(ReferenceProfile)
 register(RuppTension)
 register(PDTorque)
+register(BoundaryDamper)
 
 
 def law_for(settings: LawSettings) -> type[ControlLaw]:
@@ -63,6 +67,7 @@ def build_law(settings: LawSettings, scaling: Scaling) -> ControlLaw:
 
 __all__: list[Any] = [
     "LAWS",
+    "BoundaryDamper",
     "ControlLaw",
     "ExponentialRate",
     "LawSettings",
