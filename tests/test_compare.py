@@ -227,6 +227,18 @@ def test_the_example_comparison_file_validates():
     assert all(sc.numerics.dx == 1000 and sc.run.duration == 72000 for _, sc in built)
 
 
+def test_the_retrieval_comparison_file_validates():
+    """examples/compare/retrieve_laws.toml (the boundary damper beside the paper's law)."""
+    path = Path(__file__).parents[1] / "examples" / "compare" / "retrieve_laws.toml"
+    built = build_runs(read_compare(path))
+    assert [sc.control.law for _, sc in built] == [
+        "mission_function",
+        "boundary_damper",
+        "rupp_tension",
+    ]
+    assert all(sc.numerics.dx == 1000 and sc.run.duration == 72000 for _, sc in built)
+
+
 def test_a_run_that_stops_early_is_a_row_with_its_status(tmp_path):
     """The exponential law stopping at once at 10.5 km from 2.1 m/s stops as diverged at
     318 s at the paper's Courant number (tests/test_laws_classic.py); its row says so, has
