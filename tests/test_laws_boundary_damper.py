@@ -1,15 +1,16 @@
 """The boundary-damper law (control/boundary_damper.py, docs/control.md "Boundary damper").
 
 * far from the target the torque is the paper's Eq. (14) to round-off; within the band it adds
-  r_D m_r (k_b / a1) exp(-((l - l_m)/w)^2) l', with k_b = a3 c_b c / (E_T A_T);
-* the mission function obeys dM/dt = -k_eff(l) l'^2: over a coarse stationkeeping run with a
+  r_D m_r exp(-((l - l_m)/w)^2) (k_b l' + s_b (l - l_m)) / a1, with k_b = a3 c_b c / (E_T A_T)
+  and s_b = a3 K_b L / (E_T A_T);
+* the law's mission function M_b obeys dM_b/dt = -k_eff(l) l'^2: over a coarse stationkeeping run with a
   transverse vibration, M(0) - M(t) - mission_dissipation(t) (the paper's share k l'^2 is
   what the steppers integrate) equals the time integral of the damper's share
   k_b exp(-((l - l_m)/w)^2) l'^2 of the recorded l, l' to the output sampling accuracy, and
   M + mission_dissipation never increases;
 * the paper's retrieval (coarse grid by default, the paper's grid marked slow): the residual
-  |v| at 5 km (mean over the last 5 h, the residual of ``tetherdyn compare``) falls well
-  below the paper's law's, the retrieval still settles within 9 +/- 1.5 h and the torque
+  |v| at 5 km (mean over the last 5 h, the residual of ``tetherdyn compare``) is at most
+  half the paper's law's, the retrieval still settles within 9 +/- 1.5 h and the torque
   stays positive.
 """
 
@@ -37,7 +38,9 @@ def _residual_v(result, window=5 * HOUR):
 
 
 def test_torque_is_the_papers_far_from_the_target_and_adds_the_damper_within_the_band():
-    sc = load_scenario("retrieve", [*DAMPER, "control.boundary_damping=30"])
+    sc = load_scenario(
+        "retrieve", [*DAMPER, "control.boundary_damping=30", "control.boundary_stiffness=2"]
+    )
     scaling = sc.system.scaling
     law = build_law(sc.control, scaling)
     c = law.vector()
@@ -54,24 +57,27 @@ def test_torque_is_the_papers_far_from_the_target_and_adds_the_damper_within_the
         extra = boundary_damper_torque(c, lm + offset, *args) - mission_function_torque(
             c_mf, lm + offset, *args
         )
-        expected = (
-            r_d * mass * law.boundary_gain / law.a1 * math.exp(-((offset / band) ** 2)) * rate
-        )
-        assert extra == pytest.approx(expected, rel=1e-9)
+        phi = math.exp(-((offset / band) ** 2))
+        pull = law.boundary_gain * rate + law.hold_gain * offset
+        assert extra == pytest.approx(r_d * mass * phi * pull / law.a1, rel=1e-9)
     # k_b = a3 c_b c / (E_T A_T): the tether-side dashpot c_b = 30 N s/m
     c_b = law.boundary_gain / law.a3 * scaling.unit("force") / scaling.unit("velocity")
     assert c_b == pytest.approx(30.0, rel=1e-12)
+    k_s = law.hold_gain / law.a3 * scaling.unit("force") / scaling.unit("length")
+    assert k_s == pytest.approx(2.0, rel=1e-12)
 
 
 def test_mission_function_falls_by_the_dampers_dissipation():
-    """dM/dt = -k l'^2 - k_b exp(-((l - l_m)/w)^2) l'^2 (docs/control.md): stationkeeping at
+    """dM_b/dt = -k l'^2 - k_b exp(-((l - l_m)/w)^2) l'^2 (docs/control.md; M_b the law's
+    mission function, Eq. 10 plus the boundary spring's potential): stationkeeping at
     the target (10 km) with 60 m of the first transverse mode, 1 h on dx = 1000 m, recorded every 0.2 s (the reel
     rate carries the fast reel-tether mode: sampled every 2 s its l'^2 integral is 17 % short)."""
     sc = load_scenario(
         "retrieve",
         [
             *DAMPER,
-            "control.boundary_damping=50",
+            "control.boundary_damping=20",
+            "control.boundary_stiffness=1",
             "control.damping_band=10",
             "initial.length=10km",
             "initial.libration_deg=0",
@@ -94,14 +100,13 @@ def test_mission_function_falls_by_the_dampers_dissipation():
     share = law.boundary_gain * np.exp(-(((length - law.target_length) / law.band) ** 2)) * rate**2
     extra = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(t) * (share[1:] + share[:-1]))])
     lost = m[0] - m - d  # what the paper's k l'^2 does not account for
-    assert extra[-1] > 0.8 * (m[0] - m[-1])  # the damper does most of the work
-    # the energy balance of the discrete scheme on this coarse, strongly vibrating mesh: the
-    # paper's law alone (c_b = 0) leaves M(0) - M - D at 3.3 % of M(0) - M (measured)
+    assert extra[-1] > 0.8 * (m[0] - m[-1])  # the damper does most of the work (84 %)
+    # the energy balance of the discrete scheme on this coarse, strongly vibrating mesh: with
+    # c_b = 0 M(0) - M - D is 1.9 % of M(0) - M; here lost and extra differ by 2.7 % (measured)
     assert lost[-1] == pytest.approx(extra[-1], rel=0.05)
     assert np.max(np.abs(lost - extra)) < 0.05 * extra[-1]
     # M + mission_dissipation does not rise above its running minimum by more than the
-    # discrete energy's oscillation (measured: at most 1.1 % of M(0); the paper's law alone
-    # leaves M(0) - M - D at 1.5 % of M(0) on this mesh)
+    # discrete energy's oscillation (measured: 1.2 % of M(0); 1.9 % with c_b = 0)
     total = m + d
     assert np.max(total - np.minimum.accumulate(total)) < 0.02 * m[0]
 
@@ -114,13 +119,13 @@ def _retrieval(extra):
 
 def test_retrieval_on_a_coarse_grid_leaves_less_vibration():
     """The paper's retrieval on dx = 1000 m (20 h): measured mean |v| over the last 5 h
-    39.8 m (paper's law) against 21.5 m (boundary damper, c_b = 30 N s/m, w = 10 m);
-    settled at 8.32 h for both; torque at least 12.3 N m for both."""
+    39.8 m (paper's law) against 9.5 m (the defaults, c_b = 5 N s/m, K_b = 1 N/m, w = 5 m);
+    settled at 8.32 h for both; torque at least 12.3 and 11.3 N m."""
     coarse = ["numerics.dx=1000"]
     paper, _ = _retrieval(coarse)
     damped, s_damped = _retrieval([*coarse, *DAMPER])
     ratio = _residual_v(damped) / _residual_v(paper)
-    assert ratio < 0.6
+    assert ratio <= 0.5
     assert 7.5 * HOUR <= s_damped["settle_time_0.2pct_s"] <= 10.5 * HOUR
     assert s_damped["torque_min_Nm"] > 0.0
     # far from the target the law is the paper's: the same run up to the band
@@ -130,10 +135,11 @@ def test_retrieval_on_a_coarse_grid_leaves_less_vibration():
 
 @pytest.mark.slow
 def test_retrieval_on_the_papers_grid_leaves_less_vibration():
-    """The paper's grid (dx = 250 m, dt = 0.0365 s, 20 h); numbers in docs/control.md."""
+    """The paper's grid (dx = 250 m, dt = 0.0365 s, 20 h): 39.5 m against 9.6 m (measured),
+    settled at 8.32 and 8.31 h, torque at least 13.0 and 9.3 N m; numbers in docs/control.md."""
     paper, _ = _retrieval([])
     damped, s_damped = _retrieval(DAMPER)
     ratio = _residual_v(damped) / _residual_v(paper)
-    assert ratio < 0.6
+    assert ratio <= 0.5
     assert 7.5 * HOUR <= s_damped["settle_time_0.2pct_s"] <= 10.5 * HOUR
     assert s_damped["torque_min_Nm"] > 0.0

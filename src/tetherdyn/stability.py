@@ -66,7 +66,7 @@ if TYPE_CHECKING:
 #: The laws with a linearization here, and what it is about.
 LINEARIZED_LAWS = {
     "mission_function": "torque law, Eqs. (14)-(15), about l = l_m",
-    "boundary_damper": "the mission-function law with k + k_b, about l = l_m (valid for |dl| << w)",
+    "boundary_damper": "the mission-function law with k + k_b and the spring s_b, about l = l_m (|dl| << w)",
     "rupp_tension": "tension loop through the virtual drum, about l = l_c (stationkeeping gains)",
     "prescribed_torque": "constant torque holding l_e (no feedback)",
     "reference_profile": "kinematic rate loop l' = -k (l - l_1), after the profile",
@@ -255,13 +255,15 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
         scaling = scenario.system.scaling
         m0, t0, l0 = scaling.mass, scaling.time, scaling.length
         a1, a2, a3, p, k = (float(getattr(c, n)) for n in ("a1", "a2", "a3", "p", "k"))
+        hold = 0.0  # the boundary spring s_b (dimensionless; boundary_damper)
         if law == "boundary_damper":  # the band at its full height at l = l_m
             k += a3 * c.boundary_damping * scaling.unit("velocity") / scaling.unit("force")
+            hold = a3 * c.boundary_stiffness * scaling.unit("length") / scaling.unit("force")
         # (1 + (a3/a1) m_t / M0) l'' + (k/a1)/T0 l' + (a2/a1)(l_m/L)^p / T0^2 dl
         #     - (a3/a1) I_l Omega / M0 Theta' = 0       (SI, from the dimensionless law)
         mass = 1 + (a3 / a1) * rod.mass / m0
         damping = (k / a1) / t0
-        stiffness = (a2 / a1) * (length / l0) ** p / t0**2
+        stiffness = ((a2 / a1) * (length / l0) ** p + hold / a1) / t0**2
         gain = (a3 / a1) * rod.coriolis_force / m0
         A = _coupled(rod, mass, damping, stiffness, gain)
         model = "rigid rod + tip mass, the law's torque linearized about l = l_m"

@@ -66,7 +66,7 @@ CONTROL = slots(
 )
 #: Length of the control vector: the header (``len(CONTROL)`` slots), then the law's own
 #: parameters from slot ``len(CONTROL)`` on.
-CONTROL_SIZE = 16
+CONTROL_SIZE = 20
 
 #: The signature of every law function: (c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float.
 LAW_SIGNATURE = types.float64(types.float64[::1], *([types.float64] * 9))
