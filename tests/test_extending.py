@@ -449,7 +449,7 @@ def test_pd_law_settings_are_validated():
         _scenario(None, _pd(a2="0.004"))
     assert str(info.value) == (
         "control.a2: not a setting of law 'pd_torque' "
-        "(its settings: k_d, k_p, target_length, torque_limit)"
+        "(its settings: k_d, k_p, motor_efficiency, power_limit, rate_limit, regenerative_efficiency, target_length, torque_limit)"
     )
     with pytest.raises(ConfigError, match=r"control.k_p: -0.001 must be > 0"):
         _scenario(None, _pd(k_p="-1e-3"))

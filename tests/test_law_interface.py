@@ -52,7 +52,7 @@ def test_a_key_of_another_law_names_the_law_and_lists_its_settings():
         load_scenario("stationkeep", ['control.law="prescribed_rate"', "control.a2=0.004"])
     assert str(info.value) == (
         "control.a2: not a setting of law 'prescribed_rate' "
-        "(its settings: rate, target_length, torque_limit)"
+        "(its settings: motor_efficiency, power_limit, rate, rate_limit, regenerative_efficiency, target_length, torque_limit)"
     )
 
 
@@ -62,13 +62,19 @@ def test_a_key_of_another_law_in_a_file_is_refused(tmp_path):
     with pytest.raises(ConfigError) as info:
         load_scenario(f)
     assert info.value.key == "control.rate"
-    assert "law 'prescribed_torque' (its settings: torque, torque_limit)" in info.value.reason
+    assert (
+        "law 'prescribed_torque' (its settings: motor_efficiency, power_limit, rate_limit, regenerative_efficiency, torque, torque_limit)"
+        in info.value.reason
+    )
 
 
 def test_locked_has_only_the_common_settings():
     with pytest.raises(ConfigError) as info:
         load_scenario("stationkeep", ["control.torque=1"])
-    assert info.value.reason == "not a setting of law 'locked' (its settings: torque_limit)"
+    assert (
+        info.value.reason
+        == "not a setting of law 'locked' (its settings: motor_efficiency, power_limit, rate_limit, regenerative_efficiency, torque_limit)"
+    )
 
 
 def test_unknown_law_lists_the_registered_laws():
@@ -110,6 +116,10 @@ def test_switching_the_law_drops_the_old_laws_keys():
     assert sc.control.model_dump() == {
         "law": "prescribed_rate",
         "torque_limit": None,
+        "rate_limit": None,
+        "power_limit": None,
+        "motor_efficiency": 1.0,
+        "regenerative_efficiency": 0.0,
         "rate": 5.0,
         "target_length": 100e3,
     }
@@ -226,7 +236,7 @@ def test_a_law_added_in_a_test_is_validated_by_its_own_settings(pd_law):
     with pytest.raises(ConfigError) as info:
         load_scenario("stationkeep", ['control.law="pd_length"', "control.rate=1"])
     assert info.value.reason == (
-        "not a setting of law 'pd_length' (its settings: omega, target_length, torque_limit)"
+        "not a setting of law 'pd_length' (its settings: motor_efficiency, omega, power_limit, rate_limit, regenerative_efficiency, target_length, torque_limit)"
     )
 
 

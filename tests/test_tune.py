@@ -152,7 +152,7 @@ def test_value_is_objective_plus_penalty():
         (
             {"gains": {"a9": {"low": 1, "high": 2}}},
             "gains.a9",
-            "its settings: torque_limit, a1, a2, a3, p, k, target_length",
+            "its settings: torque_limit, rate_limit, power_limit, motor_efficiency, regenerative_efficiency, a1, a2, a3, p, k, target_length",
         ),
         (
             {"gains": {"p": {"low": -20, "high": 2}}},

@@ -444,9 +444,19 @@ def run(
             err=True,
         )
     if result.attrs.get("torque_saturated_steps", 0):
+        c = sc.control
+        limits = [
+            f"control.{key} = {value:g} {unit}"
+            for key, value, unit in (
+                ("torque_limit", c.torque_limit, "N m"),
+                ("rate_limit", c.rate_limit, "m/s"),
+                ("power_limit", c.power_limit, "W"),
+            )
+            if value is not None
+        ]
         typer.echo(
-            f"warning: drum torque held at the limit control.torque_limit = "
-            f"{sc.control.torque_limit:g} N m during {result.attrs['torque_saturated_steps']} steps",
+            f"warning: drum torque held at the limit {', '.join(limits)} "
+            f"during {result.attrs['torque_saturated_steps']} steps",
             err=True,
         )
     if result.status != "completed":

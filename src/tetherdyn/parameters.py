@@ -21,7 +21,16 @@ Length = Annotated[float, BeforeValidator(parse_length)]
 Real = Annotated[float, BeforeValidator(reject_bool)]
 
 Quantity = Literal[
-    "length", "time", "mass", "velocity", "acceleration", "rate", "force", "torque", "energy"
+    "length",
+    "time",
+    "mass",
+    "velocity",
+    "acceleration",
+    "rate",
+    "force",
+    "torque",
+    "energy",
+    "power",
 ]
 
 
@@ -174,6 +183,7 @@ class Scaling:
             "force": M * L / T**2,
             "torque": M * L**2 / T**2,
             "energy": M * L**2 / T**2,
+            "power": M * L**2 / T**3,
         }[quantity]
 
     def to_dimensionless(self, value, quantity: Quantity):

@@ -137,10 +137,7 @@ class Problem:
             ndim=sc.dimensions,
         )
         law = control_law(sc)
-        limit = sc.control.torque_limit
-        ctrl = law.compiled(
-            math.inf if limit is None else scaling.to_dimensionless(limit, "torque")
-        )
+        ctrl = law.compiled(**sc.control.motor_vector_entries(scaling))
         steps_per_output = sc.steps_per_output
         n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
         per_snap = sc.outputs_per_snapshot

@@ -47,6 +47,51 @@ class LawSettings(BaseModel):
         description="Optional limit on |drum torque| (saturation)",
         json_schema_extra={"unit": "N m"},
     )
+    rate_limit: Real | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Optional limit on |l'| (a torque law: held at the limit; a kinematic law: its step)",
+        json_schema_extra={"unit": "m/s"},
+    )
+    power_limit: Real | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="Optional limit on the motor power |Tr l' / r_D| (a torque law's saturation)",
+        json_schema_extra={"unit": "W"},
+    )
+    motor_efficiency: Real = Field(
+        1.0,
+        gt=0,
+        le=1,
+        allow_inf_nan=False,
+        description="Motor efficiency eta: electrical power P / eta when it drives (series motor_energy)",
+        json_schema_extra={"unit": "1"},
+    )
+    regenerative_efficiency: Real = Field(
+        0.0,
+        ge=0,
+        le=1,
+        allow_inf_nan=False,
+        description="Regenerative efficiency: electrical power P eta_regen returned when it brakes (0: none)",
+        json_schema_extra={"unit": "1"},
+    )
+
+    def motor_vector_entries(self, scaling: Scaling) -> dict[str, float]:
+        """The motor's limits and efficiencies, dimensionless, as :meth:`ControlLaw.vector` takes
+        them (an unset limit is infinite)."""
+
+        def limit(value: float | None, quantity: Any) -> float:
+            return math.inf if value is None else float(scaling.to_dimensionless(value, quantity))
+
+        return {
+            "torque_limit": limit(self.torque_limit, "torque"),
+            "rate_limit": limit(self.rate_limit, "velocity"),
+            "power_limit": limit(self.power_limit, "power"),
+            "motor_efficiency": float(self.motor_efficiency),
+            "regenerative_efficiency": float(self.regenerative_efficiency),
+        }
 
     @property
     def goal_length(self) -> float | None:
@@ -100,18 +145,31 @@ class ControlLaw:
     def _fill(self, c: np.ndarray) -> None:
         """Write the parameters into the control vector (slots from ``len(reel.CONTROL)``)."""
 
-    def vector(self, torque_limit: float = math.inf) -> np.ndarray:
-        """The control vector (layout ``physics.reel.C_*``); ``torque_limit`` dimensionless."""
+    def vector(
+        self,
+        torque_limit: float = math.inf,
+        rate_limit: float = math.inf,
+        power_limit: float = math.inf,
+        motor_efficiency: float = 1.0,
+        regenerative_efficiency: float = 0.0,
+    ) -> np.ndarray:
+        """The control vector (layout ``physics.reel.CONTROL``); the limits dimensionless
+        (:meth:`LawSettings.motor_vector_entries`)."""
         c = np.zeros(reel.CONTROL_SIZE)
         c[reel.CONTROL.kinematic] = 1.0 if self.kinematic else 0.0
         c[reel.CONTROL.held] = 1.0 if self.held else 0.0
         c[reel.CONTROL.dissipation] = self.dissipation_gain
         c[reel.CONTROL.torque_limit] = torque_limit
+        c[reel.CONTROL.rate_limit] = rate_limit
+        c[reel.CONTROL.power_limit] = power_limit
+        c[reel.CONTROL.motor_efficiency] = motor_efficiency
+        c[reel.CONTROL.regenerative_efficiency] = regenerative_efficiency
         self._fill(c)
         return c
 
-    def compiled(self, torque_limit: float = math.inf) -> reel.ReelControl:
-        """What the time steppers call: the vector and the two compiled functions."""
+    def compiled(self, torque_limit: float = math.inf, **motor: float) -> reel.ReelControl:
+        """What the time steppers call: the vector and the two compiled functions
+        (``motor``: the other keywords of :meth:`vector`)."""
         return reel.ReelControl.of(
-            self.vector(torque_limit), self.torque_function, self.length_function
+            self.vector(torque_limit, **motor), self.torque_function, self.length_function
         )

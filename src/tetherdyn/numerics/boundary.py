@@ -160,9 +160,10 @@ def reel_terms(env, length, prm):
 
 @njit(cache=True)
 def law_command(law, ctrl, length, rate, q_l, mass, grav, q_e, r_d, time):
-    """(torque, l'', saturated) of a torque law ``law[0]`` (its inputs given), Eq. (2a)."""
+    """(torque, l'', saturated) of a torque law ``law[0]`` (its inputs given) within the
+    motor's limits (:func:`tetherdyn.physics.reel.motor_command`), Eq. (2a)."""
     torque = law[0](ctrl, length, rate, q_l, mass, grav, q_e, r_d, time, 0.0)
-    return reel.limited_command(torque, ctrl[reel.CONTROL.torque_limit], q_l, mass, grav, r_d)
+    return reel.motor_command(torque, ctrl, rate, q_l, mass, grav, r_d)
 
 
 @njit(cache=True)
@@ -181,20 +182,45 @@ def holding_torque(env, length, q_l, prm):
 
 @njit(cache=True)
 def kinematic_length(law, ctrl, length, rate, prm, time, dt):
-    """Length at ``time + dt`` of a kinematic law ``law[1]`` (l' prescribed)."""
-    return law[1](ctrl, length, rate, 0.0, 0.0, 0.0, 0.0, prm.drum_radius, time, dt)
+    """Length at ``time + dt`` of a kinematic law ``law[1]`` (l' prescribed), the step held
+    to ``|l(t + dt) - l| <= rate_limit dt``."""
+    new = law[1](ctrl, length, rate, 0.0, 0.0, 0.0, 0.0, prm.drum_radius, time, dt)
+    step = ctrl[reel.CONTROL.rate_limit] * dt
+    if new - length > step:  # never with an infinite rate limit
+        new = length + step
+    elif length - new > step:
+        new = length - step
+    return new
 
 
 @njit(cache=True)
 def end_of_step(
-    scalars, integers, m, dt, torque0, rate0, rate, q_l0, q_l, k_gain, inflow_pot0, inflow_pot
+    scalars,
+    integers,
+    m,
+    dt,
+    torque0,
+    rate0,
+    rate,
+    q_l0,
+    q_l,
+    k_gain,
+    inflow_pot0,
+    inflow_pot,
+    ctrl,
+    r_d,
 ):
     """Trapezoidal running integrals and counters of one step (layout ``S_*``, ``I_*``).
 
     ``inflow_pot0``/``inflow_pot``: minus the environment's potential per unit mass at O at
-    the step's start and end (:func:`tetherdyn.physics.environment.inflow_potential`).
+    the step's start and end (:func:`tetherdyn.physics.environment.inflow_potential`);
+    ``ctrl`` the control vector (the motor's efficiencies), ``r_d`` the drum radius.
     """
     half = 0.5 * dt
+    scalars[SCALARS.motor_energy] += half * (
+        reel.electrical_power(torque0, rate0, r_d, ctrl)
+        + reel.electrical_power(scalars[SCALARS.torque], rate, r_d, ctrl)
+    )
     scalars[SCALARS.torque_integral] += half * (torque0 + scalars[SCALARS.torque])
     scalars[SCALARS.dissipation] += half * k_gain * (rate0 * rate0 + rate * rate)
     scalars[SCALARS.reel_work] += half * (q_l0 * rate0 + q_l * rate)

@@ -510,6 +510,8 @@ def advance_nd(
             k_gain,
             inflow_pot0,
             inflow_pot,
+            ctrl,
+            prm.drum_radius,
         )
         # moving boundary: deploy or wind a node, at the step's end
         h = length - m * dx

@@ -1341,6 +1341,8 @@ def advance_imex_nd(
             k_gain,
             environment.inflow_potential(env0),
             environment.inflow_potential(env1),
+            ctrl,
+            prm.drum_radius,
         )
         finite = np.isfinite(rate)
         for c in range(NDIM):

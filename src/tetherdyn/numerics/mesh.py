@@ -34,6 +34,7 @@ SCALARS = slots(
     torque="drum torque at the last step",
     torque_integral="integral of the drum torque over time (interval means)",
     force_work="integral of the power of the non-conservative force terms ([[forces]])",
+    motor_energy="integral of the motor's electrical power (physics.reel.electrical_power)",
 )
 
 # layout of State.integers

@@ -142,6 +142,18 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "J",
         "work done by the non-conservative force terms ([[forces]]; 0 without any)",
     ),
+    SeriesDefinition(
+        "motor_power",
+        "power",
+        "W",
+        "mechanical motor power -Tr l'/r_D at the output time (> 0: the motor does work)",
+    ),
+    SeriesDefinition(
+        "motor_energy",
+        "energy",
+        "J",
+        "electrical energy drawn by the motor: integral of P/eta driving, P eta_regen braking",
+    ),
 )
 
 #: Row names of the series table: row 0 the output time (dimensionless), then :data:`SERIES`.
@@ -403,6 +415,8 @@ def record_output_nd(
     table[ROW.energy_inflow, k] = scalars[SCALARS.inflow]
     table[ROW.deployed_nodes, k] = m + 1
     table[ROW.force_work, k] = scalars[SCALARS.force_work]
+    table[ROW.motor_power, k] = -scalars[SCALARS.torque] * rate / prm.drum_radius
+    table[ROW.motor_energy, k] = scalars[SCALARS.motor_energy]
     # maxima for the physical-bounds check
     u_max = 0.0
     v_max = 0.0

@@ -63,10 +63,14 @@ CONTROL = slots(
     held="1: a kinematic law that holds the length (l' = 0): no call, l stays as it is",
     dissipation="k of dM/dt = -k l'^2 (Eq. 16), integrated by the steppers; 0: no M",
     torque_limit="|Tr| limit (inf: none)",
+    rate_limit="|l'| limit (inf: none)",
+    power_limit="|Tr l' / r_D| limit (inf: none)",
+    motor_efficiency="electrical -> mechanical efficiency when the motor drives (P > 0)",
+    regenerative_efficiency="mechanical -> electrical efficiency when it brakes (P < 0; 0: none)",
 )
 #: Length of the control vector: the header (``len(CONTROL)`` slots), then the law's own
 #: parameters from slot ``len(CONTROL)`` on.
-CONTROL_SIZE = 20
+CONTROL_SIZE = 24
 
 #: The signature of every law function: (c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float.
 LAW_SIGNATURE = types.float64(types.float64[::1], *([types.float64] * 9))
@@ -146,6 +150,9 @@ def held_reel() -> ReelControl:
     c[CONTROL.kinematic] = 1.0
     c[CONTROL.held] = 1.0
     c[CONTROL.torque_limit] = math.inf
+    c[CONTROL.rate_limit] = math.inf
+    c[CONTROL.power_limit] = math.inf
+    c[CONTROL.motor_efficiency] = 1.0
     return ReelControl.of(c, no_torque, held_length)
 
 
@@ -173,3 +180,51 @@ def limited_command(
         torque = -limit
         saturated = True
     return torque, (reel_force - torque / r_d - gravity) / mass, saturated
+
+
+@njit(cache=True)
+def motor_command(
+    torque: float,
+    c: np.ndarray,
+    rate: float,
+    reel_force: float,
+    mass: float,
+    gravity: float,
+    r_d: float,
+) -> tuple[float, float, bool]:
+    """(drum torque Tr, reel acceleration l'', saturated): a torque law's ``torque`` within
+    the motor's limits of the control vector ``c``, then Eq. (2a) (:func:`limited_command`).
+
+    In order: the power limit ``|Tr l' / r_D| <= P_max`` (a torque limit ``P_max r_D / |l'|``);
+    the rate limit ``|l'| <= v_max`` (at or beyond it a torque that would drive ``|l'|``
+    further is replaced by the one that holds the rate, l'' = 0, which may exceed the power
+    limit: the rate limit stops the runaway a braking power limit would start); the torque
+    limit ``|Tr| <= limit`` last (the motor's physical limit).  With every limit infinite
+    the result is :func:`limited_command`'s, bit for bit.
+    """
+    saturated = False
+    p_max = c[CONTROL.power_limit]
+    if abs(torque) * abs(rate) > p_max * r_d:  # never with p_max = inf
+        torque = math.copysign(p_max * r_d / abs(rate), torque)
+        saturated = True
+    v_max = c[CONTROL.rate_limit]
+    if abs(rate) >= v_max:  # never with v_max = inf
+        acc = (reel_force - torque / r_d - gravity) / mass
+        if acc * rate > 0.0:
+            torque = r_d * (reel_force - gravity)
+            saturated = True
+    torque, acc, sat = limited_command(
+        torque, c[CONTROL.torque_limit], reel_force, mass, gravity, r_d
+    )
+    return torque, acc, saturated or sat
+
+
+@njit(cache=True)
+def electrical_power(torque: float, rate: float, r_d: float, c: np.ndarray) -> float:
+    """Electrical power the motor draws (> 0) or returns (< 0) at drum torque Tr and reel rate
+    l': P = -Tr l' / r_D mechanical (> 0 when the motor does work on the system), P / eta when
+    driving, P eta_regen when braking (0 without regeneration)."""
+    p = -torque * rate / r_d
+    if p > 0.0:
+        return p / c[CONTROL.motor_efficiency]
+    return p * c[CONTROL.regenerative_efficiency]
