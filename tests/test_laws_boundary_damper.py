@@ -143,3 +143,40 @@ def test_retrieval_on_the_papers_grid_leaves_less_vibration():
     assert ratio <= 0.5
     assert 7.5 * HOUR <= s_damped["settle_time_0.2pct_s"] <= 10.5 * HOUR
     assert s_damped["torque_min_Nm"] > 0.0
+
+
+def test_the_boundary_springs_length_mode_against_the_linearized_roots():
+    """tetherdyn stability --law boundary_damper (rigid rod + tip mass, the band at full height)
+    against a run from 1 m above the target at rest (10 km, no libration or vibration,
+    dx = 1000 m, 1500 s; a second-order recurrence fitted to l(t) every 1 s).
+
+    Measured: -0.00915 +- 0.0381i 1/s against the model's -0.00675 +- 0.0400i.  The
+    frequency is 4.8 % low (the tether's axial spring E_T A_T / l = 22 N/m in series with
+    K_b = 1 N/m, -2.2 %, and its moving mass, about -1.6 %, are not in the rigid model); the
+    run's decay is 36 % faster than the model's (not explained): this linearization is a
+    guide to the tuning, not the 2 % prediction it is for the other laws."""
+    from tetherdyn.stability import stability
+
+    sc = load_scenario(
+        "stationkeep",
+        [
+            *DAMPER,
+            "control.target_length=10km",
+            "initial.length=10001",
+            "initial.u_factor=1",
+            "initial.libration_deg=0",
+            "initial.v_amplitude=0",
+            "numerics.dx=1000",
+            "output.interval=1",
+            "run.duration=1500",
+        ],
+    )
+    model = next(r.s for r in stability(sc).roots if r.mode == "length" and r.s.imag > 0)
+    r = simulate(sc)
+    x = r.series["length"] - 10000.0
+    fit = np.c_[x[1:-1], x[:-2], np.ones(len(x) - 2)]
+    coef, *_ = np.linalg.lstsq(fit, x[2:], rcond=None)
+    z = np.roots([1.0, -coef[0], -coef[1]]).astype(complex)
+    s = np.log(z[np.argmax(z.imag)]) / (r.time[1] - r.time[0])
+    assert s.imag == pytest.approx(model.imag, rel=0.06)
+    assert 0.5 * model.real > s.real > 2.0 * model.real  # both decay, within a factor 2
