@@ -310,8 +310,9 @@ ProgressCallback = Callable[[float, float], None]
 
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
-# terms' work in the state's scalars
-CHECKPOINT_VERSION = 4
+# terms' work in the state's scalars; 5: the motor's energy in the scalars, motor_power and
+# motor_energy series
+CHECKPOINT_VERSION = 5
 
 
 class Run:
