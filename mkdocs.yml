@@ -60,9 +60,11 @@ nav:
       - "Table 2": validation_table2.md
       - "Out-of-plane modes": validation_modes_3d.md
       - "Deployment, retrieval, strain models": validation_deploy_retrieve.md
+      - "Out-of-plane libration under the law": out_of_plane_study.md
   - Performance: performance.md
   - Scenario files: scenarios.md
   - Control laws: control.md
+  - "Control-law study in 3-D": control_study.md
   - "Extending: a force term, a control law": extending.md
   - Sweeps on Dask: sweeps.md
   - API reference: api.md

@@ -244,9 +244,10 @@ def modes(
     eigenvalues of the linearized model on the mesh and converged to the continuum.  Out
     of the plane (--plane out): the out-of-plane libration (mode 0) and string modes from
     the linearized out-of-plane eigenproblem on the same mesh and converged to the
-    continuum, beside the rigid rod and the continuum string; the simulated column (the
-    spectrum of w) is pending the 3-D kernels (null in JSON).  --plane both prints both
-    tables.  JSON: one entry per mode, with its plane.
+    continuum, beside the rigid rod and the continuum string, and simulated (a 3-D
+    stationkeeping run tilted 0.5 deg out of the plane with 0.1 m of w per mode: the
+    spectrum of the out-of-plane angle phi for the libration, of w for the string modes).
+    --plane both prints both tables.  JSON: one entry per mode, with its plane.
     """
     from .modal import (
         format_out_of_plane_markdown,
@@ -861,13 +862,17 @@ def plot_command(
         Path | None, typer.Option(help="Folder for the PNG files (default: <results>_plots)")
     ] = None,
     field: Annotated[
-        str | None, typer.Option(help="Tether shape instead: u or v along the tether")
+        str | None,
+        typer.Option(help="Tether shape instead: u, v or (a 3-D run) w along the tether"),
     ] = None,
     time: Annotated[
         str | None, typer.Option(help="Time of the shape (s, min, h; default: the end)")
     ] = None,
 ) -> None:
     """The standard figures of a run, or (--field/--time) the tether shape at one time.
+
+    A run with out-of-plane motion adds the out-of-plane angle phi, w at the probe and the
+    subsatellite's track in the local horizontal plane (along-track Y, orbit-normal Z).
 
     Given a sweep folder (tetherdyn sweep --out DIR): its figures (maps, line plots or
     histograms: map_, line_ or hist_<metric>.png), in DIR.
@@ -893,8 +898,12 @@ def plot_command(
             typer.echo(f"figure:  {path}")
         return
     field = field or "v"
-    if field not in ("u", "v"):
-        raise ConfigError("--field", f"{field!r} is not a tether field (use u or v)")
+    if field not in ("u", "v", "w"):
+        raise ConfigError("--field", f"{field!r} is not a tether field (use u, v or w)")
+    if field not in ds:
+        raise ConfigError(
+            "--field", f"{results} holds no {field} snapshots (w: only a 3-D run records it)"
+        )
     snapshots = ds["snapshot_time"].values
     if snapshots.size == 0:
         raise ConfigError("results", f"{results} holds no u, v snapshots")
@@ -937,12 +946,16 @@ def animate_command(
     out: Annotated[Path, typer.Option(help="Animation file: .gif (Pillow) or .mp4 (ffmpeg)")],
     exaggeration: Annotated[
         float | None,
-        typer.Option(help="Factor on the transverse deflection v (default: automatic)"),
+        typer.Option(help="Factor on the transverse deflections v, w (default: automatic)"),
     ] = None,
     fps: Annotated[float, typer.Option(help="Frames per second")] = 8.0,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")] = False,
 ) -> None:
-    """Animate a run: the tether in the orbital frame, one frame per u, v snapshot."""
+    """Animate a run: the tether in the orbital frame, one frame per u, v snapshot.
+
+    A run with out-of-plane motion is drawn in two projections side by side: in the orbit
+    plane (Y-X) and seen along the flight direction (Z-X).
+    """
     from .animate import FORMATS, animate
 
     _output_file(out, "--out", FORMATS, "the animation")

@@ -27,7 +27,7 @@ from numba import njit
 
 from ..physics import environment, force_terms, reel
 from ..physics.layout import unpack
-from ..physics.tether import elastic_forces_nd, node_mass
+from ..physics.tether import elastic_forces_nd, frame_power_nd, node_mass
 from ..physics.vector import ZERO2, ZERO3, row_as, tuple_setitem
 from .boundary import (
     activation_thresholds,
@@ -56,42 +56,61 @@ ORDER_SPACE = 2
 
 
 @njit(cache=True, inline="always")
+def _node_acceleration(proto, pos, vel, j, env, force, inv_mass):
+    """Node j's acceleration ``force[j] / m_j`` plus the environment's (a tuple of
+    ``len(proto)``; no Coriolis term)."""
+    a = proto
+    for c in range(len(proto)):
+        a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
+    return environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
+
+
+@njit(cache=True, inline="always")
 def _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc):
-    """``acc[j]`` = ``force[j] / m_j`` plus the environment's acceleration, nodes 0..m
-    (ndim = ``len(proto)``)."""
+    """``acc[j]`` = :func:`_node_acceleration` of nodes 0..m (ndim = ``len(proto)``)."""
     for j in range(m + 1):
-        a = proto
-        for c in range(len(proto)):
-            a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
-        a = environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
+        a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
         for c in range(len(proto)):
             acc[j, c] = a[c]
 
 
-@njit(cache=True)
-def accelerations(proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch):
-    """Non-Coriolis accelerations (elastic + environment) of nodes 0..m, ndim = ``len(proto)``.
+@njit(cache=True, inline="always")
+def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half):
+    """:func:`_node_accelerations` fused with the step's second half kick: node j's
+    acceleration into ``acc[j]``, then ``vel[j]`` kicked by ``half`` of it with the Coriolis
+    term taken implicitly (:func:`tetherdyn.physics.environment.coriolis_solve`).  The
+    arithmetic of the two passes one after the other, in one pass over the nodes."""
+    for j in range(m + 1):
+        a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
+        b = proto
+        for c in range(len(proto)):
+            acc[j, c] = a[c]
+            b = tuple_setitem(b, c, vel[j, c] + half * a[c])
+        v_new = environment.coriolis_solve(env, half, b)
+        for c in range(len(proto)):
+            vel[j, c] = v_new[c]
 
-    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
-    Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
-    """
+
+@njit(cache=True)
+def _node_forces(
+    proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
+):
+    """Elastic forces and the force terms ``fdata``/``findex`` on nodes 0..m into ``force``
+    (:class:`tetherdyn.physics.force_terms.ForceSet`; None for both without terms, and
+    the branch is compiled away; ``mass``: the node masses; the non-conservative terms'
+    share also in ``f_nc``).  Returns ``-dE/dl``, the work-conjugate tension at O."""
     dx = prm.dx
     h = length - m * dx
     out = elastic_forces_nd(
         proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
     )
-    for j in range(m + 1):
-        a = proto
-        for c in range(len(proto)):
-            a = tuple_setitem(a, c, force[j, c] * inv_mass[j])
-        a = environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
-        for c in range(len(proto)):
-            acc[j, c] = a[c]
+    if findex is not None:
+        force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
     return out[3]
 
 
 @njit(cache=True)
-def forced_accelerations(
+def accelerations(
     proto,
     pos,
     vel,
@@ -109,18 +128,17 @@ def forced_accelerations(
     findex,
     f_nc,
 ):
-    """:func:`accelerations` with the force terms ``fdata``/``findex``
-    (:class:`tetherdyn.physics.force_terms.ForceSet`) added to the node forces (``mass``: the
-    node masses; the non-conservative terms' share also in ``f_nc``); the terms get the
-    (n, ndim) node arrays, ndim = ``len(proto)``."""
-    dx = prm.dx
-    h = length - m * dx
-    out = elastic_forces_nd(
-        proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
+    """Non-Coriolis accelerations (elastic + environment + force terms) of nodes 0..m,
+    ndim = ``len(proto)`` (:func:`_node_forces`, then :func:`_node_accelerations`).
+
+    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
+    Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
+    """
+    q_l = _node_forces(
+        proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
     )
-    force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
     _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc)
-    return out[3]
+    return q_l
 
 
 @njit(cache=True)
@@ -183,29 +201,24 @@ def _event(
     else:
         integers[INTEGERS.deactivations] += 1
     _fill_inverse_masses(m, length, prm, inv_mass, mass)
-    if findex is None:  # no force terms (the branch is compiled away)
-        q_l = accelerations(
-            proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch
-        )
-    else:
-        q_l = forced_accelerations(
-            proto,
-            pos,
-            vel,
-            m,
-            length,
-            prm,
-            env,
-            force,
-            eps,
-            inv_mass,
-            acc,
-            scratch,
-            mass,
-            fdata,
-            findex,
-            f_nc,
-        )
+    q_l = accelerations(
+        proto,
+        pos,
+        vel,
+        m,
+        length,
+        prm,
+        env,
+        force,
+        eps,
+        inv_mass,
+        acc,
+        scratch,
+        mass,
+        fdata,
+        findex,
+        f_nc,
+    )
     correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
         scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
@@ -235,6 +248,7 @@ def advance(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a planar state (node arrays of shape (n, 2)): :func:`advance_nd`."""
     return advance_nd(
@@ -255,6 +269,7 @@ def advance(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -276,6 +291,7 @@ def advance_3d(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a 3-D state (node arrays of shape (n, 3)): :func:`advance_nd`."""
     return advance_nd(
@@ -296,6 +312,7 @@ def advance_3d(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -318,6 +335,7 @@ def advance_nd(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance the state ``n_steps`` steps of ``dt`` in place (any reel law: ``ctrl`` and
     ``law_addresses`` are its vector and functions, :class:`tetherdyn.physics.reel.ReelControl`;
@@ -337,7 +355,7 @@ def advance_nd(
     Stops early, setting ``integers[INTEGERS.status]``, on a non-finite state or when the
     tether is reeled fully in or out.  Returns True when no fault occurred.
     """
-    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
+    prm = unpack(prm_vec, orbit)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
     dx = prm.dx
     half = 0.5 * dt
@@ -363,29 +381,24 @@ def advance_nd(
         rate = 0.0
     env = environment.at(scalars[SCALARS.time], prm)
     _fill_inverse_masses(m, length, prm, inv_mass, mass)
-    if findex is None:  # no force terms (the branch is compiled away)
-        q_l = accelerations(
-            proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch
-        )
-    else:
-        q_l = forced_accelerations(
-            proto,
-            pos,
-            vel,
-            m,
-            length,
-            prm,
-            env,
-            force,
-            eps,
-            inv_mass,
-            acc,
-            scratch,
-            mass,
-            fdata,
-            findex,
-            f_nc,
-        )
+    q_l = accelerations(
+        proto,
+        pos,
+        vel,
+        m,
+        length,
+        prm,
+        env,
+        force,
+        eps,
+        inv_mass,
+        acc,
+        scratch,
+        mass,
+        fdata,
+        findex,
+        f_nc,
+    )
     l_acc = 0.0
     if not kinematic:
         torque, l_acc, _ = reel_acceleration(
@@ -395,6 +408,7 @@ def advance_nd(
     else:
         scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
     power_a = power_b = 0.0
+    frame_p0 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
         if findex is not None:  # (pruned without force terms)
@@ -436,40 +450,15 @@ def advance_nd(
             if findex is not None:
                 mass[m] = node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
         env = environment.at(t_end, prm)
-        if findex is None:  # no force terms (the branch is compiled away)
-            q_l = accelerations(
-                proto, pos, vel, m, length, prm, env, force, eps, inv_mass, acc, scratch
-            )
-        else:
-            q_l = forced_accelerations(
-                proto,
-                pos,
-                vel,
-                m,
-                length,
-                prm,
-                env,
-                force,
-                eps,
-                inv_mass,
-                acc,
-                scratch,
-                mass,
-                fdata,
-                findex,
-                f_nc,
-            )
+        q_l = _node_forces(
+            proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
+        )
         if findex is not None:
             if force_work:
                 power_a = force_terms.power_of(f_nc, vel, m)
-        # kick (half), Coriolis with the central velocity: the environment's implicit solve
-        for j in range(m + 1):
-            b = proto
-            for c in range(NDIM):
-                b = tuple_setitem(b, c, vel[j, c] + half * acc[j, c])
-            v_new = environment.coriolis_solve(env, half, b)
-            for c in range(NDIM):
-                vel[j, c] = v_new[c]
+        # accelerations, and the second half kick with the Coriolis term at the central
+        # velocity (the environment's implicit solve), in one pass
+        _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
         if kinematic:
             rate = rate_half
             scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
@@ -497,6 +486,10 @@ def advance_nd(
             if force_work:
                 power_b = force_terms.power_of(f_nc, vel, m)
                 scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
+        if env.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
+            frame_p1 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
+            scalars[SCALARS.frame_work] += half * (frame_p0 + frame_p1)
+            frame_p0 = frame_p1
         end_of_step(
             scalars,
             integers,
@@ -576,6 +569,7 @@ def advance_locked(pos, vel, scalars, integers, prm_vec, dt, n_steps, force, eps
         acc,
         np.zeros((JAC_ROWS, 1, ndim * ndim)),
         np.zeros(2 + ndim * ndim),
+        None,
         None,
         None,
     )

@@ -46,11 +46,19 @@ from ..physics.strain import (
     strain,
     tension,
 )
-from ..physics.tether import axis_frame_as, elastic_forces_nd, frame_of, node_mass, project
+from ..physics.tether import (
+    axis_frame_as,
+    elastic_forces_nd,
+    frame_of,
+    frame_power_nd,
+    node_mass,
+    project,
+)
 from ..physics.vector import (
     ZERO2,
     ZERO3,
     _matmul3,
+    flat,
     fma,
     load,
     matmul_fma,
@@ -180,10 +188,10 @@ def _fused_forces(
     ZERO_T = proto[1:]
     commit = mode == MODE_COMMIT
     q4 = c0
-    p = pos.reshape(-1)
-    w = vel.reshape(-1)
-    d = dr.reshape(-1)
-    f = force.reshape(-1)
+    p = flat(pos)
+    w = flat(vel)
+    d = flat(dr)
+    f = flat(force)
     q = sc[0]  # projections on the tether frame: q = pos . e_x, v = pos . e_y
     n_seg = sc[NDIM]  # segment tension N (rows NDIM + k: N t_k)
     r_0 = ZERO
@@ -248,8 +256,8 @@ def _fused_forces(
     if commit:
         eps_out[m] = eps_o
     # node forces: dE/dq_j = N_j - N_{j-1}, dE/dv_j = N_j t_j - N_{j-1} t_{j-1}
-    r = rhs.reshape(-1)
-    r0 = rhs0.reshape(-1)
+    r = flat(rhs)
+    r0 = flat(rhs0)
     for j in range(1, m + 1):
         g = n_seg[j] - n_seg[j - 1]
         pt = ZERO_T
@@ -356,10 +364,10 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
     ZERO = proto
     ZERO_T = proto[1:]
     frame, _ = axis_frame_as(pos, proto)
-    p = pos.reshape(-1)  # flat views: contiguous loads and stores, so the pass vectorizes
-    w = vel.reshape(-1)
-    k = kc.reshape(-1)
-    lbf = lb.reshape(-1)
+    p = flat(pos)  # flat views: contiguous loads and stores, so the pass vectorizes
+    w = flat(vel)
+    k = flat(kc)
+    lbf = flat(lb)
     inv_dx = 1.0 / dx
     nn = NDIM * NDIM
     v_j = ZERO_T  # transverse coordinates of node j (node 0: on the axis)
@@ -738,14 +746,14 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     """
     n = len(proto)
     nn = n * n
-    r = rhs.reshape(-1)
-    y = bp.reshape(-1)
-    x = dr.reshape(-1)
-    f = fw.reshape(-1)
-    w = bw.reshape(-1)
-    g = gp.reshape(-1)
-    hh = hp.reshape(-1)
-    di = dinv.reshape(-1)
+    r = flat(rhs)
+    y = flat(bp)
+    x = flat(dr)
+    f = flat(fw)
+    w = flat(bw)
+    g = flat(gp)
+    hh = flat(hp)
+    di = flat(dinv)
     b = load(r, 0, proto)
     j = 0
     while j + 2 <= m:
@@ -879,6 +887,7 @@ def advance_imex(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a planar state (node arrays of shape (n, 2)): :func:`advance_imex_nd`."""
     return advance_imex_nd(
@@ -899,6 +908,7 @@ def advance_imex(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -920,6 +930,7 @@ def advance_imex_3d(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance a 3-D state (node arrays of shape (n, 3)): :func:`advance_imex_nd`."""
     return advance_imex_nd(
@@ -940,6 +951,7 @@ def advance_imex_3d(
         jstate,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -962,6 +974,7 @@ def advance_imex_nd(
     jstate,
     fdata,
     findex,
+    orbit,
 ):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
@@ -980,7 +993,7 @@ def advance_imex_nd(
     ZERO = proto
     ZERO_T = proto[1:]
     ZERO_MAT = zero_mat(proto)
-    prm = unpack(prm_vec)  # the parameters by name (physics.layout)
+    prm = unpack(prm_vec, orbit)  # the parameters by name (physics.layout)
     n_nodes = pos.shape[0]
     nn = NDIM * NDIM
     dx = prm.dx
@@ -1061,6 +1074,7 @@ def advance_imex_nd(
             force_terms.node_masses_of(m, length, dx, ms),
             m,
         )
+    frame_p0 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
     for _ in range(n_steps):
         t_start = scalars[SCALARS.time]
         env0 = env1
@@ -1127,10 +1141,10 @@ def advance_imex_nd(
             qr = tuple_setitem(qr, c, sq)
             fh = tuple_setitem(fh, c, sf)
         # right-hand side of the linearized trapezoidal step
-        p = pos.reshape(-1)  # flat views, so that the pass vectorizes
-        w = vel.reshape(-1)
-        f = force.reshape(-1)
-        r0 = rhs0.reshape(-1)
+        p = flat(pos)  # flat views, so that the pass vectorizes
+        w = flat(vel)
+        f = flat(force)
+        r0 = flat(rhs0)
         for j in range(m + 1):
             mj = masses[j]
             vj = load(w, NDIM * j, ZERO)
@@ -1328,6 +1342,10 @@ def advance_imex_nd(
             )
             scalars[SCALARS.force_work] += half_dt * (power0 + power1)
             power0 = power1
+        if env1.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
+            frame_p1 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
+            scalars[SCALARS.frame_work] += half_dt * (frame_p0 + frame_p1)
+            frame_p0 = frame_p1
         end_of_step(
             scalars,
             integers,

@@ -143,6 +143,13 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "work done by the non-conservative force terms ([[forces]]; 0 without any)",
     ),
     SeriesDefinition(
+        "frame_work",
+        "energy",
+        "J",
+        "work done by the time dependence of an eccentric orbit's frame (Euler force, "
+        "varying gravity gradient and frame rate; 0 on a circular orbit)",
+    ),
+    SeriesDefinition(
         "motor_power",
         "power",
         "W",
@@ -225,6 +232,7 @@ def record_output(
     k,
     fdata,
     findex,
+    orbit,
 ):
     """:func:`record_output_nd` of a planar state."""
     return record_output_nd(
@@ -245,6 +253,7 @@ def record_output(
         k,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -266,6 +275,7 @@ def record_output_3d(
     k,
     fdata,
     findex,
+    orbit,
 ):
     """:func:`record_output_nd` of a 3-D state (node arrays with a Z column)."""
     return record_output_nd(
@@ -286,6 +296,7 @@ def record_output_3d(
         k,
         fdata,
         findex,
+        orbit,
     )
 
 
@@ -308,6 +319,7 @@ def record_output_nd(
     k,
     fdata,
     findex,
+    orbit,
 ):
     """Fill column ``k`` of ``table`` (rows ``R_*``, dimensionless) from the state; see the
     module doc.  ``probe`` is the probe's fractional node index; ndim = ``len(proto)``.
@@ -322,7 +334,7 @@ def record_output_nd(
     planar ones).  The rows of the 3-D series are written by the 3-D specialization only.
     Returns ``(H_hat_e, q_e[0])``.
     """
-    prm = unpack(prm_vec)
+    prm = unpack(prm_vec, orbit)
     m = integers[INTEGERS.m]
     length = scalars[SCALARS.length]
     rate = scalars[SCALARS.rate]
@@ -330,8 +342,8 @@ def record_output_nd(
     u = uv[0]
     v = uv[1]
     w = uv[2]
-    T.diagnostics_nd(proto, pos, vel, m, length, rate, prm, force, eps, d)
     time = scalars[SCALARS.time]
+    T.diagnostics_nd(proto, pos, vel, m, length, rate, prm, force, eps, d, time)
     if findex.shape[0] > 0:  # the conservative force terms' potential joins H and H_hat
         v_f = force_terms.potential_energy(
             time, fdata, findex, pos, vel, m, length, dx, prm.subsatellite_mass
@@ -415,6 +427,7 @@ def record_output_nd(
     table[ROW.energy_inflow, k] = scalars[SCALARS.inflow]
     table[ROW.deployed_nodes, k] = m + 1
     table[ROW.force_work, k] = scalars[SCALARS.force_work]
+    table[ROW.frame_work, k] = scalars[SCALARS.frame_work]
     table[ROW.motor_power, k] = -scalars[SCALARS.torque] * rate / prm.drum_radius
     table[ROW.motor_energy, k] = scalars[SCALARS.motor_energy]
     # maxima for the physical-bounds check
