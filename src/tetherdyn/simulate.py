@@ -170,10 +170,7 @@ class Problem:
             ndim=sc.dimensions,
         )
         law = control_law(sc)
-        limit = sc.control.torque_limit
-        ctrl = law.compiled(
-            math.inf if limit is None else scaling.to_dimensionless(limit, "torque")
-        )
+        ctrl = law.compiled(**sc.control.motor_vector_entries(scaling))
         steps_per_output = sc.steps_per_output
         n_outputs = max(1, math.ceil(round(sc.run.duration / sc.dt) / steps_per_output))
         per_snap = sc.outputs_per_snapshot
@@ -402,8 +399,9 @@ ProgressCallback = Callable[[float, float], None]
 
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
-# terms' work in the state's scalars
-CHECKPOINT_VERSION = 5
+# terms' work in the state's scalars; 5: the eccentric frame's work in the scalars; 6: the
+# motor's energy in the scalars, the motor_power and motor_energy series
+CHECKPOINT_VERSION = 6
 
 
 class Run:

@@ -35,6 +35,7 @@ SCALARS = slots(
     torque_integral="integral of the drum torque over time (interval means)",
     force_work="integral of the power of the non-conservative force terms ([[forces]])",
     frame_work="integral of dH_hat/dt from an eccentric orbit's time-dependent frame",
+    motor_energy="integral of the motor's electrical power (physics.reel.electrical_power)",
 )
 
 # layout of State.integers

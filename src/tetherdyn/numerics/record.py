@@ -149,6 +149,18 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "work done by the time dependence of an eccentric orbit's frame (Euler force, "
         "varying gravity gradient and frame rate; 0 on a circular orbit)",
     ),
+    SeriesDefinition(
+        "motor_power",
+        "power",
+        "W",
+        "mechanical motor power -Tr l'/r_D at the output time (> 0: the motor does work)",
+    ),
+    SeriesDefinition(
+        "motor_energy",
+        "energy",
+        "J",
+        "electrical energy drawn by the motor: integral of P/eta driving, P eta_regen braking",
+    ),
 )
 
 #: Row names of the series table: row 0 the output time (dimensionless), then :data:`SERIES`.
@@ -416,6 +428,8 @@ def record_output_nd(
     table[ROW.deployed_nodes, k] = m + 1
     table[ROW.force_work, k] = scalars[SCALARS.force_work]
     table[ROW.frame_work, k] = scalars[SCALARS.frame_work]
+    table[ROW.motor_power, k] = -scalars[SCALARS.torque] * rate / prm.drum_radius
+    table[ROW.motor_energy, k] = scalars[SCALARS.motor_energy]
     # maxima for the physical-bounds check
     u_max = 0.0
     v_max = 0.0
