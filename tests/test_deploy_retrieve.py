@@ -366,7 +366,7 @@ def _headline(r: Result, name: str) -> dict[str, float]:
 # libration -0.007/+0.003, |u - u_e| +0.13/-0.002, |v| -0.004/-0.019, torque -0.003/-0.001;
 # retrieve settle +0.033/0.000, Coriolis libration -0.006/+0.002, |u - u_e| +0.006/-0.008,
 # |v| +0.64/-0.52, torque +0.002/+0.151.  dx = 125 m deploy: ~36 s, retrieve ~16 s.
-@pytest.mark.parametrize("dx", [500.0, 125.0])
+@pytest.mark.parametrize("dx", [500.0, pytest.param(125.0, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("name", ["deploy", "retrieve"])
 def test_grid_independence(name, dx):
     ref = _run(name)

@@ -144,6 +144,7 @@ print(json.dumps(out))
 """
 
 
+@pytest.mark.slow  # compiles every kernel anew in a subprocess (about a minute)
 def test_results_do_not_depend_on_the_numba_cache(tmp_path):
     """A fresh cache directory (compiling anew) gives the same floats as the shared cache."""
     runs = []
