@@ -158,7 +158,11 @@ def test_shared_control_overrides_go_to_the_laws_that_have_them():
             'scenario = "deploy"\n[[run]]\nlabel = "a"\nset = ["control.k=-1"]\n',
             "[run 'a']",
         ),
-        (["FILE", "--set", "numerics.dx=1000"], 'scenario = "deploy"\n', "goes with --law"),
+        (
+            ["FILE", "--set", "numerics.dx=-5"],
+            'scenario = "deploy"\n[[run]]\nlabel = "a"\nset = []\n',
+            "numerics.dx",
+        ),
         (["missing.toml"], None, "no such file"),
         (["deploy"], None, "give --law NAME"),
     ],
@@ -179,6 +183,45 @@ def test_bad_input_is_refused_with_exit_2_and_one_line(tmp_path, args, toml, nee
     assert len(lines) == 1 and needle in lines[0], p.stderr
     assert lines[0].startswith("tetherdyn: error: ")
     assert not (tmp_path / "out" / "runs").exists()  # refused before any run
+
+
+def test_set_and_window_on_the_command_line_join_a_comparison_file(tmp_path):
+    """``--set`` is applied to every run of a comparison file after the file's own shared
+    overrides (here coarsening and shortening it), ``--window`` replaces its window."""
+    import xarray as xr
+
+    (tmp_path / "c.toml").write_text(
+        'scenario = "stationkeep"\nset = ["run.duration=600"]\nwindow = "1h"\n'
+        '[[run]]\nlabel = "locked"\nset = []\n'
+    )
+    p = subprocess.run(
+        [
+            CLI,
+            "compare",
+            str(tmp_path / "c.toml"),
+            "--set",
+            "numerics.dx=2000",
+            "--set",
+            "run.duration=120",
+            "--window",
+            "60s",
+            "--out",
+            str(tmp_path / "out"),
+            "-q",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert p.returncode == 0, p.stderr
+    (nc,) = (tmp_path / "out" / "runs").glob("*.nc")
+    with xr.open_dataset(nc) as ds:
+        # the command line's duration (to one step) and grid, not the file's
+        assert float(ds["time"][-1]) == pytest.approx(120.0, abs=0.5)
+        assert float(ds.attrs["param.numerics.dx"]) == 2000.0
+    table = (tmp_path / "out" / "comparison.md").read_text()
+    assert "residual window: the last 60 s" in table  # --window, not the file's 1 h
 
 
 @pytest.mark.slow

@@ -777,26 +777,22 @@ def compare_command(
     in this process, or on Dask with --workers / --scheduler as `tetherdyn sweep` does.
     Every run is validated before any runs.
     """
+    import dataclasses
+
     from .compare import compare, print_progress, read_compare, spec_from_laws
+    from .units import parse_time
 
+    w = None
+    if window is not None:
+        try:
+            w = float(parse_time(window))  # type: ignore[arg-type]
+        except ValueError as exc:
+            raise ConfigError("--window", str(exc)) from None
+        if not w > 0:
+            raise ConfigError("--window", f"must be > 0 (got {window!r})")
     if law:
-        from .units import parse_time
-
-        w = None
-        if window is not None:
-            try:
-                w = float(parse_time(window))  # type: ignore[arg-type]
-            except ValueError as exc:
-                raise ConfigError("--window", str(exc)) from None
-            if not w > 0:
-                raise ConfigError("--window", f"must be > 0 (got {window!r})")
         spec = spec_from_laws(source, law, set_ or [], w)
     else:
-        if set_ or window is not None:
-            raise ConfigError(
-                "--set" if set_ else "--window",
-                "goes with --law; a comparison file sets its own set and window",
-            )
         if not source.endswith(".toml") and not Path(source).is_file():
             raise ConfigError(
                 "--law",
@@ -804,6 +800,12 @@ def compare_command(
                 "give --law NAME (repeated)",
             )
         spec = read_compare(source)
+        # --set joins the file's shared overrides (after them), --window replaces its window
+        spec = dataclasses.replace(
+            spec,
+            overrides=(*spec.overrides, *(set_ or [])),
+            window=spec.window if w is None else w,
+        )
     folder = out or Path(Path(source).stem if source.endswith(".toml") else f"compare_{source}")
     result = compare(
         spec,
