@@ -18,7 +18,11 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from tetherdyn.config import load_scenario
-from tetherdyn.environment.orbit import eccentric_to_true_anomaly, solve_kepler
+from tetherdyn.environment.orbit import (
+    eccentric_to_true_anomaly,
+    solve_kepler,
+    true_to_mean_anomaly,
+)
 from tetherdyn.physics import environment
 from tetherdyn.simulate import simulate
 
@@ -123,8 +127,8 @@ def test_libration_follows_the_rigid_rod_on_the_eccentric_orbit():
 def test_kepler_state_of_the_kernels_matches_the_orbit_module():
     """``environment.kepler_state`` (compiled, dimensionless) against the standalone Kepler
     solution: R, nu, nu', nu'' at sampled times, to 1e-12 relative."""
-    orbit = environment.kepler_vector(OMEGA, E, 0.7, A)
     # the initial true anomaly 0.7 rad: the standalone solution from its mean anomaly
+    orbit = environment.kepler_vector(OMEGA, E, float(true_to_mean_anomaly(0.7, E)), A)
     m0 = orbit[environment.KEPLER_MEAN_ANOMALY]
     for t in np.linspace(0.0, 2 * math.pi / OMEGA, 7):
         radius, nu, nu_dot, nu_ddot, _ = environment.kepler_state(t, orbit)

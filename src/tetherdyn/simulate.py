@@ -22,6 +22,7 @@ from . import __version__
 from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import ControlLaw, build_law
+from .environment.orbit import true_to_mean_anomaly
 from .errors import ConfigError
 from .forces.drag import subsatellite_drag
 from .forces.terms import FORCES, build_forces
@@ -214,7 +215,7 @@ def reference_orbit(sc: Scenario, sys: DimensionlessSystem) -> np.ndarray | None
     return kepler_vector(
         sys.omega,
         orbit.eccentricity,
-        math.radians(orbit.true_anomaly_deg),
+        float(true_to_mean_anomaly(math.radians(orbit.true_anomaly_deg), orbit.eccentricity)),
         sc.system.scaling.to_dimensionless(orbit.semi_major_axis, "length"),
     )
 

@@ -87,7 +87,7 @@ from .vector import tuple_setitem, zero_mat
 #: on an eccentric orbit (``kind`` not None): ``along`` the along-track coefficient
 #: nu'^2 - mu/R^3 (0 on a circle), ``euler`` the frame's angular acceleration nu'', the
 #: time derivatives ``gradient_rate``, ``along_rate``, ``normal_rate`` of the three
-#: coefficients (the frame's work), and ``anomaly`` the true anomaly nu.  ``kind`` is None
+#: coefficients (the frame's work).  ``kind`` is None
 #: for the circular orbit, so the eccentric terms are compiled out of its kernels.
 Environment = namedtuple(
     "Environment",
@@ -102,7 +102,6 @@ Environment = namedtuple(
         "gradient_rate",
         "along_rate",
         "normal_rate",
-        "anomaly",
         "kind",
     ],
 )
@@ -121,21 +120,15 @@ KEPLER_SIZE = 4
 
 
 def kepler_vector(
-    mean_motion: float, eccentricity: float, true_anomaly: float, semi_major_axis: float
+    mean_motion: float, eccentricity: float, mean_anomaly: float, semi_major_axis: float
 ) -> np.ndarray:
     """The eccentric reference orbit as the kernels take it (``Parameters.orbit``):
-    mean motion n, eccentricity e, mean anomaly at t = 0 (from the true anomaly, rad) and
-    semi-major axis a, dimensionless.  The gravitational parameter is ``mu = n^2 a^3``, so
-    that e -> 0 is the circular orbit at ``Omega = n`` exactly (docs/model.md, eccentric
-    orbit)."""
+    mean motion n, eccentricity e, mean anomaly at t = 0 (rad) and semi-major axis a,
+    dimensionless.  The gravitational parameter is ``mu = n^2 a^3``, so that e -> 0 is the
+    circular orbit at ``Omega = n`` exactly (docs/model.md, eccentric orbit)."""
     e = float(eccentricity)
     if not 0.0 < e < 1.0:
         raise ValueError(f"eccentricity {e:g} must lie in (0, 1) for the eccentric kernels")
-    half = 0.5 * float(true_anomaly)
-    ecc_anomaly = 2.0 * math.atan2(
-        math.sqrt(1.0 - e) * math.sin(half), math.sqrt(1.0 + e) * math.cos(half)
-    )
-    mean_anomaly = ecc_anomaly - e * math.sin(ecc_anomaly)
     out = np.zeros(KEPLER_SIZE)
     out[KEPLER_MEAN_MOTION] = mean_motion
     out[KEPLER_ECCENTRICITY] = e
@@ -210,14 +203,13 @@ def _at_overload(t, prm):
                 0.0,
                 0.0,
                 0.0,
-                omega * t,
                 None,
             )
 
         return circular
 
     def eccentric(t, prm):
-        radius, nu, nu_dot, nu_ddot, r_dot = kepler_state(t, prm.orbit)
+        radius, _, nu_dot, nu_ddot, r_dot = kepler_state(t, prm.orbit)
         n = prm.orbit[KEPLER_MEAN_MOTION]
         a = prm.orbit[KEPLER_SEMI_MAJOR_AXIS]
         k = n * n * (a / radius) ** 3  # mu / R^3
@@ -235,7 +227,6 @@ def _at_overload(t, prm):
             spin_rate + 2.0 * k_rate,
             spin_rate - k_rate,
             k_rate,
-            nu,
             1,
         )
 
