@@ -22,7 +22,10 @@ that is read back from the results files. For each run (SI; angles in degrees):
   (the law's guarantee that M never increases);
 * where the law comes to rest: the rest condition of Eqs. (14)-(15) with l' = l'' = 0,
   a2 l^(p-1) (l - l_m) [(p/2)(l - l_m) + l] = a3 (Q - Q_e), with the tension Q at the reel
-  averaged over the window (:func:`rest_length`), against the final length;
+  averaged over the window, and the same balance with the window's mean l' and l'' (the
+  length still creeps toward its rest) against the mean length (:func:`law_balance`);
+* the residual |v| at the probe split into the static bow (mean v over the window) and the
+  vibration about it (mean |v - mean v|): a distributed force bows the tether;
 * the static tilt of a rigid straight tether under the drag of the exponential atmosphere or
   the aligned dipole's Lorentz force (:func:`static_angle`, the moment balance about O of
   docs/model.md, sections 4.14-4.15, with the density and the field along the tether),
@@ -191,20 +194,49 @@ def mission_perturbation(sc: Scenario, time: np.ndarray, s: dict[str, np.ndarray
     return sc.control.a3 * work / energy_unit
 
 
-def rest_length(sc: Scenario, reel_force_mean: float, equilibrium_force_mean: float) -> float:
-    """The length (m) where the mission-function law rests (l' = l'' = 0 in Eqs. 14-15):
-    a2 l^(p-1) (l - l_m) [(p/2)(l - l_m) + l] = a3 (Q - Q_e), dimensionless, with the mean
-    reel force Q and the law's mean equilibrium force Q_e (N) held fixed near l_m."""
+def rest_length(sc: Scenario, rhs: float) -> float:
+    """The length (m) where the mission-function law's length equation balances
+    a2 l^(p-1) (l - l_m) [(p/2)(l - l_m) + l] = ``rhs`` (dimensionless). The law at rest
+    (l' = l'' = 0 in Eqs. 14-15 with Eq. 2a) has rhs = a3 (Q - Q_e): the reel force Q and the
+    law's equilibrium force Q_e in E_T A_T; averaged over a window while l still creeps,
+    rhs = a3 <Q - Q_e - l'^2/2> - k <l'> - a1 <l''> (:func:`law_balance`)."""
     c = sc.control
-    scl = sc.system.scaling
-    ea = sc.system.youngs_modulus * sc.system.cross_section
-    lm = c.target_length / scl.length
-    rhs = c.a3 * (reel_force_mean - equilibrium_force_mean) / ea
+    lm = c.target_length / sc.system.scaling.length
 
     def balance(x: float) -> float:
         return c.a2 * x ** (c.p - 1) * (x - lm) * (0.5 * c.p * (x - lm) + x) - rhs
 
-    return float(brentq(balance, 0.5 * lm, 1.5 * lm, xtol=1e-14)) * scl.length
+    return float(brentq(balance, 0.5 * lm, 1.5 * lm, xtol=1e-14)) * sc.system.scaling.length
+
+
+def law_balance(
+    sc: Scenario, time: np.ndarray, s: dict[str, np.ndarray], late: np.ndarray
+) -> tuple[float, float]:
+    """(rest length, window-balanced length) in m, :func:`rest_length` with the means over
+    the window ``late``: the tension at the reel Q = T + T^2/(2 E_T A_T) (the work-conjugate
+    reel force, docs/model.md 4.4, without its v_s^2 term) and the law's Q_e(l) at the frame
+    rate (nu'(t) on an ellipse)."""
+    c = sc.control
+    sy = sc.system
+    scl = sy.scaling
+    ea = sy.youngs_modulus * sy.cross_section
+    t = time[late]
+    tension = s["tension_reelout"][late]
+    dq = (
+        np.mean(
+            tension
+            + 0.5 * tension * tension / ea
+            - equilibrium_reel_force(sc, s["length"][late], kepler(sc, t)["rate"])
+        )
+        / ea
+    )
+    velocity = scl.unit("velocity")
+    rate = s["length_rate"][late] / velocity
+    span = (t[-1] - t[0]) / scl.time
+    creep = c.k * (s["length"][late][-1] - s["length"][late][0]) / scl.length / span
+    accel = c.a1 * (rate[-1] - rate[0]) / span
+    rest = rest_length(sc, c.a3 * dq)
+    return rest, rest_length(sc, c.a3 * (dq - 0.5 * np.mean(rate**2)) - creep - accel)
 
 
 def static_angle(sc: Scenario, length: float) -> float:
@@ -310,11 +342,8 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
     scale = abs(dis[-1])
     rise = float(np.max(m - np.minimum.accumulate(m)))
     # the rest condition, with the law's equilibrium force along the run (nu'(t) on an ellipse)
-    ea = sc.system.youngs_modulus * sc.system.cross_section
-    tension = s["tension_reelout"][late]
-    reel_force = float(np.mean(tension + 0.5 * tension * tension / ea))
-    q_e = equilibrium_reel_force(sc, s["length"][late], kepler(sc, t[late])["rate"])
-    l_rest = rest_length(sc, reel_force, float(np.mean(q_e)))
+    l_rest, l_balance = law_balance(sc, t, s, late)
+    v = s["v_probe"][late]
     row: dict[str, Any] = {
         "status": status,
         "time_to_target_h": base["time_to_target_s"] / HOUR,
@@ -322,6 +351,7 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
         "final_length_km": final_length / 1e3,
         "final_offset_pct": 100 * (final_length - target) / target,
         "rest_length_km": l_rest / 1e3,
+        "balance_length_km": l_balance / 1e3,
         "final_length_range_m": float(np.ptp(s["length"][late])),
         "peak_libration_deg": base["peak_libration_deg"],
         "peak_out_of_plane_deg": base["peak_libration_out_of_plane_deg"],
@@ -332,6 +362,8 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
         if sc.orbit.eccentricity
         else math.nan,
         "residual_abs_v_m": base["residual_abs_v_probe_m"],
+        "mean_v_m": float(np.mean(v)),
+        "vibration_v_m": float(np.mean(np.abs(v - np.mean(v)))),
         "peak_abs_v_m": base["peak_abs_v_probe_m"],
         "torque_max_Nm": base["torque_max_Nm"],
         "min_tension_N": base["min_tension_N"],
@@ -341,11 +373,14 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
         "eq16_modified": float(np.max(np.abs(m - m[0] + dis - pert)) / scale),
         "perturbation_share": float(pert[-1] / scale),
         "mission_rise": rise / float(m[0]),
+        "mission_end": float(m[-1] / m[0]),
         "window_h": float(t[-1] - t[late][0]) / HOUR,
     }
     series = {"time": t, "length": s["length"], "libration": lib, "departure": m - m[0] + dis}
     series["perturbation"] = pert
     series["target"] = np.full_like(t, target)
+    series["dissipation"] = np.asarray(scale)
+    series["eccentric"] = np.asarray(sc.orbit.eccentricity > 0.0)
     return row, series
 
 
@@ -358,6 +393,8 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("final_length_km", "final length [km]"),
     ("final_offset_pct", "off target [%]"),
     ("rest_length_km", "rest condition [km]"),
+    ("balance_length_km", "law balance over the window [km]"),
+    ("final_length_range_m", "length range over the window [m]"),
     ("peak_libration_deg", "peak libration [deg]"),
     ("peak_out_of_plane_deg", "peak out-of-plane [deg]"),
     ("final_angle_deg", "final angle [deg]"),
@@ -365,6 +402,8 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("forced_libration_deg", "libration at orbit frequency [deg]"),
     ("rigid_forced_deg", "rigid rod, e sin M [deg]"),
     ("residual_abs_v_m", "residual mean abs(v) [m]"),
+    ("mean_v_m", "mean v (static bow) [m]"),
+    ("vibration_v_m", "mean abs(v - mean v) [m]"),
     ("torque_max_Nm", "peak torque [N m]"),
     ("min_tension_N", "min tension [N]"),
     ("perturbation_work_J", "perturbation work [J]"),
@@ -373,6 +412,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("eq16_modified", "Eq. (16) modified [rel]"),
     ("perturbation_share", "perturbation term / int k l'^2"),
     ("mission_rise", "largest rise of M / M(0)"),
+    ("mission_end", "M(end) / M(0)"),
 )
 
 
@@ -418,16 +458,25 @@ def write_table(
 
 
 def plot(series: dict[str, dict[str, np.ndarray]], out: Path, window: float) -> None:
-    fig, ax = plt.subplots(figsize=(9, 5))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
     for i, (label, s) in enumerate(series.items()):
+        ax = axes[1] if s["eccentric"] else axes[0]
         color = f"C{i % 10}"
-        ax.plot(s["time"] / HOUR, s["departure"], color=color, lw=1.2, label=label)
-        ax.plot(s["time"] / HOUR, s["perturbation"], color=color, lw=0.9, ls="--")
-    ax.set_xlabel("time [h]")
-    ax.set_ylabel("M(t) - M(0) + int k l'^2 dt  (solid)\nperturbations' term (dashed)")
-    ax.set_title("Eq. (16) under perturbations: what the perturbations add to M", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+        scale = 100.0 / s["dissipation"]
+        ax.plot(s["time"] / HOUR, s["departure"] * scale, color=color, lw=1.4, label=label)
+        ax.plot(s["time"] / HOUR, s["perturbation"] * scale, color="k", lw=0.7, ls="--")
+    axes[0].set_title("circular orbit, with a force", fontsize=10)
+    axes[1].set_title("eccentric orbit", fontsize=10)
+    axes[0].set_ylabel("M(t) - M(0) + int k l'^2 dt  [% of int k l'^2 dt at the end]")
+    for ax in axes:
+        ax.set_xlabel("time [h]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        "Eq. (16) under perturbations: the departure from it (colour) and the perturbations' "
+        "term (black dashed)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(out / "eq16.png", dpi=110)
     plt.close(fig)
