@@ -65,6 +65,7 @@ nav:
   - Scenario files: scenarios.md
   - Control laws: control.md
   - "Control-law study in 3-D": control_study.md
+  - "Control under orbital perturbations": perturbations.md
   - "Extending: a force term, a control law": extending.md
   - Sweeps on Dask: sweeps.md
   - API reference: api.md
