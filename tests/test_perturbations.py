@@ -177,18 +177,44 @@ def test_static_tilt_and_kepler_helpers_against_closed_forms():
 
 @pytest.mark.slow
 def test_full_study_on_the_paper_grid(tmp_path):
-    """The study on the paper's mesh (about 10 min): the numbers of docs/perturbations.md."""
+    """The study on the paper's mesh (about 9 min): the numbers of docs/perturbations.md."""
     study.main(["--full", "--out", str(tmp_path)])
-    rows = _rows(tmp_path)
-    for label, r in rows.items():
-        if r["status"].startswith("skipped"):
-            continue
-        assert r["status"] == "completed", label
-        assert float(r["energy_closure"]) < 1e-3, label
-        assert float(r["eq16_modified"]) < 1e-3, label
-        # the law comes to rest where its rest condition puts it (within 0.1 % of l_m)
-        assert float(r["final_length_km"]) == pytest.approx(float(r["rest_length_km"]), abs=0.1)
-    # drag and the electrodynamic force tilt the tether as the rigid static balance says
+    rows = {k: r for k, r in _rows(tmp_path).items() if not r["status"].startswith("skipped")}
+    num = {
+        k: {c: float(v) for c, v in r.items() if c not in ("label", "status")}
+        for k, r in rows.items()
+    }
+    base = num["unperturbed"]
+    for label, r in num.items():
+        assert rows[label]["status"] == "completed", label
+        # measured at most 4.5e-6 and 3.2e-5 (the unperturbed run's own Eq. 16: 3.19e-5)
+        assert r["energy_closure"] < 2e-5, label
+        assert r["eq16_modified"] < 1e-4, label
+        # the law still settles, to its own final length (measured 13.9-15.7 h) ...
+        assert r["settle_own_h"] < 17.0, label
+        # ... where its window-averaged length equation puts it (measured within 12 m)
+        assert r["final_length_km"] == pytest.approx(r["balance_length_km"], abs=0.02), label
+    for label in FORCED:
+        r = num[label]
+        # the transient is the unperturbed one (peak libration within 2.2 %, torque 0.2 %) ...
+        assert r["peak_libration_deg"] == pytest.approx(base["peak_libration_deg"], rel=0.03)
+        assert r["torque_max_Nm"] == pytest.approx(base["torque_max_Nm"], rel=0.02)
+        # ... the end state is tilted backward and short of the target
+        assert r["final_angle_deg"] > 0.2, label
+        assert r["rest_length_km"] < base["rest_length_km"] - 0.02, label
+        assert r["mission_end"] > 100 * base["mission_end"], label
+    # the rigid static balance gives the tilt (measured 3.4 % and 6.3 % above the run's)
     for label in ("drag, exponential", "electrodynamic, dipole, 1 A"):
-        r = rows[label]
-        assert float(r["final_angle_deg"]) == pytest.approx(float(r["static_angle_deg"]), rel=0.1)
+        r = num[label]
+        assert r["final_angle_deg"] == pytest.approx(r["static_angle_deg"], rel=0.1), label
+    # drag shortens the rest by its tilt's tension deficit times a3/a2 (125 m, 334 m)
+    assert base["rest_length_km"] - num["drag, exponential"]["rest_length_km"] > 0.1
+    assert base["rest_length_km"] - num["drag, NRLMSIS"]["rest_length_km"] > 0.3
+    for label, twin in ECCENTRIC.items():
+        r, c = num[label], num[twin]
+        # the length as on the circle at the same mean motion (0.03 h and 0.28 h later) ...
+        assert r["time_to_target_h"] == pytest.approx(c["time_to_target_h"], abs=0.5), label
+        assert r["final_length_km"] == pytest.approx(c["final_length_km"], abs=0.01), label
+        # ... the libration at the orbit frequency the rigid rod's e sin M (within 0.4 %)
+        assert r["forced_libration_deg"] == pytest.approx(r["rigid_forced_deg"], rel=0.02)
+        assert r["mission_rise"] > 0.3, label  # M far from monotone (0.64, 2.8 M(0))
