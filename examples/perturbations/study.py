@@ -519,6 +519,11 @@ def main(argv: list[str] | None = None) -> None:
         print(f"skipped[{label}]: {reason}")
     if not args.replot:
         compare(spec, args.out, progress=print)
+    else:  # the comparison's overlaid figures from the existing files
+        from tetherdyn.plotting_compare import plot_comparison
+
+        files = [(r.label, args.out / RUNS_DIR / f"{slugify(r.label)}.nc") for r in spec.runs]
+        plot_comparison([(label, open_results(f)) for label, f in files], args.out, spec.scenario)
     rows, series = [], {}
     for run in spec.runs:
         path = args.out / RUNS_DIR / f"{slugify(run.label)}.nc"
