@@ -23,6 +23,7 @@ docs/perturbations.md.
 from __future__ import annotations
 
 import csv
+import importlib.util
 import math
 import sys
 from pathlib import Path
@@ -30,9 +31,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-STUDY = Path(__file__).resolve().parents[1] / "examples" / "perturbations"
-sys.path.insert(0, str(STUDY))
-import study  # noqa: E402
+STUDY = Path(__file__).resolve().parents[1] / "examples" / "perturbations" / "study.py"
+
+
+def _load_study():
+    """The study script as the module ``perturbations_study`` (other examples have a study.py)."""
+    spec = importlib.util.spec_from_file_location("perturbations_study", STUDY)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["perturbations_study"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+study = _load_study()
 
 FORCED = (
     "drag, exponential",
