@@ -732,12 +732,20 @@ class Scenario(_Section):
                 f"{env.magnetic_field!r}: the electrodynamic term reads a circular reference "
                 'orbit; give 0, or magnetic_field = "none"',
             )
-        if orbit.gravity == "j2":
+        if orbit.gravity == "j2" and (env.atmosphere != "none" or env.magnetic_field != "none"):
+            key = "atmosphere" if env.atmosphere != "none" else "magnetic_field"
             raise ConfigError(
                 "orbit.gravity",
-                '"j2": the kernels do not yet integrate a J2-perturbed reference frame (they '
-                "fly a circular orbit under central gravity; the standalone model "
-                'tetherdyn.environment.orbit.j2_orbit exists): give "central"',
+                f'"j2" with environment.{key} = {getattr(env, key)!r}: the drag and '
+                'electrodynamic terms read a circular reference orbit; give "central", or '
+                f'{key} = "none"',
+            )
+        if orbit.gravity == "j2" and self.numerics.dimensions == "2":
+            raise ConfigError(
+                "numerics.dimensions",
+                '2 (planar) contradicts orbit.gravity = "j2": the J2 frame also turns about '
+                "the local vertical (the orbit plane precesses), which pushes the tether out "
+                "of the plane (give auto or 3)",
             )
         if env.atmosphere == "nrlmsis":
             import numpy as np
@@ -890,7 +898,7 @@ class Scenario(_Section):
         setting = self.numerics.dimensions
         if setting == "auto":
             oop = self.initial.out_of_plane or any(f.out_of_plane for f in self.force_terms)
-            return 3 if oop else 2
+            return 3 if oop or self.orbit.gravity == "j2" else 2
         return int(setting)
 
     @property

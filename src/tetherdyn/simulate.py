@@ -22,7 +22,7 @@ from . import __version__
 from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import ControlLaw, build_law
-from .environment.orbit import true_to_mean_anomaly
+from .environment.orbit import OrbitalElements, ReferenceOrbit, j2_orbit, true_to_mean_anomaly
 from .errors import ConfigError
 from .forces.drag import subsatellite_drag
 from .forces.terms import FORCES, build_forces
@@ -38,7 +38,7 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.environment import kepler_vector
+from .physics.environment import frame_table, kepler_vector
 from .physics.force_terms import X_OFFSET, X_SIZE, ForceSet
 from .physics.layout import Parameters, parameter_vector, parameters_of
 from .physics.reel import ReelControl
@@ -205,11 +205,64 @@ class Problem:
         )
 
 
+#: Time step of the J2 frame table, s: the cubic spline of omega and S errs by about
+#: (step n)^4 / 384 of their variation (tests/test_j2.py measures it).
+J2_TABLE_STEP = 30.0
+
+
+def reference_elements(sc: Scenario) -> OrbitalElements:
+    """The ``[orbit]`` elements at t = 0 with the kernels' gravitational parameter
+    ``mu = Omega^2 a^3`` (Omega = ``system.orbit_rate``; so that the central orbit at e = 0
+    turns at Omega exactly, as the circular kernels do), SI."""
+    o = sc.orbit
+    a = float(o.semi_major_axis)
+    return OrbitalElements(
+        a,
+        float(o.eccentricity),
+        math.radians(o.inclination_deg),
+        math.radians(o.raan_deg),
+        math.radians(o.argument_of_perigee_deg),
+        math.radians(o.true_anomaly_deg),
+        o.epoch,
+        mu=float(sc.system.orbit_rate) ** 2 * a**3,
+    )
+
+
+def j2_reference_orbit(sc: Scenario) -> ReferenceOrbit:
+    """The J2-perturbed reference orbit of the scenario over the run (and two table steps
+    beyond its end), on the grid of :data:`J2_TABLE_STEP` (SI;
+    :func:`tetherdyn.environment.orbit.j2_orbit`, numerical propagation with scipy)."""
+    return j2_orbit(
+        reference_elements(sc), float(sc.run.duration) + 2.0 * J2_TABLE_STEP, J2_TABLE_STEP
+    )
+
+
+def j2_frame_table(sc: Scenario, orbit: ReferenceOrbit | None = None) -> np.ndarray:
+    """The kernels' table of the J2 frame (:func:`tetherdyn.physics.environment.frame_table`,
+    dimensionless) from the J2 reference orbit: its angular velocity and its gravity-gradient
+    tensor (central + J2) in orbital components.  With ``system.deployment_direction =
+    "down"`` the kernels' axes are the orbital ones turned by pi about Z (X and Y reversed),
+    so X and Y components of omega, and the XZ and YZ entries of G, change sign."""
+    ref = j2_reference_orbit(sc) if orbit is None else orbit
+    unit = sc.system.scaling.time
+    omega = ref.angular_velocity * unit
+    grad = ref.gravity_gradient * unit**2
+    if sc.system.deployment_direction == "down":
+        flip = np.array([-1.0, -1.0, 1.0])
+        omega = omega * flip
+        grad = grad * flip[:, None] * flip[None, :]
+    return frame_table(ref.time / unit, omega, grad)
+
+
 def reference_orbit(sc: Scenario, sys: DimensionlessSystem) -> np.ndarray | None:
-    """The kernels' eccentric reference orbit of the scenario (mean motion ``system.orbit_rate``,
-    ``orbit.eccentricity``, ``orbit.true_anomaly_deg`` at t = 0, ``orbit.semi_major_axis``;
-    dimensionless), or None for a circular orbit."""
+    """The kernels' reference orbit of the scenario: with ``orbit.gravity = "j2"`` the J2
+    frame's table (:func:`j2_frame_table`, a 2-D array); otherwise the eccentric orbit's
+    vector (mean motion ``system.orbit_rate``, ``orbit.eccentricity``,
+    ``orbit.true_anomaly_deg`` at t = 0, ``orbit.semi_major_axis``; dimensionless), or None
+    for a circular orbit."""
     orbit = sc.orbit
+    if orbit.gravity == "j2":
+        return j2_frame_table(sc)
     if orbit.eccentricity == 0.0:
         return None
     return kepler_vector(

@@ -103,13 +103,31 @@ Environment = namedtuple(
         "along_rate",
         "normal_rate",
         "kind",
+        "omega_x",
+        "omega_y",
+        "euler_x",
+        "euler_y",
+        "s_xy",
+        "s_xz",
+        "s_yz",
+        "s_xy_rate",
+        "s_xz_rate",
+        "s_yz_rate",
     ],
 )
 
 #: Zero accumulators of :func:`potential_accumulate` (the radial sum m X_abs^2, the
-#: out-of-plane sum m Z^2, zero in a planar run, and the along-track sum m Y^2, used on an
-#: eccentric orbit only).
-POTENTIAL_ZERO = (0.0, 0.0, 0.0)
+#: out-of-plane sum m Z^2, zero in a planar run, the along-track sum m Y^2, used on an
+#: eccentric orbit only, and the cross sums m X_abs Y, m X_abs Z, m Y Z of the general frame).
+POTENTIAL_ZERO = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+#: The general (J2) frame's table (``Parameters.orbit`` a 2-D array, :func:`frame_table`):
+#: row 0 the header (step, number of intervals), row 1 + k the cubic of interval k in the
+#: local time tau = t - k step, 4 coefficients (tau^3, tau^2, tau, 1) per quantity, the
+#: quantities in the order omega_X, omega_Y, omega_Z, S_XX, S_YY, S_ZZ, S_XY, S_XZ, S_YZ.
+FRAME_TABLE_STEP = 0
+FRAME_TABLE_INTERVALS = 1
+FRAME_QUANTITIES = 9
 
 #: Entries of the eccentric orbit's vector (:func:`kepler_vector`, dimensionless).
 KEPLER_MEAN_MOTION = 0
@@ -204,9 +222,26 @@ def _at_overload(t, prm):
                 0.0,
                 0.0,
                 None,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
             )
 
         return circular
+
+    if isinstance(orbit_type, types.Array) and orbit_type.ndim == 2:
+
+        def general(t, prm):
+            return _general_at(t, prm)
+
+        return general
 
     def eccentric(t, prm):
         radius, _, nu_dot, nu_ddot, r_dot = kepler_state(t, prm.orbit)
@@ -228,9 +263,134 @@ def _at_overload(t, prm):
             spin_rate - k_rate,
             k_rate,
             1,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
         )
 
     return eccentric
+
+
+@njit(cache=True, inline="always")
+def _cubic(tab, row, q, tau):
+    """Value and time derivative of quantity ``q`` of the frame table's interval row
+    ``row`` at the local time ``tau`` (Horner)."""
+    c = 4 * q
+    c3, c2, c1, c0 = tab[row, c], tab[row, c + 1], tab[row, c + 2], tab[row, c + 3]
+    return ((c3 * tau + c2) * tau + c1) * tau + c0, (3.0 * c3 * tau + 2.0 * c2) * tau + c1
+
+
+@njit(cache=True, inline="always")
+def _general_at(t, prm):
+    """The general frame at ``t`` from its table (:func:`frame_table`): the piecewise cubic
+    of the frame rate vector omega and of the symmetric S = G + |omega|^2 I - omega omega^T
+    (G the gravity-gradient tensor), and their exact time derivatives (omega' the Euler
+    term, S' the frame's work), so that the energy balance holds for the interpolated frame
+    itself.  Before 0 and after the table's end the first and last cubic are extrapolated."""
+    tab = prm.orbit
+    step = tab[0, FRAME_TABLE_STEP]
+    n = int(tab[0, FRAME_TABLE_INTERVALS])
+    k = int(t // step)
+    k = min(max(k, 0), n - 1)
+    tau = t - k * step
+    row = k + 1
+    wx, wx_dot = _cubic(tab, row, 0, tau)
+    wy, wy_dot = _cubic(tab, row, 1, tau)
+    wz, wz_dot = _cubic(tab, row, 2, tau)
+    sxx, sxx_dot = _cubic(tab, row, 3, tau)
+    syy, syy_dot = _cubic(tab, row, 4, tau)
+    szz, szz_dot = _cubic(tab, row, 5, tau)
+    sxy, sxy_dot = _cubic(tab, row, 6, tau)
+    sxz, sxz_dot = _cubic(tab, row, 7, tau)
+    syz, syz_dot = _cubic(tab, row, 8, tau)
+    return Environment(
+        t,
+        wz,
+        sxx,
+        prm.d_cos_alpha,
+        -szz,
+        syy,
+        wz_dot,
+        sxx_dot,
+        syy_dot,
+        -szz_dot,
+        2.0,
+        wx,
+        wy,
+        wx_dot,
+        wy_dot,
+        sxy,
+        sxz,
+        syz,
+        sxy_dot,
+        sxz_dot,
+        syz_dot,
+    )
+
+
+def frame_table(time: np.ndarray, omega: np.ndarray, gradient: np.ndarray) -> np.ndarray:
+    """The general frame as the kernels take it (``Parameters.orbit``, a 2-D array; layout
+    :data:`FRAME_TABLE_STEP` ...): the frame's angular velocity ``omega`` (N, 3) and the
+    gravity-gradient tensor ``gradient`` (N, 3, 3), both in orbital components, on the
+    uniform grid ``time`` (N,) from 0, dimensionless.  Each of omega and
+    S = G + |omega|^2 I - omega omega^T is a cubic spline in time (not-a-knot: C2, error
+    O(step^4)); the kernels differentiate the same cubics for omega' and S'."""
+    from scipy.interpolate import CubicSpline
+
+    t = np.asarray(time, dtype=float)
+    w = np.asarray(omega, dtype=float)
+    g = np.asarray(gradient, dtype=float)
+    if t.ndim != 1 or t.size < 4 or t[0] != 0.0:
+        raise ValueError("the frame table needs at least 4 times from 0")
+    step = float(t[1] - t[0])
+    if not np.allclose(np.diff(t), step, rtol=1e-9, atol=0.0):
+        raise ValueError("the frame table's times must be uniform")
+    spin = np.einsum("ni,ni->n", w, w)
+    s = g + spin[:, None, None] * np.eye(3) - np.einsum("ni,nj->nij", w, w)
+    values = np.column_stack(
+        [
+            w[:, 0],
+            w[:, 1],
+            w[:, 2],
+            s[:, 0, 0],
+            s[:, 1, 1],
+            s[:, 2, 2],
+            s[:, 0, 1],
+            s[:, 0, 2],
+            s[:, 1, 2],
+        ]
+    )
+    spline = CubicSpline(t, values, axis=0, bc_type="not-a-knot")
+    n = t.size - 1
+    out = np.zeros((n + 1, 4 * FRAME_QUANTITIES))
+    out[0, FRAME_TABLE_STEP] = step
+    out[0, FRAME_TABLE_INTERVALS] = n
+    # spline.c: (4, n, quantities), highest power first, in tau = t - t_k
+    out[1:] = np.transpose(spline.c, (1, 2, 0)).reshape(n, 4 * FRAME_QUANTITIES)
+    return out
+
+
+def general(env):  # pragma: no cover - compiled only (the overload below)
+    """True for the general frame's :class:`Environment` (a compile-time constant)."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+@overload(general, inline="always")
+def _general_overload(env):
+    """The general frame's ``kind`` is a float (2.0); the eccentric orbit's an integer, the
+    circular orbit's None: a distinction of types, so each specialization compiles only its
+    own terms."""
+    kind = env.types[env.fields.index("kind")] if hasattr(env, "fields") else None
+    if isinstance(kind, types.Float):
+        return lambda env: True
+    return lambda env: False
 
 
 @njit(cache=True, inline="always")
@@ -249,6 +409,26 @@ def add_acceleration(env, r, v, j, a):
         x_abs = env.offset + r[0]
         a = tuple_setitem(a, 0, a[0] + env.euler * r[1])
         a = tuple_setitem(a, 1, a[1] + (env.along * r[1] - env.euler * x_abs))
+        if len(a) == 3:
+            if general(env):
+                a = _add_general(env, r, x_abs, a, 1.0)
+    return a
+
+
+@njit(cache=True, inline="always")
+def _add_general(env, r, x_abs, a, mass):
+    """``a + mass (S rho - omega' x rho)`` less the terms the eccentric orbit's code has
+    already added (S_XX, S_YY, S_ZZ and omega'_Z): the cross terms of S and the Euler terms
+    of omega'_X, omega'_Y (general frame, 3-D; docs/model.md, J2 frame)."""
+    k = len(r) - 1  # 2 (the caller's 3-D branch; an index valid in every specialization)
+    y = r[1]
+    z = r[k]
+    ax = env.s_xy * y + env.s_xz * z - env.euler_y * z
+    ay = env.s_xy * x_abs + env.s_yz * z + env.euler_x * z
+    az = env.s_xz * x_abs + env.s_yz * y - env.euler_x * y + env.euler_y * x_abs
+    a = tuple_setitem(a, 0, a[0] + mass * ax)
+    a = tuple_setitem(a, 1, a[1] + mass * ay)
+    a = tuple_setitem(a, k, a[k] + mass * az)
     return a
 
 
@@ -264,6 +444,9 @@ def add_force(env, r, v, j, mass, f):
         x_abs = env.offset + r[0]
         f = tuple_setitem(f, 0, f[0] + mass * (env.euler * r[1]))
         f = tuple_setitem(f, 1, f[1] + mass * (env.along * r[1] - env.euler * x_abs))
+        if len(f) == 3:
+            if general(env):
+                f = _add_general(env, r, x_abs, f, mass)
     return f
 
 
@@ -285,6 +468,11 @@ def coriolis(env, v):
     c = tuple_setitem(c, 1, -2.0 * env.omega * v[0])
     if len(c) == 3:
         c = tuple_setitem(c, len(c) - 1, 0.0)
+        if general(env):  # -2 omega x v with omega = (omega_X, omega_Y, omega_Z)
+            k = len(c) - 1
+            c = tuple_setitem(c, 0, c[0] - 2.0 * env.omega_y * v[k])
+            c = tuple_setitem(c, 1, c[1] + 2.0 * env.omega_x * v[k])
+            c = tuple_setitem(c, k, 2.0 * (env.omega_y * v[0] - env.omega_x * v[1]))
     return c
 
 
@@ -293,6 +481,19 @@ def coriolis_solve(env, half_dt, b):
     """The implicit half kick of the Coriolis term: ``v`` with ``v - half_dt C v = b``
     (``C v`` = :func:`coriolis`), in closed form ``((b_X + a b_Y), (b_Y - a b_X)) / (1 + a^2)``,
     ``a = Omega dt``; a Z component is ``b_Z`` (Coriolis does not touch it)."""
+    if len(b) == 3:
+        if general(env):  # v + c x v = b, c = 2 omega half_dt: v = (b - c x b + (c.b) c)/(1 + c^2)
+            k = len(b) - 1
+            cx = 2.0 * env.omega_x * half_dt
+            cy = 2.0 * env.omega_y * half_dt
+            cz = 2.0 * env.omega * half_dt
+            cb = cx * b[0] + cy * b[1] + cz * b[k]
+            inv3 = 1.0 / (1.0 + cx * cx + cy * cy + cz * cz)
+            v = b
+            v = tuple_setitem(v, 0, (b[0] - (cy * b[k] - cz * b[1]) + cb * cx) * inv3)
+            v = tuple_setitem(v, 1, (b[1] - (cz * b[0] - cx * b[k]) + cb * cy) * inv3)
+            v = tuple_setitem(v, k, (b[k] - (cx * b[1] - cy * b[0]) + cb * cz) * inv3)
+            return v
     a = 2.0 * env.omega * half_dt
     inv = 1.0 / (1.0 + a * a)
     v = b
@@ -315,8 +516,22 @@ def jacobian(env, r, v, j):
         jr = tuple_setitem(jr, 1, env.euler)
         jr = tuple_setitem(jr, nd, -env.euler)
         jr = tuple_setitem(jr, nd + 1, env.along)
+        if nd == 3:
+            if general(env):  # S - [omega']_x in full (indices (row, col) -> row nd + col)
+                jr = tuple_setitem(jr, 1, env.s_xy + env.euler)
+                jr = tuple_setitem(jr, nd - 1, env.s_xz - env.euler_y)
+                jr = tuple_setitem(jr, nd, env.s_xy - env.euler)
+                jr = tuple_setitem(jr, 2 * nd - 1, env.s_yz + env.euler_x)
+                jr = tuple_setitem(jr, 2 * nd, env.s_xz + env.euler_y)
+                jr = tuple_setitem(jr, 2 * nd + 1, env.s_yz - env.euler_x)
     jv = tuple_setitem(zm, 1, 2.0 * env.omega)
     jv = tuple_setitem(jv, nd, -2.0 * env.omega)
+    if nd == 3:
+        if general(env):  # -2 [omega]_x in full
+            jv = tuple_setitem(jv, nd - 1, -2.0 * env.omega_y)
+            jv = tuple_setitem(jv, 2 * nd - 1, 2.0 * env.omega_x)
+            jv = tuple_setitem(jv, 2 * nd, 2.0 * env.omega_y)
+            jv = tuple_setitem(jv, 2 * nd + 1, -2.0 * env.omega_x)
     return jr, jv
 
 
@@ -331,8 +546,18 @@ def potential_accumulate(env, r, j, mass, acc):
         y2 = acc[2] + mass * r[1] * r[1]
     if len(r) == 3:
         z = r[len(r) - 1]
-        return (acc[0] + mass * x * x, acc[1] + mass * z * z, y2)
-    return (acc[0] + mass * x * x, acc[1], y2)
+        if general(env):
+            y = r[1]
+            return (
+                acc[0] + mass * x * x,
+                acc[1] + mass * z * z,
+                y2,
+                acc[3] + mass * x * y,
+                acc[4] + mass * x * z,
+                acc[5] + mass * y * z,
+            )
+        return (acc[0] + mass * x * x, acc[1] + mass * z * z, y2, acc[3], acc[4], acc[5])
+    return (acc[0] + mass * x * x, acc[1], y2, acc[3], acc[4], acc[5])
 
 
 @njit(cache=True, inline="always")
@@ -341,7 +566,10 @@ def potential_energy(env, acc):
     ``(1/2) Omega^2 sum m Z^2`` out of the plane (3D.40; that sum is exactly 0 in a planar
     run, and adding 0.0 leaves the planar value's bits unchanged)."""
     if env.kind is not None:  # eccentric: V = -(1/2)(g_X X_abs^2 + g_Y Y^2 - g_Z Z^2) per mass
-        return -0.5 * (env.gradient * acc[0] + env.along * acc[2]) + 0.5 * env.normal * acc[1]
+        e = -0.5 * (env.gradient * acc[0] + env.along * acc[2]) + 0.5 * env.normal * acc[1]
+        if general(env):  # V = -(1/2) rho^T S rho: the cross terms
+            e -= env.s_xy * acc[3] + env.s_xz * acc[4] + env.s_yz * acc[5]
+        return e
     return -(1.5 * env.omega * env.omega * acc[0]) + 0.5 * env.normal * acc[1]
 
 
@@ -380,4 +608,8 @@ def frame_power(env, r, v, mass):
     if len(r) == 3:
         z = r[len(r) - 1]
         p += 0.5 * env.normal_rate * z * z
+        if general(env):
+            k = len(v) - 1  # -v . (omega' x rho) - (1/2) rho^T S' rho: the remaining terms
+            p -= env.euler_y * (v[0] * z - v[k] * x) + env.euler_x * (v[k] * y - v[1] * z)
+            p -= env.s_xy_rate * x * y + env.s_xz_rate * x * z + env.s_yz_rate * y * z
     return mass * p
