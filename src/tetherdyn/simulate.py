@@ -22,7 +22,14 @@ from . import __version__
 from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import ControlLaw, build_law
-from .environment.orbit import OrbitalElements, ReferenceOrbit, j2_orbit, true_to_mean_anomaly
+from .environment.orbit import (
+    OrbitalElements,
+    ReferenceOrbit,
+    eccentric_to_true_anomaly,
+    j2_orbit,
+    solve_kepler,
+    true_to_mean_anomaly,
+)
 from .errors import ConfigError
 from .forces.drag import subsatellite_drag
 from .forces.terms import FORCES, build_forces
@@ -38,7 +45,12 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.environment import frame_table, kepler_vector
+from .physics.environment import (
+    FRAME_TABLE_INTERVALS,
+    FRAME_TABLE_STEP,
+    frame_table,
+    kepler_vector,
+)
 from .physics.force_terms import X_OFFSET, X_SIZE, ForceSet
 from .physics.layout import Parameters, parameter_vector, parameters_of
 from .physics.reel import ReelControl
@@ -254,6 +266,47 @@ def j2_frame_table(sc: Scenario, orbit: ReferenceOrbit | None = None) -> np.ndar
     return frame_table(ref.time / unit, omega, grad)
 
 
+def true_anomaly_function(sc: Scenario, orbit: np.ndarray | None) -> Callable[[float], float]:
+    """nu(t) [rad] of the reference orbit at the time t [s], unwrapped: on a circular orbit
+    ``orbit.true_anomaly_deg + Omega t`` (the argument of latitude from that value); on an
+    eccentric one Kepler's solution from the mean anomaly (continuous in t); on the J2
+    orbit nu(0) plus the integral of the frame rate omega_Z of the kernels' table ``orbit``
+    (the in-plane turn of the local vertical: within the precessing plane; it differs from
+    the osculating true anomaly by the perigee's motion)."""
+    o = sc.orbit
+    nu0 = math.radians(o.true_anomaly_deg)
+    rate = float(sc.system.orbit_rate)
+    if o.gravity == "j2" and orbit is not None:
+        unit = sc.system.scaling.time
+        step = float(orbit[0, FRAME_TABLE_STEP])
+        count = int(orbit[0, FRAME_TABLE_INTERVALS])
+        c = orbit[1:, 8:12]  # omega_Z: tau^3, tau^2, tau, 1 per interval
+
+        def primitive(k: np.ndarray | int, tau: np.ndarray | float) -> np.ndarray:
+            return np.asarray(
+                (((c[k, 0] / 4.0 * tau + c[k, 1] / 3.0) * tau + c[k, 2] / 2.0) * tau + c[k, 3])
+                * tau
+            )
+
+        knots = np.concatenate([[0.0], np.cumsum(primitive(np.arange(count), step))])
+
+        def j2(t: float) -> float:
+            x = t / unit
+            k = min(max(int(x // step), 0), count - 1)
+            return float(nu0 + knots[k] + primitive(k, x - k * step))
+
+        return j2
+    if o.eccentricity == 0.0:
+        return lambda t: nu0 + rate * t
+    e = float(o.eccentricity)
+    m0 = float(true_to_mean_anomaly(nu0, e))
+
+    def kepler(t: float) -> float:
+        return float(eccentric_to_true_anomaly(solve_kepler(m0 + rate * t, e), e))
+
+    return kepler
+
+
 def reference_orbit(sc: Scenario, sys: DimensionlessSystem) -> np.ndarray | None:
     """The kernels' reference orbit of the scenario: with ``orbit.gravity = "j2"`` the J2
     frame's table (:func:`j2_frame_table`, a 2-D array); otherwise the eccentric orbit's
@@ -319,6 +372,7 @@ class _Recorder:
         )
         law = pb.law
         self._mission = law.mission_function if law.has_mission_function else None
+        self._anomaly = true_anomaly_function(pb.scenario, pb.orbit)
         # the drag series (dimensionless until result()), evaluated at output times
         self.extra: dict[str, np.ndarray] = {}
         if pb.drag is not None:
@@ -408,6 +462,9 @@ class _Recorder:
             self.pb.forces.rows,
             self.pb.orbit,
         )
+        self.table[R.ROW.true_anomaly, k] = self._anomaly(
+            float(self.time[k] * self.si_factors[R.ROW.time])
+        )
         if self._mission is not None:
             self.table[R.ROW.mission_function, k] = self._mission(
                 state.length, state.length_rate, d[T.DIAGNOSTICS.hat_h] - h_e
@@ -454,8 +511,9 @@ ProgressCallback = Callable[[float, float], None]
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
 # terms' work in the state's scalars; 5: the eccentric frame's work in the scalars; 6: the
-# motor's energy in the scalars, the motor_power and motor_energy series
-CHECKPOINT_VERSION = 6
+# motor's energy in the scalars, the motor_power and motor_energy series; 7: the
+# true_anomaly series
+CHECKPOINT_VERSION = 7
 
 
 class Run:

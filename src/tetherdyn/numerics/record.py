@@ -150,6 +150,14 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "varying gravity gradient and frame rate; 0 on a circular orbit)",
     ),
     SeriesDefinition(
+        "true_anomaly",
+        None,
+        "rad",
+        "true anomaly nu of the reference orbit, unwrapped (circular orbit: the argument of "
+        "latitude from orbit.true_anomaly_deg advanced at the orbit rate; J2: nu(0) plus the "
+        "frame's turn about the orbit normal)",
+    ),
+    SeriesDefinition(
         "motor_power",
         "power",
         "W",
