@@ -186,3 +186,42 @@ def test_eccentric_orbit_with_a_circular_orbit_force_term_is_refused(extra):
             "stationkeep",
             ["orbit.eccentricity=0.01", "initial.length=10km", *extra],
         )
+
+
+def test_energy_balance_while_deploying_on_the_eccentric_orbit():
+    """With the reel moving on e = 0.05: H_hat(t) - H_hat(0) + reel_work - energy_inflow =
+    frame_work (the frame's work on the deployed mass and on the material reeled out at O),
+    the reel paying out at 10 m/s for 600 s from 10 km on dx = 250 m.  Within 1e-5 of
+    |reel_work| (1.4e5 J, the energy scale of a deployment; the frame's work is 18373 J of
+    it), and within 1e-6 of it of the residual of the same run on the circular orbit (the
+    moving boundary's own residual, docs/validation_deploy_retrieve.md).
+
+    Measured: 0.718 J eccentric, 0.693 J circular (5.1e-6 of the scale); their difference
+    0.60, 0.16, 0.025 J at dx = 1000, 500, 250 m."""
+
+    def residual(extra):
+        sc = load_scenario(
+            "deploy",
+            [
+                "numerics.dx=250",
+                "run.duration=600",
+                'control.law="prescribed_rate"',
+                "control.rate=10",
+                "initial.length_rate=10",
+                "initial.libration_deg=5",
+                f"orbit.semi_major_axis={A}",
+                *extra,
+            ],
+        )
+        r = simulate(sc)
+        assert r.status == "completed", r.message
+        s = r.series
+        h = s["modified_hamiltonian"]
+        return (h - h[0]) + s["reel_work"] - s["energy_inflow"] - s["frame_work"], s
+
+    ecc, s = residual([f"orbit.eccentricity={E}", "orbit.true_anomaly_deg=60"])
+    circ, _ = residual([])
+    scale = abs(s["reel_work"][-1])
+    assert abs(s["frame_work"][-1]) > 0.05 * scale  # work the balance has to account for
+    assert np.max(np.abs(ecc)) <= 1e-5 * scale, np.max(np.abs(ecc)) / scale
+    assert np.max(np.abs(ecc - circ)) <= 1e-6 * scale, np.max(np.abs(ecc - circ)) / scale

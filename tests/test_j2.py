@@ -319,11 +319,14 @@ def _balance(result):
 
 @pytest.mark.parametrize(
     ("scheme", "dts"),
-    [("explicit", (0.29, 0.145)), pytest.param("imex", (2.0, 1.0), marks=pytest.mark.slow)],
+    [("explicit", (0.29, 0.145)), pytest.param("imex", (1.0, 0.5), marks=pytest.mark.slow)],
 )
 def test_j2_stationkeeping_energy_balance_closes_at_second_order(scheme, dts):
     """H_hat - H_hat(0) = frame_work on the inclined J2 orbit (1 h at 10 km, dx = 2 km, v
-    excited), within 1e-5 of the swing of H_hat, the residual falling as dt^2."""
+    excited), within 1e-5 of the swing of H_hat (790 J), the residual falling as dt^2.
+
+    Measured: explicit 9.6e-5, 2.4e-5, 5.9e-6 J at dt = 0.29, 0.145, 0.0725 s (order 2.01,
+    2.00); IMEX 7.1e-3, 6.1e-4, 6.3e-5 J at dt = 2, 1, 0.5 s (orders 3.5, 3.3)."""
     errors = []
     for dt in dts:
         r = simulate(_scenario([f'numerics.scheme="{scheme}"', f"numerics.dt={dt}"]))
@@ -335,7 +338,10 @@ def test_j2_stationkeeping_energy_balance_closes_at_second_order(scheme, dts):
         assert err < 1e-5 * swing, (dt, err, swing)
         errors.append(err)
     order = math.log(errors[0] / errors[1]) / math.log(dts[0] / dts[1])
-    assert abs(order - 2.0) < 0.3, (errors, order)
+    if scheme == "explicit":
+        assert abs(order - 2.0) < 0.3, (errors, order)
+    else:  # the IMEX residual falls faster than dt^2 here (as with drag, tests/test_drag.py)
+        assert order >= 1.8, (errors, order)
 
 
 def test_equatorial_j2_run_stays_in_the_orbit_plane():
