@@ -137,7 +137,11 @@ class OrbitSettings(_Section):
     )
     gravity: Literal["central", "j2"] = Field(
         "central",
-        description="Gravity of the reference orbit: central (the kernels' circle) or j2",
+        description=(
+            "Gravity of the reference orbit: central (the circle, or the Kepler ellipse with "
+            "eccentricity) or j2 (the frame of the J2-propagated orbit, docs/model.md 4.17: "
+            "a 3-D run; not with drag or the electrodynamic force)"
+        ),
     )
 
     @model_validator(mode="after")
@@ -564,7 +568,7 @@ class NumericsSettings(_Section):
     ] = Field(
         "auto",
         description=(
-            "Space dimensions of the run: auto (3 when an out-of-plane initial key or a "
+            "Space dimensions of the run: auto (3 when an out-of-plane initial key, orbit.gravity = j2 or a "
             "force term's out-of-plane component is non-zero, otherwise 2, the planar code), "
             "2 or 3 (the 3-D kernels also for a planar state)"
         ),

@@ -146,7 +146,7 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "frame_work",
         "energy",
         "J",
-        "work done by the time dependence of an eccentric orbit's frame (Euler force, "
+        "work done by the time dependence of an eccentric or J2 orbit's frame (Euler force, "
         "varying gravity gradient and frame rate; 0 on a circular orbit)",
     ),
     SeriesDefinition(
