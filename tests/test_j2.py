@@ -415,3 +415,58 @@ def test_true_anomaly_series():
     assert j2.series["true_anomaly"][0] == 0.0
     assert np.max(np.abs(j2.series["true_anomaly"] - turn)) < 1e-4
     assert np.max(np.abs(node - node[0])) > 5e-3  # the node term is resolved
+
+
+def test_general_kernels_fly_a_kepler_table_as_the_eccentric_kernels(monkeypatch):
+    """The whole 3-D run on the general frame's path (a Kepler orbit, e = 0.05, tabulated as
+    for J2) against the eccentric kernels' run of the same orbit: libration, out-of-plane
+    angle (started at 1 deg) and frame_work agree to the table's interpolation error
+    (measured 1.9e-9, 7.7e-10 and 1.7e-9 of their largest values)."""
+    import tetherdyn.simulate as sim
+
+    extra = [
+        "initial.length=10km",
+        "run.duration=3600",
+        "output.interval=60",
+        "numerics.dx=2000",
+        "orbit.eccentricity=0.05",
+        "orbit.semi_major_axis=7e6",
+        "orbit.true_anomaly_deg=40",
+        "initial.out_of_plane_deg=1",
+        "initial.v_amplitude=1.0",
+    ]
+    sc = load_scenario("stationkeep", extra)
+    ecc = simulate(sc)
+    unit = sc.system.scaling.time
+    t = np.arange(0.0, 3600.0 + 3 * J2_TABLE_STEP, J2_TABLE_STEP)
+    ref = kepler_orbit(reference_elements(sc), t)
+    table = environment.frame_table(
+        t / unit, ref.angular_velocity * unit, ref.gravity_gradient * unit**2
+    )
+    monkeypatch.setattr(sim, "reference_orbit", lambda _sc, _sys: table)
+    gen = simulate(sc)
+    assert gen.status == ecc.status == "completed"
+    for name in ("libration", "libration_out_of_plane"):
+        a, b = gen.series[name], ecc.series[name]
+        assert np.max(np.abs(a - b)) < 1e-7 * np.max(np.abs(b)), name
+        assert np.max(np.abs(a - b)) > 0.0  # two different code paths ran
+    w_gen, w_ecc = gen.series["frame_work"], ecc.series["frame_work"]
+    assert np.max(np.abs(w_gen - w_ecc)) < 1e-7 * np.max(np.abs(w_ecc))
+
+
+def test_downward_j2_run_mirrors_the_upward_one_across_the_orbit_plane():
+    """``system.deployment_direction = "down"`` turns the kernels' axes by pi about Z, so
+    omega_X, omega_Y, S_XZ, S_YZ change sign.  The linear relative equations are invariant
+    under rho -> -rho, so the downward run in its axes is the upward run reflected in the
+    orbit plane: the same libration, phi and w of opposite sign (measured: equal to the bit,
+    the sign changes being exact in floating point)."""
+    up = simulate(_scenario())
+    down = simulate(_scenario(['system.deployment_direction="down"']))
+    assert np.max(np.abs(up.series["libration_out_of_plane"])) > 1e-5
+    scale = np.max(np.abs(up.series["libration"]))
+    assert np.max(np.abs(down.series["libration"] - up.series["libration"])) < 1e-12 * scale
+    phi_up, phi_down = up.series["libration_out_of_plane"], down.series["libration_out_of_plane"]
+    assert np.max(np.abs(phi_down + phi_up)) < 1e-12 * np.max(np.abs(phi_up))
+    assert np.max(np.abs(down.series["w_probe"] + up.series["w_probe"])) < 1e-12 * np.max(
+        np.abs(up.series["w_probe"])
+    )
