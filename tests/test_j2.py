@@ -470,3 +470,39 @@ def test_downward_j2_run_mirrors_the_upward_one_across_the_orbit_plane():
     assert np.max(np.abs(down.series["w_probe"] + up.series["w_probe"])) < 1e-12 * np.max(
         np.abs(up.series["w_probe"])
     )
+
+
+def test_j2_energy_balance_while_deploying():
+    """With the reel paying out at 10 m/s for 600 s from 10 km (dx = 250 m, 3-D), on the J2
+    orbit at 51.6 deg: H_hat(t) - H_hat(0) + reel_work - energy_inflow = frame_work within
+    1e-5 of |reel_work| (1.35e5 J; the frame's work is 162 J of it), and within 1e-6 of it
+    of the same run's residual on the circular orbit (the moving boundary's own).
+
+    Measured: 0.6946 J on J2, 0.6934 J circular; difference 1.3e-3 J (1e-8 of the scale)."""
+
+    def residual(extra):
+        sc = load_scenario(
+            "deploy",
+            [
+                "numerics.dx=250",
+                "run.duration=600",
+                'control.law="prescribed_rate"',
+                "control.rate=10",
+                "initial.length_rate=10",
+                "initial.libration_deg=5",
+                'numerics.dimensions="3"',
+                *extra,
+            ],
+        )
+        r = simulate(sc)
+        assert r.status == "completed", r.message
+        s = r.series
+        h = s["modified_hamiltonian"]
+        return (h - h[0]) + s["reel_work"] - s["energy_inflow"] - s["frame_work"], s
+
+    j2, s = residual(['orbit.gravity="j2"', f"orbit.inclination_deg={INCLINATION}"])
+    circ, _ = residual([])
+    scale = abs(s["reel_work"][-1])
+    assert abs(s["frame_work"][-1]) > 1e-4 * scale  # work the balance has to account for
+    assert np.max(np.abs(j2)) <= 1e-5 * scale, np.max(np.abs(j2)) / scale
+    assert np.max(np.abs(j2 - circ)) <= 1e-6 * scale, np.max(np.abs(j2 - circ)) / scale
