@@ -741,7 +741,8 @@ class Scenario(_Section):
             raise ConfigError(
                 "orbit.gravity",
                 f'"j2" with environment.{key} = {getattr(env, key)!r}: the drag and '
-                'electrodynamic terms read a circular reference orbit; give "central", or '
+                "electrodynamic terms read a circular reference orbit, not the J2 frame; "
+                'give "central", or '
                 f'{key} = "none"',
             )
         if orbit.gravity == "j2" and self.numerics.dimensions == "2":

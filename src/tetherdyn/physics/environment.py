@@ -16,6 +16,13 @@ Today's terms (Sec. II, Eq. 8; docs/model_3d.md, Eqs. 3D.2-3D.3 for Z):
 * on the reel coordinate: the gravity-gradient force on the wound tether, ``G(l)`` of
   Eq. (2a) (:func:`reel_gravity_force`).
 
+On an eccentric orbit (``Parameters.orbit`` the Kepler vector, :func:`kepler_vector`) the
+frame turns at nu' with the Euler term nu''; on the J2 orbit (``Parameters.orbit`` the
+2-D table of :func:`frame_table`) the general rotating, accelerating frame acts, per unit
+mass ``S rho - omega' x rho - 2 omega x v`` with omega = (omega_X, omega_Y, omega_Z) and the
+symmetric ``S = G + |omega|^2 I - omega omega^T`` (docs/model.md, sections 4.16-4.17).  The
+general terms exist only in the 3-D specialization.
+
 Design
 ------
 **Parameters.**  The environment's parameters are the ``omega``, ``d_cos_alpha`` fields of
@@ -88,7 +95,13 @@ from .vector import tuple_setitem, zero_mat
 #: nu'^2 - mu/R^3 (0 on a circle), ``euler`` the frame's angular acceleration nu'', the
 #: time derivatives ``gradient_rate``, ``along_rate``, ``normal_rate`` of the three
 #: coefficients (the frame's work).  ``kind`` is None
-#: for the circular orbit, so the eccentric terms are compiled out of its kernels.
+#: for the circular orbit, so the eccentric terms are compiled out of its kernels; an
+#: integer (1) for the eccentric orbit; a float (2.0) for the general frame of the J2 orbit
+#: (:func:`frame_table`; docs/model.md, J2 frame), which also fills ``omega_x``,
+#: ``omega_y`` (the frame rate's X, Y components), ``euler_x``, ``euler_y`` (omega'_X,
+#: omega'_Y), the cross entries ``s_xy``, ``s_xz``, ``s_yz`` of the symmetric
+#: S = G + |omega|^2 I - omega omega^T (whose diagonal is ``gradient``, ``along``,
+#: ``-normal``) and their rates; the other orbits leave these zero.
 Environment = namedtuple(
     "Environment",
     [
