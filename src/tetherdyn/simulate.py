@@ -22,7 +22,14 @@ from . import __version__
 from .atomic import atomic_write
 from .config import Scenario
 from .control.laws import ControlLaw, build_law
-from .environment.orbit import true_to_mean_anomaly
+from .environment.orbit import (
+    OrbitalElements,
+    ReferenceOrbit,
+    eccentric_to_true_anomaly,
+    j2_orbit,
+    solve_kepler,
+    true_to_mean_anomaly,
+)
 from .errors import ConfigError
 from .forces.drag import subsatellite_drag
 from .forces.terms import FORCES, build_forces
@@ -38,7 +45,12 @@ from .numerics.mesh import (
 from .numerics.schemes import Scheme, Workspace
 from .parameters import DimensionlessSystem, Scaling
 from .physics import tether as T
-from .physics.environment import kepler_vector
+from .physics.environment import (
+    FRAME_TABLE_INTERVALS,
+    FRAME_TABLE_STEP,
+    frame_table,
+    kepler_vector,
+)
 from .physics.force_terms import X_OFFSET, X_SIZE, ForceSet
 from .physics.layout import Parameters, parameter_vector, parameters_of
 from .physics.reel import ReelControl
@@ -205,11 +217,105 @@ class Problem:
         )
 
 
+#: Time step of the J2 frame table, s: the cubic spline of omega and S errs by about
+#: (step n)^4 / 384 of their variation (tests/test_j2.py measures it).
+J2_TABLE_STEP = 30.0
+
+
+def reference_elements(sc: Scenario) -> OrbitalElements:
+    """The ``[orbit]`` elements at t = 0 with the kernels' gravitational parameter
+    ``mu = Omega^2 a^3`` (Omega = ``system.orbit_rate``; so that the central orbit at e = 0
+    turns at Omega exactly, as the circular kernels do), SI."""
+    o = sc.orbit
+    a = float(o.semi_major_axis)
+    return OrbitalElements(
+        a,
+        float(o.eccentricity),
+        math.radians(o.inclination_deg),
+        math.radians(o.raan_deg),
+        math.radians(o.argument_of_perigee_deg),
+        math.radians(o.true_anomaly_deg),
+        o.epoch,
+        mu=float(sc.system.orbit_rate) ** 2 * a**3,
+    )
+
+
+def j2_reference_orbit(sc: Scenario) -> ReferenceOrbit:
+    """The J2-perturbed reference orbit of the scenario over the run (and two table steps
+    beyond its end), on the grid of :data:`J2_TABLE_STEP` (SI;
+    :func:`tetherdyn.environment.orbit.j2_orbit`, numerical propagation with scipy)."""
+    return j2_orbit(
+        reference_elements(sc), float(sc.run.duration) + 2.0 * J2_TABLE_STEP, J2_TABLE_STEP
+    )
+
+
+def j2_frame_table(sc: Scenario, orbit: ReferenceOrbit | None = None) -> np.ndarray:
+    """The kernels' table of the J2 frame (:func:`tetherdyn.physics.environment.frame_table`,
+    dimensionless) from the J2 reference orbit: its angular velocity and its gravity-gradient
+    tensor (central + J2) in orbital components.  With ``system.deployment_direction =
+    "down"`` the kernels' axes are the orbital ones turned by pi about Z (X and Y reversed),
+    so X and Y components of omega, and the XZ and YZ entries of G, change sign."""
+    ref = j2_reference_orbit(sc) if orbit is None else orbit
+    unit = sc.system.scaling.time
+    omega = ref.angular_velocity * unit
+    grad = ref.gravity_gradient * unit**2
+    if sc.system.deployment_direction == "down":
+        flip = np.array([-1.0, -1.0, 1.0])
+        omega = omega * flip
+        grad = grad * flip[:, None] * flip[None, :]
+    return frame_table(ref.time / unit, omega, grad)
+
+
+def true_anomaly_function(sc: Scenario, orbit: np.ndarray | None) -> Callable[[float], float]:
+    """nu(t) [rad] of the reference orbit at the time t [s], unwrapped: on a circular orbit
+    ``orbit.true_anomaly_deg + Omega t`` (the argument of latitude from that value); on an
+    eccentric one Kepler's solution from the mean anomaly (continuous in t); on the J2
+    orbit nu(0) plus the integral of the frame rate omega_Z of the kernels' table ``orbit``
+    (the in-plane turn of the local vertical: within the precessing plane; it differs from
+    the osculating true anomaly by the perigee's motion)."""
+    o = sc.orbit
+    nu0 = math.radians(o.true_anomaly_deg)
+    rate = float(sc.system.orbit_rate)
+    if o.gravity == "j2" and orbit is not None:
+        unit = sc.system.scaling.time
+        step = float(orbit[0, FRAME_TABLE_STEP])
+        count = int(orbit[0, FRAME_TABLE_INTERVALS])
+        c = orbit[1:, 8:12]  # omega_Z: tau^3, tau^2, tau, 1 per interval
+
+        def primitive(k: np.ndarray | int, tau: np.ndarray | float) -> np.ndarray:
+            return np.asarray(
+                (((c[k, 0] / 4.0 * tau + c[k, 1] / 3.0) * tau + c[k, 2] / 2.0) * tau + c[k, 3])
+                * tau
+            )
+
+        knots = np.concatenate([[0.0], np.cumsum(primitive(np.arange(count), step))])
+
+        def j2(t: float) -> float:
+            x = t / unit
+            k = min(max(int(x // step), 0), count - 1)
+            return float(nu0 + knots[k] + primitive(k, x - k * step))
+
+        return j2
+    if o.eccentricity == 0.0:
+        return lambda t: nu0 + rate * t
+    e = float(o.eccentricity)
+    m0 = float(true_to_mean_anomaly(nu0, e))
+
+    def kepler(t: float) -> float:
+        return float(eccentric_to_true_anomaly(solve_kepler(m0 + rate * t, e), e))
+
+    return kepler
+
+
 def reference_orbit(sc: Scenario, sys: DimensionlessSystem) -> np.ndarray | None:
-    """The kernels' eccentric reference orbit of the scenario (mean motion ``system.orbit_rate``,
-    ``orbit.eccentricity``, ``orbit.true_anomaly_deg`` at t = 0, ``orbit.semi_major_axis``;
-    dimensionless), or None for a circular orbit."""
+    """The kernels' reference orbit of the scenario: with ``orbit.gravity = "j2"`` the J2
+    frame's table (:func:`j2_frame_table`, a 2-D array); otherwise the eccentric orbit's
+    vector (mean motion ``system.orbit_rate``, ``orbit.eccentricity``,
+    ``orbit.true_anomaly_deg`` at t = 0, ``orbit.semi_major_axis``; dimensionless), or None
+    for a circular orbit."""
     orbit = sc.orbit
+    if orbit.gravity == "j2":
+        return j2_frame_table(sc)
     if orbit.eccentricity == 0.0:
         return None
     return kepler_vector(
@@ -266,6 +372,7 @@ class _Recorder:
         )
         law = pb.law
         self._mission = law.mission_function if law.has_mission_function else None
+        self._anomaly = true_anomaly_function(pb.scenario, pb.orbit)
         # the drag series (dimensionless until result()), evaluated at output times
         self.extra: dict[str, np.ndarray] = {}
         if pb.drag is not None:
@@ -355,6 +462,9 @@ class _Recorder:
             self.pb.forces.rows,
             self.pb.orbit,
         )
+        self.table[R.ROW.true_anomaly, k] = self._anomaly(
+            float(self.time[k] * self.si_factors[R.ROW.time])
+        )
         if self._mission is not None:
             self.table[R.ROW.mission_function, k] = self._mission(
                 state.length, state.length_rate, d[T.DIAGNOSTICS.hat_h] - h_e
@@ -401,8 +511,9 @@ ProgressCallback = Callable[[float, float], None]
 CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
 # terms' work in the state's scalars; 5: the eccentric frame's work in the scalars; 6: the
-# motor's energy in the scalars, the motor_power and motor_energy series
-CHECKPOINT_VERSION = 6
+# motor's energy in the scalars, the motor_power and motor_energy series; 7: the
+# true_anomaly series
+CHECKPOINT_VERSION = 7
 
 
 class Run:
