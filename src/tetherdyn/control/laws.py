@@ -17,6 +17,8 @@ law object, and the time steppers call its compiled function without knowing it.
 * ``rupp_tension``: Rupp's tension law realized by the drum torque -- :mod:`.rupp_tension`.
 * ``boundary_damper``: the mission-function law with a boundary damper near the target --
   :mod:`.boundary_damper`.
+* ``out_of_plane_damper``: the mission-function law with a parametric damper of the
+  out-of-plane libration (it observes phi, phi') -- :mod:`.out_of_plane_damper`.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from .boundary_damper import BoundaryDamper
 from .exponential_rate import ExponentialRate
 from .locked import Locked
 from .mission_function import MissionFunction
+from .out_of_plane_damper import OutOfPlaneDamper
 from .pd_torque import PDTorque
 from .prescribed_rate import PrescribedRate
 from .prescribed_torque import PrescribedTorque
@@ -53,6 +56,7 @@ register(ReferenceProfile)
 register(RuppTension)
 register(PDTorque)
 register(BoundaryDamper)
+register(OutOfPlaneDamper)
 
 
 def law_for(settings: LawSettings) -> type[ControlLaw]:
@@ -73,6 +77,7 @@ __all__: list[Any] = [
     "LawSettings",
     "Locked",
     "MissionFunction",
+    "OutOfPlaneDamper",
     "PrescribedRate",
     "PrescribedTorque",
     "ReferenceProfile",

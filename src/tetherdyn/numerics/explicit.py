@@ -400,6 +400,7 @@ def advance_nd(
         f_nc,
     )
     l_acc = 0.0
+    reel.observe(ctrl, pos, vel)  # the chord's angles, for a law that reads them
     if not kinematic:
         torque, l_acc, _ = reel_acceleration(
             law, ctrl, env, length, rate, q_l, prm, scalars[SCALARS.time]
@@ -459,6 +460,7 @@ def advance_nd(
         # accelerations, and the second half kick with the Coriolis term at the central
         # velocity (the environment's implicit solve), in one pass
         _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+        reel.observe(ctrl, pos, vel)
         if kinematic:
             rate = rate_half
             scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)

@@ -1055,6 +1055,7 @@ def advance_imex_nd(
     _, _, _, q_l = elastic_forces_nd(proto, pos, m, h, dx, model, compression, force, eps, scratch)
     l_acc = 0.0
     terms = (0.0, 0.0, 0.0)
+    reel.observe(ctrl, pos, vel)  # the chord's angles, for a law that reads them
     if not kinematic:
         terms = reel_terms(env1, length, prm)
         torque, l_acc, sat = law_command(
@@ -1326,6 +1327,7 @@ def advance_imex_nd(
                     proto, pos, vel, force, m, h, dx, ms, env1, acc_ev, ext, has_forces
                 )
                 correct_event(kind, tau, vel, acc_ev, m, env1, old)
+        reel.observe(ctrl, pos, vel)
         if kinematic:
             scalars[SCALARS.torque] = holding_torque(env1, length, q_l, prm)
         else:

@@ -67,10 +67,15 @@ CONTROL = slots(
     power_limit="|Tr l' / r_D| limit (inf: none)",
     motor_efficiency="electrical -> mechanical efficiency when the motor drives (P > 0)",
     regenerative_efficiency="mechanical -> electrical efficiency when it brakes (P < 0; 0: none)",
+    observes="1: the law reads the observation slots below (the steppers fill them); 0: not",
+    libration="observation: in-plane libration Theta of the chord O -> subsatellite (rad)",
+    libration_rate="observation: Theta' (dimensionless rate)",
+    out_of_plane="observation: out-of-plane angle phi of the chord (rad; 0 in a planar run)",
+    out_of_plane_rate="observation: phi' (dimensionless rate; 0 in a planar run)",
 )
 #: Length of the control vector: the header (``len(CONTROL)`` slots), then the law's own
 #: parameters from slot ``len(CONTROL)`` on.
-CONTROL_SIZE = 24
+CONTROL_SIZE = 32
 
 #: The signature of every law function: (c, l, l', q, m_r, g_r, q_e, r_D, t, dt) -> float.
 LAW_SIGNATURE = types.float64(types.float64[::1], *([types.float64] * 9))
@@ -154,6 +159,29 @@ def held_reel() -> ReelControl:
     c[CONTROL.power_limit] = math.inf
     c[CONTROL.motor_efficiency] = 1.0
     return ReelControl.of(c, no_torque, held_length)
+
+
+@njit(cache=True)
+def observe(c: np.ndarray, pos: np.ndarray, vel: np.ndarray) -> None:
+    """Write the chord's angles and rates into the observation slots of the control vector
+    ``c`` when its law reads them (``c[CONTROL.observes]``; otherwise nothing is done).
+
+    The chord from O to the subsatellite (node 0, position relative to O): Theta =
+    atan2(Y_0, X_0), phi = atan2(Z_0, (X_0^2 + Y_0^2)^(1/2)) (3D.28) and their rates, as the
+    recorded series ``libration``, ``libration_out_of_plane`` (and their rates) define them.
+    """
+    if c[CONTROL.observes] == 0.0:
+        return
+    x, y = pos[0, 0], pos[0, 1]
+    rxy2 = x * x + y * y
+    c[CONTROL.libration] = math.atan2(y, x)
+    c[CONTROL.libration_rate] = (x * vel[0, 1] - y * vel[0, 0]) / rxy2
+    if pos.shape[1] == 3:
+        z = pos[0, 2]
+        rxy = math.sqrt(rxy2)
+        radial = x * vel[0, 0] + y * vel[0, 1]
+        c[CONTROL.out_of_plane] = math.atan2(z, rxy)
+        c[CONTROL.out_of_plane_rate] = (rxy2 * vel[0, 2] - z * radial) / (rxy * (rxy2 + z * z))
 
 
 @njit(cache=True)
