@@ -67,6 +67,8 @@ if TYPE_CHECKING:
 LINEARIZED_LAWS = {
     "mission_function": "torque law, Eqs. (14)-(15), about l = l_m",
     "boundary_damper": "the mission-function law with k + k_b and the spring s_b, about l = l_m (|dl| << w)",
+    "out_of_plane_damper": "the mission-function law about l = l_m (its damper is of second order in phi); "
+    "out of the plane the averaged decay rate A'/A of the swing",
     "rupp_tension": "tension loop through the virtual drum, about l = l_c (stationkeeping gains)",
     "prescribed_torque": "constant torque holding l_e (no feedback)",
     "reference_profile": "kinematic rate loop l' = -k (l - l_1), after the profile",
@@ -251,7 +253,7 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
     law = c.law
     rod = _rod(scenario, length)
     w2 = rod.libration_frequency**2
-    if law in ("mission_function", "boundary_damper"):
+    if law in ("mission_function", "boundary_damper", "out_of_plane_damper"):
         scaling = scenario.system.scaling
         m0, t0, l0 = scaling.mass, scaling.time, scaling.length
         a1, a2, a3, p, k = (float(getattr(c, n)) for n in ("a1", "a2", "a3", "p", "k"))
@@ -289,6 +291,44 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
     else:  # pragma: no cover - every registered law is listed
         raise ConfigError("--law", f"law {law!r} has no linearization")
     return A, model
+
+
+def out_of_plane_decay_rate(scenario: Scenario, length: float, amplitude: float) -> float:
+    """A'/A (1/s) of the out-of-plane swing of amplitude ``amplitude`` (rad) under the
+    ``out_of_plane_damper`` law about ``length`` (m), averaged over a swing (docs/control.md).
+
+    The law commands the reel rate r = -eps~ l cos(nu t), nu = 2 omega_phi, eps~ = eps A^2 /
+    (A^2 + A_0^2), for phi = A cos(omega_phi t); its feed-forward drives the mission-function
+    closed loop (:func:`closed_loop_matrix`) with l'' += (i nu + damping / mass) r, whose
+    forced response gives the reel rate l' = H_l r and the libration rate Theta' = H_Theta r.
+    With E = (phi'^2 + omega_phi^2 phi^2)/2 and the rod's out-of-plane equation phi'' + (2 S_1
+    l'/I) phi' + [(Theta' + Omega)^2 + 3 Omega^2 cos^2 Theta] phi = 0 (3D.52, 3D.59), the
+    cycle averages are the reeling's <-(2 S_1 l'/I) phi'^2> and the in-plane libration's
+    parametric share <-2 Omega Theta' phi phi'>; A'/A = <dE/dt> / (omega_phi^2 A^2).
+    """
+    c: Any = scenario.control
+    rod = _rod(scenario, length)
+    A, _ = closed_loop_matrix(scenario, length)
+    scaling = scenario.system.scaling
+    w = float(c.out_of_plane_frequency)
+    nu = 2.0 * w
+    a1, a3, k = float(c.a1), float(c.a3), float(c.k)
+    mass = 1 + (a3 / a1) * rod.mass / scaling.mass
+    damping = (k / a1) / scaling.time
+    floor = math.radians(float(c.amplitude_floor_deg))
+    eps = float(c.out_of_plane_gain) * amplitude**2 / (amplitude**2 + floor**2)
+    r = -eps * length  # r = Re(R e^{i nu t}), R real
+    # the law's feed-forward: l'' += u / M_e with u = M_e r' + (k/a1) r (SI)
+    m_ff = 1 + (a3 / a1) * (float(c.subsatellite_mass) + rod.rho * length) / scaling.mass
+    b = np.zeros(4, dtype=complex)
+    b[3] = (m_ff * 1j * nu + damping) * r / mass
+    x = np.linalg.solve(1j * nu * np.eye(4) - A, b)
+    rate, lib_rate = x[3], x[1]  # complex amplitudes of l' and Theta'
+    a2w2 = amplitude**2 * w**2
+    # phi'^2 = (A^2 w^2 / 2)(1 - Re e^{i nu t}); phi phi' = -(A^2 w / 2) Re(-i e^{i nu t})
+    reeling = -(2 * rod.first_moment / rod.inertia) * (-(a2w2 / 4) * rate.real)
+    parametric = rod.omega * amplitude**2 * w / 2 * (1j * lib_rate).real
+    return float((reeling + parametric) / a2w2)
 
 
 def stability(scenario: Scenario, length: float | None = None) -> Stability:
