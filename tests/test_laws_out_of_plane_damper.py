@@ -49,7 +49,17 @@ def test_torque_is_the_mission_functions_at_rest_and_adds_the_feed_forward():
     c = law.vector()
     assert c[reel.CONTROL.observes] == 1.0
     c_mf = c.copy()
-    args = (0.11, 2e-5, 0.011, 2.5, 0.03, 1e-4, 1.0, 0.0, 0.0)  # l, l', q, m_r, g_r, q_e, r_D, t, dt
+    args = (
+        0.11,
+        2e-5,
+        0.011,
+        2.5,
+        0.03,
+        1e-4,
+        1.0,
+        0.0,
+        0.0,
+    )  # l, l', q, m_r, g_r, q_e, r_D, t, dt
     assert opd.out_of_plane_damper_torque(c, *args) == mission_function_torque(c_mf, *args)
     phi, phi_r = 0.05, 0.03 * law.frequency
     c[reel.CONTROL.out_of_plane], c[reel.CONTROL.out_of_plane_rate] = phi, phi_r
@@ -66,7 +76,7 @@ def test_torque_is_the_mission_functions_at_rest_and_adds_the_feed_forward():
 
 def test_settings_are_validated():
     with pytest.raises(
-        ConfigError, match="not a setting of law 'out_of_plane_damper'.*out_of_plane_gain"
+        ConfigError, match=r"not a setting of law 'out_of_plane_damper'.*out_of_plane_gain"
     ):
         load_scenario("stationkeep", [*LAW, "control.boundary_damping=1"])
     with pytest.raises(ConfigError, match="out_of_plane_gain"):

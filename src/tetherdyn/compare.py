@@ -255,6 +255,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("final_length_m", "final length [m]"),
     ("peak_libration_deg", "peak libration [deg]"),
     ("peak_libration_out_of_plane_deg", "peak out-of-plane libration [deg]"),
+    ("end_libration_out_of_plane_deg", "out-of-plane amplitude, residual window [deg]"),
     ("residual_abs_v_probe_m", "residual mean abs(v) at probe [m]"),
     ("peak_abs_v_probe_m", "peak abs(v) at probe [m]"),
     ("torque_max_Nm", "peak torque [N m]"),
@@ -280,7 +281,8 @@ def comparison_metrics(ds: xr.Dataset, window: float = DEFAULT_WINDOW) -> dict[s
       ``final_length_m``: as :func:`tetherdyn.metrics.summarize` gives them (peaks of the
       response, from the first local minimum of the magnitude on);
     * ``peak_libration_out_of_plane_deg``: max abs of the series ``libration_out_of_plane``
-      when the file has it (NaN otherwise);
+      when the file has it (NaN otherwise), ``end_libration_out_of_plane_deg`` its max over
+      the last ``window`` s (the amplitude left at the end);
     * ``residual_abs_v_probe_m``: mean abs(v) at the probe over the last ``window`` s of the
       run (the whole run if it is shorter; the window used is ``residual_window_s``);
     * ``peak_power_W``, ``min_power_W``: extremes of the motor power P = -Tr l'/r_D over
@@ -316,6 +318,11 @@ def comparison_metrics(ds: xr.Dataset, window: float = DEFAULT_WINDOW) -> dict[s
         out["peak_libration_out_of_plane_deg"] = math.nan
     used = min(window, float(t[-1] - t[0]))
     late = t >= t[-1] - used
+    out["end_libration_out_of_plane_deg"] = (
+        float(np.degrees(np.nanmax(np.abs(series["libration_out_of_plane"][late]))))
+        if "libration_out_of_plane" in series
+        else math.nan
+    )
     out["residual_abs_v_probe_m"] = float(np.mean(np.abs(series["v_probe"][late])))
     out["residual_window_s"] = used
     p = interval_motor_power(

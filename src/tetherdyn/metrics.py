@@ -110,6 +110,13 @@ def summarize(
     torque is the mean torque over that window; the minimum of the torque's 60-s
     moving average is reported beside the raw minimum (the raw one carries acoustic
     noise).
+
+    A 3-D run (the series ``libration_out_of_plane``) adds the out-of-plane libration
+    phi: ``initial_libration_out_of_plane_deg`` |phi(0)|, ``peak_libration_out_of_plane_deg``
+    max |phi| over the whole run (the start included: the swing is the initial one, which
+    a deployment only shrinks and a retrieval amplifies) and
+    ``late_libration_out_of_plane_deg`` max |phi| over the late window, the amplitude left
+    at the end.
     """
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         # all-NaN windows (a run that stopped early) give NaN metrics, not warnings
@@ -159,6 +166,12 @@ def _summarize(
         "reeling_mean_libration_deg": _reeling_mean(lib, s["length_rate"]),
         "strain_ratio_probe_max": float(np.nanmax(s["strain_ratio_probe"])),
     }
+    if "libration_out_of_plane" in s:  # a 3-D run
+        phi = np.degrees(np.abs(s["libration_out_of_plane"]))
+        out["initial_libration_out_of_plane_deg"] = float(phi[0])
+        # the swing's largest excursion, the start included (a deployment only shrinks it)
+        out["peak_libration_out_of_plane_deg"] = float(np.nanmax(phi))
+        out["late_libration_out_of_plane_deg"] = float(np.nanmax(phi[late]))
     if target_length is not None:
         for tol in SETTLE_TOLERANCES:
             out[f"settle_time_{tol * 100:g}pct_s"] = settle_time(t, s["length"], target_length, tol)

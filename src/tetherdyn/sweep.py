@@ -91,6 +91,9 @@ _METRIC_NAMES = {
     "slack": "tether went slack (strain <= 0) at some time: 1, else 0",
     "reeling_mean_libration_deg": "mean libration while |l'| > 0.1 m/s",
     "strain_ratio_probe_max": "peak ratio of the transverse to the total strain at the probe",
+    "initial_libration_out_of_plane_deg": "initial |phi|, the out-of-plane libration (3-D runs)",
+    "peak_libration_out_of_plane_deg": "largest |phi| over the run, the start included (3-D runs)",
+    "late_libration_out_of_plane_deg": "largest |phi| over the last quarter (3-D runs)",
     "eq16_max_relative_error": "largest relative error of the mission-function balance, Eq. (16)",
     "wall_time_s": "wall time of the run",
 }

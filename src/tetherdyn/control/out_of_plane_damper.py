@@ -162,7 +162,12 @@ class OutOfPlaneDamper(MissionFunction):
 
 
 def averaged_decay_rate(
-    gain: float, amplitude: float, floor: float, length: float, subsatellite_mass: float, density: float
+    gain: float,
+    amplitude: float,
+    floor: float,
+    length: float,
+    subsatellite_mass: float,
+    density: float,
 ) -> float:
     """A'/A (1/s) of the averaged rod model under the damper: -(eps S_1 l/(2 I)) A^2/(A^2 + A_0^2).
 
