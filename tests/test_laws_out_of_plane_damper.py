@@ -10,6 +10,8 @@
   forced response of the rod and mission-function closed loop) within 5 %, while the
   in-plane libration it drives stays a forced response that shrinks with the swing and the
   tether stays taut; the paper's law alone leaves the amplitude nearly as it is;
+* the out-of-plane metrics of ``Result.summary()`` (initial, peak and late |phi|) are those of
+  the recorded series;
 * the paper's retrieval in 3-D from 5 deg (slow): the out-of-plane amplitude at 20 h is a
   fraction of the mission-function law's.
 """
@@ -104,7 +106,7 @@ def test_stationkeeping_swing_decays_at_the_averaged_rate():
         measured = math.log(ap[i + 4] / ap[i]) / (tp[i + 4] - tp[i])
         predicted = out_of_plane_decay_rate(sc, 10000.0, math.sqrt(ap[i] * ap[i + 4]))
         assert measured == pytest.approx(predicted, rel=0.05)
-    # the rigid-rod estimate without the in-plane coupling, eps S_1 l / (2 I), is 45 % faster
+    # (the rigid-rod estimate without the in-plane coupling, eps S_1 l / (2 I), is 30 % faster)
     period = math.pi / OMEGA
     theta = np.abs(r.series["libration"])
     first = theta[t < period].max()
@@ -112,9 +114,20 @@ def test_stationkeeping_swing_decays_at_the_averaged_rate():
     assert last < 0.5 * first  # the driven in-plane libration shrinks with the swing
     assert math.degrees(theta.max()) < 8.0
     assert min(r.series["tension_reelout"].min(), r.series["tension_subsatellite"].min()) > 5.0
+    # the summary's out-of-plane metrics (tetherdyn.metrics.summarize: compare, tune)
+    summary = r.summary()
+    deg = np.degrees(np.abs(phi))
+    assert summary["initial_libration_out_of_plane_deg"] == pytest.approx(5.0)
+    assert summary["peak_libration_out_of_plane_deg"] == pytest.approx(deg.max())
+    quarter = t >= t[0] + 0.75 * (t[-1] - t[0])
+    assert summary["late_libration_out_of_plane_deg"] == pytest.approx(deg[quarter].max())
+    assert (
+        summary["late_libration_out_of_plane_deg"]
+        < 0.5 * summary["peak_libration_out_of_plane_deg"]
+    )
     # and the length returns to the target (the swing's modulation has zero mean)
     assert abs(np.mean(r.series["length"][t > t[-1] - period]) - 10000.0) < 400.0
-    # the paper's law alone: the amplitude stays within 1 % over the same time
+    # the paper's law alone leaves the swing nearly as it is over the same time
     mf = simulate(
         load_scenario(
             "stationkeep",
@@ -124,3 +137,30 @@ def test_stationkeeping_swing_decays_at_the_averaged_rate():
     end_mf = np.abs(mf.series["libration_out_of_plane"][mf.time > t[-1] - period]).max()
     end = np.abs(phi[t > t[-1] - period]).max()
     assert end < 0.3 * end_mf
+
+
+@pytest.mark.slow
+def test_paper_retrieval_in_3d_leaves_a_fraction_of_the_mission_functions_swing():
+    """The study's 3-D retrieval (dx = 250 m, 500 N m, Courant 0.8): the amplitude over the
+    last two out-of-plane periods at 20 h, 13.3-13.9 deg under the paper's law (docs/
+    control_study.md), is below 3 deg, with the tether taut (about 40 s)."""
+    sc = load_scenario(
+        "retrieve",
+        [
+            "initial.out_of_plane_deg=5",
+            "control.torque_limit=500",
+            "numerics.courant=0.8",
+            "run.duration=20h",
+            'control.law="out_of_plane_damper"',
+            "control.out_of_plane_gain=1.2e-4",
+        ],
+    )
+    r = simulate(sc)
+    assert r.status == "completed"
+    t = r.time
+    phi = np.degrees(np.abs(r.series["libration_out_of_plane"]))
+    end = phi[t >= t[-1] - 2 * math.pi / OMEGA].max()
+    assert end < 3.0
+    assert phi.max() < 20.0  # the paper's law: 37 deg near 10 km
+    assert min(r.series["tension_reelout"].min(), r.series["tension_subsatellite"].min()) > 5.0
+    assert abs(np.degrees(r.series["libration"][t > 10 * HOUR]).max()) < 5.0

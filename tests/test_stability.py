@@ -175,3 +175,37 @@ def test_cli_stability_table_json_and_refusal():
     bad = subprocess.run([CLI, "stability", "--law", "nope"], capture_output=True, text=True)
     assert bad.returncode == 2
     assert bad.stderr.count("\n") == 1 and "unknown law 'nope'" in bad.stderr
+
+
+def test_out_of_plane_damper_average_reduces_to_the_rod_formula_without_tension_feedback():
+    """With the tension feedback a3 and the length stiffness a2 made negligible the reel follows
+    the commanded rate (l' = r) and the in-plane libration answers the rod's Coriolis term
+    alone: A'/A = -sigma eps~ [1/2 - 2 Omega^2 / (4 omega^2 - omega_Theta^2)], sigma = S_1 l / I,
+    eps~ = eps A^2 / (A^2 + A_0^2) (docs/control.md, "Out-of-plane damper")."""
+    from tetherdyn.stability import out_of_plane_decay_rate
+
+    eps, amp = 3e-4, math.radians(3.0)
+    sc = load_scenario(
+        "stationkeep",
+        [
+            'control.law="out_of_plane_damper"',
+            "control.target_length=10km",
+            f"control.out_of_plane_gain={eps}",
+            "control.a3=1e-9",
+            "control.a2=1e-12",
+        ],
+    )
+    s = sc.system
+    rod = Rod(
+        10000.0,
+        s.subsatellite_mass,
+        s.linear_density,
+        s.drum_offset * math.cos(s.drum_angle),
+        s.orbit_rate,
+    )
+    sigma = rod.first_moment * rod.l / rod.inertia
+    w = sc.control.out_of_plane_frequency
+    floor = math.radians(sc.control.amplitude_floor_deg)
+    eps_t = eps * amp**2 / (amp**2 + floor**2)
+    expected = -sigma * eps_t * (0.5 - 2 * rod.omega**2 / (4 * w**2 - rod.libration_frequency**2))
+    assert out_of_plane_decay_rate(sc, 10000.0, amp) == pytest.approx(expected, rel=2e-3)

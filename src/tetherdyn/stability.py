@@ -357,6 +357,15 @@ def stability(scenario: Scenario, length: float | None = None) -> Stability:
         f"without the length coupling, omega_phi = {w / rod.omega:.6f} Omega (3D.50)",
         "rigid tether: the elastic longitudinal and transverse modes are not in this model",
     ]
+    if law == "out_of_plane_damper":
+        rates = ", ".join(
+            f"{a:g} deg: {out_of_plane_decay_rate(scenario, l_e, math.radians(a)):.4g} 1/s"
+            for a in (0.5, 1.0, 2.0, 5.0)
+        )
+        notes.append(
+            "out of the plane the damper is of second order in phi (undamped roots); averaged "
+            f"over a swing of amplitude A, A'/A = {rates}"
+        )
     if scenario.control.torque_limit is not None:
         notes.append("the torque limit is taken as not reached")
     return Stability(law, l_e, rod.omega, model, tuple(roots), tuple(notes))
