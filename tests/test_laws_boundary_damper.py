@@ -146,15 +146,19 @@ def test_retrieval_on_the_papers_grid_leaves_less_vibration():
 
 
 def test_the_boundary_springs_length_mode_against_the_linearized_roots():
-    """tetherdyn stability --law boundary_damper (rigid rod + tip mass, the band at full height)
-    against a run from 1 m above the target at rest (10 km, no libration or vibration,
-    dx = 1000 m, 1500 s; a second-order recurrence fitted to l(t) every 1 s).
+    """tetherdyn stability --law boundary_damper (the discretized elastic model linearized
+    with the law in the loop, the default for this law) against a run from 0.2 m above the
+    target at rest (10 km, no libration or vibration, dx = 1000 m, 1500 s, l every 1 s; a
+    damped sinusoid plus a quadratic trend, the libration's slow share, fitted to l(t)).
 
-    Measured: -0.00915 +- 0.0381i 1/s against the model's -0.00675 +- 0.0400i.  The
-    frequency is 4.8 % low (the tether's axial spring E_T A_T / l = 22 N/m in series with
-    K_b = 1 N/m, -2.2 %, and its moving mass, about -1.6 %, are not in the rigid model); the
-    run's decay is 36 % faster than the model's (not explained): this linearization is a
-    guide to the tuning, not the 2 % prediction it is for the other laws."""
+    Measured: -0.006364 +- 0.03956i 1/s (from 0.05 m; -0.006375 +- 0.03946i from 1 m)
+    against the mesh model's -0.006358 +- 0.03957i: within 0.1 %.  The rigid rod's
+    -0.00675 +- 0.0400i is 1.2 % high in frequency and 6 % in decay (damping ratio 0.166
+    against 0.159: the tether's axial spring in series with K_b and its moving mass).  A
+    second-order recurrence fitted to l(t), as before, gave -0.00915 +- 0.0381i from 1 m: the
+    slow libration trend in the signal biased it (the "36 % faster decay")."""
+    from scipy.optimize import curve_fit
+
     from tetherdyn.stability import stability
 
     sc = load_scenario(
@@ -162,7 +166,7 @@ def test_the_boundary_springs_length_mode_against_the_linearized_roots():
         [
             *DAMPER,
             "control.target_length=10km",
-            "initial.length=10001",
+            "initial.length=10000.2",
             "initial.u_factor=1",
             "initial.libration_deg=0",
             "initial.v_amplitude=0",
@@ -171,12 +175,21 @@ def test_the_boundary_springs_length_mode_against_the_linearized_roots():
             "run.duration=1500",
         ],
     )
-    model = next(r.s for r in stability(sc).roots if r.mode == "length" and r.s.imag > 0)
+    st = stability(sc)
+    assert st.model.startswith("discretized elastic tether")
+    model = next(r for r in st.roots if r.mode == "length" and r.s.imag > 0)
+    rigid = next(
+        r for r in stability(sc, model="rigid").roots if r.mode == "length" and r.s.imag > 0
+    )
     r = simulate(sc)
-    x = r.series["length"] - 10000.0
-    fit = np.c_[x[1:-1], x[:-2], np.ones(len(x) - 2)]
-    coef, *_ = np.linalg.lstsq(fit, x[2:], rcond=None)
-    z = np.roots([1.0, -coef[0], -coef[1]]).astype(complex)
-    s = np.log(z[np.argmax(z.imag)]) / (r.time[1] - r.time[0])
-    assert s.imag == pytest.approx(model.imag, rel=0.06)
-    assert 0.5 * model.real > s.real > 2.0 * model.real  # both decay, within a factor 2
+    t, x = r.time, r.series["length"] - 10000.0
+
+    def f(t, a, sigma, w, psi, c0, c1, c2):
+        return a * np.exp(sigma * t) * np.cos(w * t + psi) + c0 + c1 * t + c2 * t * t
+
+    p, _ = curve_fit(f, t, x, p0=[0.2, -0.007, 0.04, 0.0, 0.0, 0.0, 0.0], maxfev=20000)
+    s = complex(p[1], abs(p[2]))
+    assert s.imag == pytest.approx(model.frequency, rel=0.02)
+    assert -s.real / abs(s) == pytest.approx(model.damping_ratio, rel=0.02)
+    # the rigid rod misses the damping ratio by more than that
+    assert abs(rigid.damping_ratio / model.damping_ratio - 1) > 0.03

@@ -111,6 +111,12 @@ def test_roots_match_a_small_perturbation_run(law, extra):
     for f, m in zip(pairs_fit, pairs_model, strict=True):
         assert f.imag == pytest.approx(m.imag, rel=0.02), (fit, model)
         assert _zeta(f) == pytest.approx(_zeta(m), rel=0.02), (fit, model)
+    # the discretized elastic model, linearized with the law in the loop, agrees as well
+    mesh = _in_plane(stability(sc, model="mesh"))
+    pairs_mesh = sorted((s for s in mesh if s.imag > 1e-12), key=lambda s: s.imag)
+    for f, m in zip(pairs_fit, pairs_mesh, strict=True):
+        assert f.imag == pytest.approx(m.imag, rel=0.02), (fit, mesh)
+        assert _zeta(f) == pytest.approx(_zeta(m), rel=0.02), (fit, mesh)
     if law == "mission_function":  # two real length roots; the slow one is well resolved
         slow_model = max(s.real for s in model if abs(s.imag) < 1e-12)
         slow_fit = max(s.real for s in fit if abs(s.imag) < 1e-12)

@@ -1075,11 +1075,19 @@ def stability_command(
         typer.Option(help="Length to linearize about, e.g. 10km (default: the law's target)"),
     ] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print JSON")] = False,
+    model: Annotated[
+        str,
+        typer.Option(
+            help="rigid (rod + tip mass), mesh (the discretized elastic model, linearized "
+            "numerically) or auto (mesh for boundary_damper, else rigid)"
+        ),
+    ] = "auto",
 ) -> None:
     """Closed-loop characteristic roots of the linearized stationkeeping system.
 
-    In-plane libration and length (rigid tether with tip mass, the law linearized about
-    its equilibrium) and out-of-plane libration; frequency, damping ratio, time constant.
+    In-plane libration and length (rigid tether with tip mass, or the discretized elastic
+    tether, the law linearized about its equilibrium) and out-of-plane libration;
+    frequency, damping ratio, time constant.
     """
     from .config import load_scenario
     from .control.laws import LAWS
@@ -1100,7 +1108,7 @@ def stability_command(
         for key, value in (("target_length", at), ("start_length", at), ("duration", 1.0)):
             if key in fields and fields[key].is_required() and f"control.{key}" not in given:
                 overrides.append(f"control.{key}={value}")
-    st = stability(load_scenario(scenario, overrides), l_e)
+    st = stability(load_scenario(scenario, overrides), l_e, model)
     if json_out:
         typer.echo(json.dumps(st.to_dict(), indent=2))
     else:

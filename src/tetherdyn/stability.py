@@ -331,19 +331,111 @@ def out_of_plane_decay_rate(scenario: Scenario, length: float, amplitude: float)
     return float((reeling + parametric) / a2w2)
 
 
-def stability(scenario: Scenario, length: float | None = None) -> Stability:
+def discrete_roots(scenario: Scenario, length: float | None = None) -> np.ndarray:
+    """The characteristic roots s (1/s) of the discretized elastic model with the law in the
+    loop, linearized numerically about the stationkeeping equilibrium at ``length`` (m;
+    default as :func:`stability`).
+
+    The state is every active node's position and velocity and the reel's length and rate
+    (the scenario's mesh ``numerics.dx``, its dimensions and scheme); the equilibrium is the
+    discrete static one (``initial.u_factor = 1``, no libration, no vibration) at rest, so a
+    torque law holds it (the laws feed back q - q_e of the same mesh).  The Jacobian of one
+    time step of the scheme, by central differences, has the eigenvalues mu = exp(s dt): every
+    mode of the mesh (the libration and the reel, the longitudinal and transverse modes of the
+    tether, the subsatellite on the tether's axial spring), its elasticity and its moving mass
+    included.  Returned sorted by |s|.  A kinematic law holds the reel, as in the run.
+    """
+    from .control.laws import build_law
+    from .numerics.mesh import INTEGERS, SCALARS, initial_state
+    from .numerics.schemes import Workspace
+    from .physics.layout import parameter_vector
+    from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
+
+    sc = scenario
+    scaling = sc.system.scaling
+    sys = sc.dimensionless_system()
+    l_e = linearization_length(sc) if length is None else float(length)
+    dx = scaling.to_dimensionless(sc.numerics.dx, "length")
+    dt = scaling.to_dimensionless(sc.dt, "time")
+    prm = parameter_vector(
+        sys, dx, STRAIN_MODELS[sc.numerics.strain], COMPRESSION_LAWS[sc.numerics.compression]
+    )
+    base = initial_state(
+        sys, dx, scaling.to_dimensionless(l_e, "length"), u_factor=1.0, ndim=sc.dimensions
+    )
+    ctrl = build_law(sc.control, scaling).compiled(**sc.control.motor_vector_entries(scaling))
+    m = int(base.integers[INTEGERS.m])
+    nd = base.pos.shape[1]
+    n_nodes = (m + 1) * nd
+    work = Workspace.for_state(base)
+    scheme = sc.scheme
+
+    def pack(st: Any) -> np.ndarray:
+        return np.concatenate(
+            [
+                st.pos[: m + 1].ravel(),
+                st.vel[: m + 1].ravel(),
+                [st.scalars[SCALARS.length], st.scalars[SCALARS.rate]],
+            ]
+        )
+
+    def step(z: np.ndarray) -> np.ndarray:
+        st = base.copy()
+        st.pos[: m + 1] = z[:n_nodes].reshape(m + 1, nd)
+        st.vel[: m + 1] = z[n_nodes : 2 * n_nodes].reshape(m + 1, nd)
+        st.scalars[SCALARS.length], st.scalars[SCALARS.rate] = z[-2], z[-1]
+        w = Workspace.for_state(st) if scheme.name != "explicit" else work
+        scheme.advance(st, prm, ctrl, dt, 1, w)
+        if int(st.integers[INTEGERS.m]) != m:
+            raise ConfigError("--length", "a node event within the linearization step")
+        return pack(st)
+
+    z0 = pack(base)
+    n = z0.size
+    # perturbations: positions and lengths against dx, velocities and rates against dx/dt
+    scale = np.concatenate([np.full(n_nodes, dx), np.full(n_nodes, dx / dt), [dx, dx / dt]])
+    jac = np.empty((n, n))
+    for i in range(n):
+        h = 1e-7 * scale[i]
+        zp, zm = z0.copy(), z0.copy()
+        zp[i] += h
+        zm[i] -= h
+        jac[:, i] = (step(zp) - step(zm)) / (2 * h)
+    mu = np.linalg.eigvals(jac).astype(complex)
+    s = np.log(mu) / sc.dt
+    return s[np.argsort(np.abs(s))]
+
+
+#: the linearization models of :func:`stability`
+MODELS = ("auto", "rigid", "mesh")
+#: the laws whose rigid model misses the run by more than 2 % (``model = "auto"`` takes the
+#: mesh for them): the boundary spring's length mode, in series with the tether's axial spring
+MESH_BY_DEFAULT = ("boundary_damper",)
+
+
+def stability(scenario: Scenario, length: float | None = None, model: str = "auto") -> Stability:
     """The closed-loop roots of the scenario's law about ``length`` (m; default the law's
-    goal length, else the initial length), in-plane and out-of-plane."""
+    goal length, else the initial length), in-plane and out-of-plane.
+
+    ``model``: ``"rigid"``, the rigid rod with tip mass (:func:`closed_loop_matrix`);
+    ``"mesh"``, the roots of the discretized elastic model (:func:`discrete_roots`) nearest
+    to each rigid root (the same modes, with the tether's elasticity and moving mass);
+    ``"auto"``, the mesh for the laws of :data:`MESH_BY_DEFAULT`, else the rigid rod.
+    """
     law = scenario.control.law
     if law not in LINEARIZED_LAWS:
         raise ConfigError(
             "--law", f"law {law!r} has no linearization (laws: {', '.join(LINEARIZED_LAWS)})"
         )
+    if model not in MODELS:
+        raise ConfigError("--model", f"unknown model {model!r}; models: {', '.join(MODELS)}")
+    if model == "auto":
+        model = "mesh" if law in MESH_BY_DEFAULT else "rigid"
     l_e = linearization_length(scenario) if length is None else float(length)
     if not l_e > 0:
         raise ConfigError("--length", f"must be > 0 (got {l_e:g} m)")
     rod = _rod(scenario, l_e)
-    A, model = closed_loop_matrix(scenario, l_e)
+    A, description = closed_loop_matrix(scenario, l_e)
     values, vectors = np.linalg.eig(A)
     order = np.lexsort((-values.imag, np.abs(values)))
     roots = [Root(_label(rod, vectors, int(i)), complex(values[i]), rod.omega) for i in order]
@@ -352,6 +444,22 @@ def stability(scenario: Scenario, length: float | None = None) -> Stability:
         Root("out-of-plane libration", complex(0.0, w), rod.omega),
         Root("out-of-plane libration", complex(0.0, -w), rod.omega),
     ]
+    if model == "mesh":
+        mesh = discrete_roots(scenario, l_e)
+        planar = scenario.dimensions == 2
+        matched = []
+        for r in roots:
+            if planar and r.mode == "out-of-plane libration":
+                matched.append(r)  # decoupled at linear order (3D.41): the rod's
+                continue
+            i = int(np.argmin(np.abs(mesh - r.s)))
+            matched.append(Root(r.mode, complex(mesh[i]), rod.omega))
+        roots = matched
+        description = (
+            f"discretized elastic tether (dx = {scenario.numerics.dx:g} m, "
+            f"{scenario.numerics.scheme}), the law in the loop, one time step linearized "
+            "about the static equilibrium; the modes of the rigid rod + tip mass"
+        )
     notes = [
         f"kappa = X_O S_1 / I = {rod.kappa:.4g} (3D.48); omega_Theta = {rod.libration_frequency / rod.omega:.6f} Omega "
         f"without the length coupling, omega_phi = {w / rod.omega:.6f} Omega (3D.50)",
@@ -368,7 +476,9 @@ def stability(scenario: Scenario, length: float | None = None) -> Stability:
         )
     if scenario.control.torque_limit is not None:
         notes.append("the torque limit is taken as not reached")
-    return Stability(law, l_e, rod.omega, model, tuple(roots), tuple(notes))
+    if model == "mesh":
+        notes[1] = "elastic mesh: the roots nearest to the rigid model's (discrete_roots has all)"
+    return Stability(law, l_e, rod.omega, description, tuple(roots), tuple(notes))
 
 
 def format_table(st: Stability) -> str:
