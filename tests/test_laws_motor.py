@@ -113,3 +113,71 @@ def test_limits_beyond_reach_change_nothing():
     assert _saturated(far) == 0
     for name in ("length", "length_rate", "torque", "v_probe", "motor_energy"):
         assert np.array_equal(free.series[name], far.series[name]), name
+
+
+# ----------------------------------------------------------------------------- rate loop
+
+UNIFORM = [
+    'control.law="prescribed_rate"',
+    "control.rate=10",
+    "control.target_length=100km",
+    "numerics.dx=1000",
+    "numerics.courant=0.8",
+    "output.interval=5",
+]
+
+
+def test_rate_loop_follows_the_commanded_rate_with_its_first_order_lag():
+    """control.rate_loop_gain g: a kinematic law's rate through the reel, l'' = g (l'_cmd - l'),
+    Eq. (2a) integrated; from rest at 10 km under l'_cmd = 10 m/s the rate is 10 (1 - e^{-g t})
+    m/s (docs/control.md, "A torque limit for a kinematic law")."""
+    g = 0.05
+    r = simulate(
+        load_scenario(
+            "deploy",
+            [*UNIFORM, "initial.length_rate=0", f"control.rate_loop_gain={g}", "run.duration=120"],
+        )
+    )
+    assert r.status == "completed"
+    t, rate = r.time, r.series["length_rate"]
+    np.testing.assert_allclose(rate, 10.0 * (1.0 - np.exp(-g * t)), atol=2e-3)
+    # ideal (no loop): the reel is at 10 m/s from the first step
+    ideal = simulate(
+        load_scenario("deploy", [*UNIFORM, "initial.length_rate=0", "run.duration=120"])
+    )
+    assert ideal.series["length_rate"][1:] == pytest.approx(10.0)
+
+
+def test_rate_loop_is_cut_by_the_torque_limit():
+    """The uniform deployment at 10 m/s stops at 100 km: held exactly, the stop takes 751 N m
+    (and slackens the tether); through a rate loop (g = 0.1 1/s) under a 500 N m limit the
+    torque stays within the limit, the reel overshoots the stop (it brakes at most at the
+    limit) and the tether stays taut (4 h, dx = 1000 m)."""
+    ideal = simulate(
+        load_scenario("deploy", [*UNIFORM, "initial.length_rate=10", "run.duration=4h"])
+    )
+    assert np.max(np.abs(ideal.series["torque"])) > 700.0
+    limited = simulate(
+        load_scenario(
+            "deploy",
+            [
+                *UNIFORM,
+                "initial.length_rate=10",
+                "run.duration=4h",
+                "control.rate_loop_gain=0.1",
+                "control.torque_limit=500",
+            ],
+        )
+    )
+    assert limited.status == "completed"
+    assert np.max(np.abs(limited.series["torque"])) <= 500.0 + 1e-9
+    assert _saturated(limited) > 0
+    assert limited.series["length"][-1] > 100100.0  # overshoot: braking is limited
+    assert np.min(limited.series["tension_reelout"]) > 0.0 > np.min(ideal.series["tension_reelout"])
+
+
+def test_rate_loop_is_a_kinematic_laws_key_only():
+    from tetherdyn.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="not a setting of law 'mission_function'"):
+        load_scenario("deploy", ["control.rate_loop_gain=0.1"])

@@ -103,6 +103,26 @@ class LawSettings(BaseModel):
         initial reel rate (m/s), node spacing and tether length (m)."""
 
 
+class RateLoopSettings(LawSettings):
+    """The key of a kinematic law that realizes its rate through the reel (the torque limit)."""
+
+    rate_loop_gain: Real | None = Field(
+        None,
+        gt=0,
+        le=10,
+        allow_inf_nan=False,
+        description="Gain g of a rate loop l'' = g (l'_cmd - l') through the reel, Eq. (2a), "
+        "under the motor's limits (none: the rate is prescribed exactly)",
+        json_schema_extra={"unit": "1/s"},
+    )
+
+    def motor_vector_entries(self, scaling: Scaling) -> dict[str, float]:
+        entries = super().motor_vector_entries(scaling)
+        if self.rate_loop_gain is not None:
+            entries["rate_loop_gain"] = float(scaling.to_dimensionless(self.rate_loop_gain, "rate"))
+        return entries
+
+
 def check_length(key: str, value: float, dx: float, tether_length: float) -> None:
     """A deployed length (m) must lie in [2 dx, L)."""
     if not (2 * dx <= value < tether_length):
@@ -152,12 +172,16 @@ class ControlLaw:
         power_limit: float = math.inf,
         motor_efficiency: float = 1.0,
         regenerative_efficiency: float = 0.0,
+        rate_loop_gain: float = 0.0,
     ) -> np.ndarray:
         """The control vector (layout ``physics.reel.CONTROL``); the limits dimensionless
-        (:meth:`LawSettings.motor_vector_entries`)."""
+        (:meth:`LawSettings.motor_vector_entries`).  A kinematic law with ``rate_loop_gain``
+        g > 0 is run as a torque law, the rate loop of :mod:`tetherdyn.control.rate_loop`."""
         c = np.zeros(reel.CONTROL_SIZE)
-        c[reel.CONTROL.kinematic] = 1.0 if self.kinematic else 0.0
-        c[reel.CONTROL.held] = 1.0 if self.held else 0.0
+        looped = self.kinematic and rate_loop_gain > 0.0
+        c[reel.CONTROL.kinematic] = 1.0 if self.kinematic and not looped else 0.0
+        c[reel.CONTROL.held] = 1.0 if self.held and not looped else 0.0
+        c[reel.CONTROL.rate_loop_gain] = rate_loop_gain if looped else 0.0
         c[reel.CONTROL.dissipation] = self.dissipation_gain
         c[reel.CONTROL.torque_limit] = torque_limit
         c[reel.CONTROL.rate_limit] = rate_limit
@@ -170,6 +194,10 @@ class ControlLaw:
     def compiled(self, torque_limit: float = math.inf, **motor: float) -> reel.ReelControl:
         """What the time steppers call: the vector and the two compiled functions
         (``motor``: the other keywords of :meth:`vector`)."""
-        return reel.ReelControl.of(
-            self.vector(torque_limit, **motor), self.torque_function, self.length_function
-        )
+        vector = self.vector(torque_limit, **motor)
+        torque = self.torque_function
+        if self.kinematic and vector[reel.CONTROL.rate_loop_gain] > 0.0:
+            from .rate_loop import rate_loop_torque
+
+            torque = rate_loop_torque(self.length_function)
+        return reel.ReelControl.of(vector, torque, self.length_function)

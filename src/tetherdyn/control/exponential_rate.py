@@ -29,14 +29,14 @@ from pydantic import Field, field_validator
 
 from ..parameters import Length, Real, Scaling
 from ..physics import reel
-from .base import ControlLaw, LawSettings, check_length
+from .base import ControlLaw, RateLoopSettings, check_length
 from .ranges import in_range
 
 EXPONENT = len(reel.CONTROL)  # c Omega (dimensionless rate)
 TARGET = len(reel.CONTROL) + 1  # target length (dimensionless)
 
 
-class ExponentialRateSettings(LawSettings):
+class ExponentialRateSettings(RateLoopSettings):
     """A kinematic reel at l' = +-c Omega l (Kissel-type) until the target length."""
 
     law: Literal["exponential_rate"] = Field("exponential_rate", description="Control law")

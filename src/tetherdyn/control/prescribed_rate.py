@@ -15,13 +15,13 @@ from pydantic import Field
 
 from ..parameters import Length, Real, Scaling
 from ..physics import reel
-from .base import ControlLaw, LawSettings, check_length
+from .base import ControlLaw, RateLoopSettings, check_length
 
 RATE = len(reel.CONTROL)  # l' (dimensionless)
 STOP = len(reel.CONTROL) + 1  # stop length (dimensionless)
 
 
-class PrescribedRateSettings(LawSettings):
+class PrescribedRateSettings(RateLoopSettings):
     """A kinematic reel at constant l' until a stop length."""
 
     law: Literal["prescribed_rate"] = Field("prescribed_rate", description="Control law")

@@ -31,7 +31,7 @@ from pydantic import BeforeValidator, Field, field_validator
 from ..parameters import Length, Real, Scaling
 from ..physics import reel
 from ..units import parse_time
-from .base import ControlLaw, LawSettings, check_length
+from .base import ControlLaw, LawSettings, RateLoopSettings, check_length
 from .ranges import in_range
 
 Time = Annotated[float, BeforeValidator(parse_time)]
@@ -103,7 +103,7 @@ class ProfileSettings(LawSettings):
         check_length("control.target_length", self.target_length, dx, tether_length)
 
 
-class ReferenceProfileSettings(ProfileSettings):
+class ReferenceProfileSettings(ProfileSettings, RateLoopSettings):
     """A smooth reference l_ref(t) (quintic or cosine) tracked by a rate loop."""
 
     law: Literal["reference_profile"] = Field("reference_profile", description="Control law")

@@ -72,6 +72,7 @@ CONTROL = slots(
     libration_rate="observation: Theta' (dimensionless rate)",
     out_of_plane="observation: out-of-plane angle phi of the chord (rad; 0 in a planar run)",
     out_of_plane_rate="observation: phi' (dimensionless rate; 0 in a planar run)",
+    rate_loop_gain="g of a kinematic law realized by the rate loop l'' = g (l'_cmd - l') (0: ideal)",
 )
 #: Length of the control vector: the header (``len(CONTROL)`` slots), then the law's own
 #: parameters from slot ``len(CONTROL)`` on.
