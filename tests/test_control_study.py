@@ -88,21 +88,28 @@ def test_torque_laws_stay_within_the_limit():
     assert saturated > 0
 
 
-def test_kinematic_laws_stop_at_their_target_exactly():
+def test_kinematic_laws_stop_near_their_target_through_the_rate_loop():
+    """The comparison files run the kinematic laws through the reel by a rate loop (control.
+    rate_loop_gain = 0.1 1/s) under the shared torque limit: each reaches its target and
+    stays within 1 % of it, with the torque within the limit (the uniform reel, which stops
+    from 10 m/s, overshoots by a few hundred metres, braking at the limit, and stops where it
+    is; the exponential one reels back in to its target)."""
     # 6 h: the uniform reel reaches 100 km at 2.5 h, the exponential one at 5.4 h
     spec = _coarse("deploy", ("run.duration=6h",))
+    limit = _limit(spec)
+    assert any(o.startswith("control.rate_loop_gain=") for o in spec.overrides)
     for run, sc in build_runs(spec):
         if sc.control.law not in KINEMATIC_LAWS:
             continue
+        assert sc.control.rate_loop_gain == 0.1
         r = simulate(sc)
         assert r.status == "completed", (run.label, r.message)
         length = np.asarray(r.series["length"])
         target = sc.control.goal_length
         reached = np.flatnonzero(length >= target)
         assert reached.size, run.label
-        # from the first sample at the target on, the length is the target to rounding
-        np.testing.assert_allclose(length[reached[0] :], target, rtol=1e-12, atol=0)
-        assert np.all(np.abs(r.series["length_rate"][reached[0] + 1 :]) == 0.0), run.label
+        assert np.all(np.abs(length[reached[0] :] / target - 1) < 0.01), run.label
+        assert np.max(np.abs(r.series["torque"])) <= limit * (1 + 1e-12), run.label
 
 
 def test_uniform_retrieval_keeps_the_out_of_plane_action():
@@ -159,8 +166,9 @@ def test_uniform_retrieval_keeps_the_out_of_plane_action():
 def test_full_study(tmp_path):
     """The study at full size (about 6 min): both comparisons, the tuning, the reruns.
 
-    Checked on its tables: the torque laws within the limit, the kinematic deployments at
-    100 km exactly, and the rate loop's deployment (kinematic and smooth: the invariant's
+    Checked on its tables: every law within the limit (the kinematic ones through their rate
+    loop), the kinematic deployments within 1 % of 100 km, the reference profile's exactly,
+    and the rate loop's deployment (kinematic and smooth: the invariant's
     case) ending with the out-of-plane amplitude the adiabatic invariant predicts, within
     2 % (measured 0.2 %)."""
     import csv
@@ -172,12 +180,14 @@ def test_full_study(tmp_path):
         with open(tmp_path / f"study_{name}.csv") as fh:
             tables[name] = list(csv.DictReader(fh))
     for name, rows in tables.items():
-        for r in rows:
-            if r["law"] in TORQUE_LAWS and r["peak_abs_torque_Nm"] != "nan":
+        for r in rows:  # every law, the kinematic ones through their rate loop
+            if r["peak_abs_torque_Nm"] != "nan":
                 assert float(r["peak_abs_torque_Nm"]) <= 500.0 * (1 + 1e-12), (name, r["label"])
     for r in tables["deploy"]:
         assert r["status"] == "completed", r["label"]
-        if r["law"] in KINEMATIC_LAWS or r["law"] == "reference_profile":
+        if r["law"] in KINEMATIC_LAWS:  # the uniform stop brakes at the limit: it overshoots
+            assert abs(float(r["length_error_m"])) < 1000.0, r["label"]
+        if r["law"] == "reference_profile":  # smooth: tracked to the end
             assert float(r["length_error_m"]) == pytest.approx(0.0, abs=1e-6), r["label"]
         if r["law"] == "reference_profile":
             assert float(r["oop_ratio"]) == pytest.approx(float(r["oop_ratio_adiabatic"]), rel=0.02)

@@ -52,7 +52,7 @@ def test_a_key_of_another_law_names_the_law_and_lists_its_settings():
         load_scenario("stationkeep", ['control.law="prescribed_rate"', "control.a2=0.004"])
     assert str(info.value) == (
         "control.a2: not a setting of law 'prescribed_rate' "
-        "(its settings: motor_efficiency, power_limit, rate, rate_limit, regenerative_efficiency, target_length, torque_limit)"
+        "(its settings: motor_efficiency, power_limit, rate, rate_limit, rate_loop_gain, regenerative_efficiency, target_length, torque_limit)"
     )
 
 

@@ -283,7 +283,7 @@ def test_unknown_key_names_the_law_and_lists_its_keys():
         )
     assert info.value.reason == (
         "not a setting of law 'exponential_rate' "
-        "(its settings: motor_efficiency, power_limit, rate_constant, rate_limit, regenerative_efficiency, target_length, torque_limit)"
+        "(its settings: motor_efficiency, power_limit, rate_constant, rate_limit, rate_loop_gain, regenerative_efficiency, target_length, torque_limit)"
     )
 
 

@@ -382,7 +382,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     (f"control.a2={a2!r}", f"control.k={k!r}"),
                 ),
             ),
-            overrides=base.overrides,
+            # the kinematic laws' rate-loop key has no run here (mission function only)
+            overrides=tuple(o for o in base.overrides if not o.startswith("control.rate_loop")),
             window=base.window,
             base_dir=base.base_dir,
         )
