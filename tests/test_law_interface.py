@@ -120,6 +120,7 @@ def test_switching_the_law_drops_the_old_laws_keys():
         "power_limit": None,
         "motor_efficiency": 1.0,
         "regenerative_efficiency": 0.0,
+        "rate_loop_gain": None,
         "rate": 5.0,
         "target_length": 100e3,
     }
