@@ -181,6 +181,32 @@ def test_cli_stability_table_json_and_refusal():
     bad = subprocess.run([CLI, "stability", "--law", "nope"], capture_output=True, text=True)
     assert bad.returncode == 2
     assert bad.stderr.count("\n") == 1 and "unknown law 'nope'" in bad.stderr
+    bad = subprocess.run(
+        [CLI, "stability", "--law", "boundary_damper", "--model", "elastic"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 2
+    assert bad.stderr.count("\n") == 1 and "--model: unknown model 'elastic'" in bad.stderr
+    mesh = subprocess.run(
+        [
+            CLI,
+            "stability",
+            "--law",
+            "boundary_damper",
+            "--length",
+            "10km",
+            "--set",
+            "numerics.dx=1000",
+            "--model",
+            "mesh",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert json.loads(mesh.stdout)["model"].startswith("discretized elastic tether")
 
 
 def test_out_of_plane_damper_average_reduces_to_the_rod_formula_without_tension_feedback():
