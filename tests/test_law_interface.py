@@ -52,7 +52,7 @@ def test_a_key_of_another_law_names_the_law_and_lists_its_settings():
         load_scenario("stationkeep", ['control.law="prescribed_rate"', "control.a2=0.004"])
     assert str(info.value) == (
         "control.a2: not a setting of law 'prescribed_rate' "
-        "(its settings: motor_efficiency, power_limit, rate, rate_limit, regenerative_efficiency, target_length, torque_limit)"
+        "(its settings: motor_efficiency, power_limit, rate, rate_limit, rate_loop_gain, regenerative_efficiency, target_length, torque_limit)"
     )
 
 
@@ -120,6 +120,7 @@ def test_switching_the_law_drops_the_old_laws_keys():
         "power_limit": None,
         "motor_efficiency": 1.0,
         "regenerative_efficiency": 0.0,
+        "rate_loop_gain": None,
         "rate": 5.0,
         "target_length": 100e3,
     }
