@@ -299,11 +299,24 @@ def test_kinematic_deployment_in_3d_is_second_order_in_dt():
 @pytest.mark.slow
 def test_imex_kinematic_deployment_in_3d_has_the_planar_orders():
     """The planar check's set-up (dx = 250 m, dt from 0.025 s, 71 deployments) with the
-    out-of-plane keys: w 2.27, v 2.17, u 1.87 (planar: v 2.18, u 1.86); phi converges at
-    1.43, as the planar imex libration does (~1.3, tests/test_moving_boundary.py)."""
-    orders = _deployment_orders("imex", 250.0, 0.025, ["w_probe", "v_probe", "u_subsatellite"])
-    for name, (order, errors) in orders.items():
+    out-of-plane keys: w 2.04, v 2.05, u 1.87 (planar: v 2.14, u 1.86).  The two angles'
+    errors are at round-off, as in the plane (tests/test_moving_boundary.py), and no order is
+    fitted to them: phi 7.6e-12, 2.6e-12, 1.0e-12 rad, Theta 5.8e-11, 1.3e-11, 7.3e-12 rad.
+    With node m's mass held at its start value through the step (before the imex step took
+    the step-end mass) they were first order: phi 5.8e-11, 2.7e-11, 1.2e-11 rad (fitted
+    1.16), Theta 1.4e-9, 6.6e-10, 2.8e-10 rad (1.17)."""
+    orders = _deployment_orders(
+        "imex",
+        250.0,
+        0.025,
+        ["w_probe", "v_probe", "u_subsatellite", "libration_out_of_plane", "libration"],
+    )
+    for name in ("w_probe", "v_probe", "u_subsatellite"):
+        order, errors = orders[name]
         assert 1.7 <= order <= 2.4, (name, order, errors)
+    for name, bound in (("libration_out_of_plane", 2e-11), ("libration", 1e-10)):
+        errors = orders[name][1]
+        assert max(errors) < bound, (name, errors)
 
 
 def test_eq16_holds_in_3d_for_the_mission_function_deployment():

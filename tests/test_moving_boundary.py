@@ -42,8 +42,10 @@ dt).  The residual has two parts (measured, docs/validation_deploy_retrieve.md):
   gained on the new mesh since the crossing, ``tau (a_new - a_old)``, with ``a_old`` of a
   new node the exact acceleration of its material point on the old segment
   (``numerics.boundary.node_event`` / ``correct_event``): deploying at 10 m/s, v is order
-  2.13 (explicit) and 2.18 (imex), u 1.85 and 1.86.  The explicit libration error is at
-  round-off; the imex one still converges at ~1.3 (1e-9 rad, strict xfail).  Splitting
+  2.13 (explicit) and 2.18 (imex), u 1.85 and 1.86.  The libration error is at round-off in
+  both schemes once the imex step takes node m's mass (dx + h)/2 at the step's end (the
+  trapezoidal rule for a = F/m(t); holding the start mass through the step was first order:
+  1.4e-9 rad at dt = 0.025 s, converging at ~1.3 against its dt/16 reference).  Splitting
   the step at the crossing gives the explicit scheme the same errors but diverges at the
   paper's Courant number (two kick-drift-kick maps of different steps near the stability
   limit).  Not fixed: winding (retrieval 40 km at -10 m/s, explicit: v at 5 km first order,
@@ -344,34 +346,20 @@ def test_order_in_time_with_the_boundary_moving(name):
         assert abs(order - SCHEMES[name].order_time) <= ORDER_TOL, (name, key, orders)
 
 
-#: Schemes whose libration time error with the boundary moving is at round-off, with the
-#: bound (rad) it stays under (explicit measured 3.4e-11 .. 5e-12 rad): no order to fit.
-LIBRATION_AT_ROUND_OFF = {"explicit": 1e-10}
-
-#: Schemes whose libration time error with the boundary moving is neither at round-off
-#: nor second order.
-LIBRATION_FIRST_ORDER = {
-    "imex": (
-        "imex: the libration's time error with the boundary moving converges at ~1.3 "
-        "(1.4e-9, 6.6e-10, 2.8e-10, 9.7e-11 rad for dt = 0.025/2^k s against dt/16, "
-        "unchanged by the node-event correction that makes v and u second order; 2.13 with "
-        "the reel at rest); cause not isolated.  Its size is 6e-9 of the libration itself."
-    ),
-}
+#: The libration's time error with the boundary moving is at round-off in both schemes, with
+#: the bound (rad) it stays under: no order to fit.  Measured RMS errors against dt/16 for
+#: dt = 0.025/2^k s: explicit 3.4e-11 .. 5e-12 rad; imex 5.8e-11, 1.3e-11, 7.3e-12,
+#: 6.6e-12 rad (order 2 down to the floor).  Before the imex step took node m's mass at the
+#: step's end (``numerics.imex``: the trapezoidal rule for a = F/m(t)), it held the start
+#: mass through the step, a first-order error: 1.4e-9, 6.6e-10, 2.8e-10, 9.7e-11 rad.
+LIBRATION_AT_ROUND_OFF = {"explicit": 1e-10, "imex": 1e-10}
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=LIBRATION_FIRST_ORDER[n]))
-        if n in LIBRATION_FIRST_ORDER
-        else n
-        for n in SCHEME_NAMES
-    ],
-)
+@pytest.mark.parametrize("name", SCHEME_NAMES)
 def test_libration_time_error_with_the_boundary_moving(name):
     """The libration's time error: second order, or at round-off (explicit: 3.4e-11 ..
-    5e-12 rad, against 3.7e-10 .. 2.8e-11 rad with the events taken mid-step)."""
+    5e-12 rad, against 3.7e-10 .. 2.8e-11 rad with the events taken mid-step; imex: see
+    ``LIBRATION_AT_ROUND_OFF``)."""
     ref = _time_run(name, TIME_REF, 10.0)
     errors = [
         _rms(_time_run(name, dt, 10.0).series["libration"] - ref.series["libration"])

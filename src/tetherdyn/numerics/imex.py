@@ -1083,12 +1083,25 @@ def advance_imex_nd(
         env1 = environment.at(t_start + dt, prm)
         h = length - m * dx
         h_start = h
+        t_end = t_start + dt
+        # the length at the step's end: exact for a kinematic law, predicted to O(dt^3)
+        # for the reel dynamics (it only sets node m's mass at the step's end)
+        if held:
+            d_len = 0.0
+        elif kinematic:
+            d_len = kinematic_length(law, ctrl, length, rate, prm, t_start, dt) - length
+        else:
+            d_len = dt * rate + 0.5 * dt * dt * l_acc
         if m != mass_m:
-            for j in range(m + 1):
+            for j in range(m):
                 masses[j] = node_mass(j, m, h, dx, ms)
             mass_m = m
-        else:
-            masses[m] = node_mass(m, m, h, dx, ms)  # the reel-out segment's half follows h
+        # node m's lumped mass (dx + h)/2 follows the reel: the trapezoidal rule for
+        # a = F/m(t) + g, multiplied by the step-end mass m1, weighs node m's start force
+        # by m1/m0 (``mass_ratio``); the matrix and the environment terms take m1
+        mass_start = node_mass(m, m, h, dx, ms)
+        masses[m] = node_mass(m, m, h + d_len, dx, ms)
+        mass_ratio = masses[m] / mass_start
         if findex is not None:  # force terms at the step's start, midpoint time
             _force_pass(
                 t_start + half_dt,
@@ -1156,16 +1169,16 @@ def advance_imex_nd(
                 r0[NDIM * j + c] = dt * mj * vj[c] + 0.5 * dt * dt * fj[c]
         if findex is not None:
             _add_force_rhs(proto, rhs0, ext, fjv, vel, m, dt)
+        # node m: dt^2/4 (m1/m0 + 1) F0 in place of dt^2/2 F0 (elastic and force terms)
+        f_weight = 0.25 * dt * dt * (mass_ratio - 1.0)
+        for c in range(NDIM):
+            fm = force[m, c] + ext[m, c] if has_forces else force[m, c]
+            rhs0[m, c] += f_weight * fm
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[SCALARS.torque]
         f_l = f_r = f_q = alpha = reel_rhs0 = 0.0
-        t_end = t_start + dt
-        if held:
-            d_len = 0.0
-        elif kinematic:
-            d_len = kinematic_length(law, ctrl, length, rate, prm, t_start, dt) - length
-        else:
+        if not (held or kinematic):
             f_l, f_r, f_q = _reel_derivatives(
                 law, ctrl, env0, length, rate, q_l, prm, l_acc, terms, t_start
             )
