@@ -158,3 +158,88 @@ def test_results_do_not_depend_on_the_numba_cache(tmp_path):
         runs.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     assert runs[0] == runs[1]
     assert any((tmp_path / "fresh-cache").rglob("*.nbi"))  # the fresh cache was really used
+
+
+def _summary_3d(name: str, scheme: str, dt: float, extra: tuple[str, ...]) -> dict:
+    key = (name + "-3d" + repr(extra), scheme, dt)
+    if key not in _RUNS:
+        r = simulate(
+            load_scenario(
+                name,
+                [
+                    f'numerics.scheme="{scheme}"',
+                    f"numerics.dt={dt}",
+                    "initial.out_of_plane_deg=5",
+                    *extra,
+                ],
+            )
+        )
+        assert r.status == "completed", r.message
+        s = r.summary()
+        s["torque_mean_min"] = float(np.min(r["torque"]))
+        phi = np.degrees(r["libration_out_of_plane"])
+        late = r.time >= r.time[-1] - 2 * 3600.0
+        s["peak_out_of_plane_deg"] = float(np.max(np.abs(phi)))
+        s["late_out_of_plane_deg"] = float(np.max(np.abs(phi[late])))
+        _RUNS[key] = s
+    return _RUNS[key]
+
+
+#: the out-of-plane headline numbers: peak |phi| and max |phi| over the last 2 h
+HEADLINE_3D = [
+    ("peak_out_of_plane_deg", "abs", 0.2),
+    ("late_out_of_plane_deg", "abs", 0.2),
+]
+
+
+#: resolved on the coarse grid; the late residuals (|u| ~2 cm and |v| ~3.6 m deploying on
+#: dx = 1000 m) are not: they move by 1 % between explicit runs at Courant 1 and 0.9 and by
+#: 4-6 % between the schemes there, and agree within 0.7 % on the paper's grid (slow test)
+COARSE_HEADLINE = {
+    "settle_time_0.2pct_s",
+    "peak_libration_deg",
+    "peak_abs_u_subsatellite_m",
+    "peak_abs_v_probe_m",
+    "torque_steady_Nm",
+    "peak_out_of_plane_deg",
+    "late_out_of_plane_deg",
+}
+
+
+def _compare_3d(
+    name: str, extra: tuple[str, ...], dt_explicit: float, dt_imex: float, metrics=None
+) -> None:
+    ref = _summary_3d(name, "explicit", dt_explicit, extra)
+    imx = _summary_3d(name, "imex", dt_imex, extra)
+    checked = 0
+    for metric, kind, tol in HEADLINE + HEADLINE_3D:
+        if metrics is not None and metric not in metrics:
+            continue
+        a, b = imx[metric], ref[metric]
+        if np.isnan(a) and np.isnan(b):  # neither settles (the 3-D retrieval within 20 h)
+            continue
+        bound = max(tol if kind == "abs" else 0.0, 0.02 * abs(b))
+        assert abs(a - b) <= bound, f"{name} {metric}: imex {a:.6g} vs explicit {b:.6g}"
+        checked += 1
+    assert checked >= 6
+
+
+@pytest.mark.parametrize("name", ["deploy", "retrieve"])
+def test_imex_in_3d_matches_explicit_on_a_coarse_grid(name):
+    """The paper's scenarios with 5 deg of out-of-plane libration, dx = 1000 m: imex at
+    dt = 1 s (6.8x the explicit step) against explicit at Courant 0.9 (at Courant 1 the
+    3-D retrieval stops on the explicit limit near 7.1 h, its transverse slope raising the
+    wave speed); the headline numbers this grid resolves within 2 % (or 0.2 deg, 0.05 m,
+    0.5 N m).  Measured: all within 0.1 % (0.001 deg out of plane)."""
+    _compare_3d(name, ("numerics.dx=1000",), 0.9 * 0.146, 1.0, COARSE_HEADLINE)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["deploy", "retrieve"])
+def test_imex_in_3d_at_half_second_matches_explicit(name):
+    """The paper's grid (dx = 250 m), 5 deg out of plane: imex at 0.5 s against explicit
+    (Courant 0.9), every headline number.  Measured: within 0.7 % (late |v| 0.68 % deploying,
+    0.41 % retrieving), the out-of-plane peak (5 deg, 37.26 deg) and the largest swing over
+    the last 2 h (0.481 deg, 14.29 deg) within 0.002 deg; neither run of the retrieval
+    settles to 0.2 % within 20 h."""
+    _compare_3d(name, (), 0.9 * 0.0365, 0.5)
