@@ -3,7 +3,10 @@ of the comparison on coarse grids (seconds), the full study ``slow``.
 
 * every torque law of the 3-D retrieval comparison keeps |Tr| within the shared
   ``control.torque_limit``, in the recorded torque and its interval means, and the limit
-  binds (some run is held at it), so the check can fail;
+  binds (some run is held at it), so the check can fail; of the two damper laws there, the
+  out-of-plane damper (which observes phi, phi') removes out-of-plane action while the
+  paper's law keeps it, and the boundary damper, far from its band about the target, is the
+  paper's law to the last bit;
 * the kinematic laws of the 3-D deployment stop the reel at their target length exactly
   and stay there;
 * a slow uniform retrieval keeps the adiabatic invariant of the out-of-plane libration: at
@@ -32,7 +35,13 @@ from tetherdyn.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPARE = ROOT / "examples" / "compare"
-TORQUE_LAWS = ("mission_function", "rupp_tension", "pd_torque")
+TORQUE_LAWS = (
+    "mission_function",
+    "rupp_tension",
+    "pd_torque",
+    "boundary_damper",
+    "out_of_plane_damper",
+)
 KINEMATIC_LAWS = ("prescribed_rate", "exponential_rate")
 
 
@@ -71,10 +80,34 @@ def test_comparison_files_share_the_limit_and_out_of_plane_start():
         assert laws >= {*TORQUE_LAWS, *KINEMATIC_LAWS, "reference_profile"}, laws
 
 
+def _out_of_plane_action(r, sc) -> float:
+    """A sqrt(I(l)) at the end over its start: A = max |phi| over the last hour (about 1.35
+    out-of-plane periods pi/Omega), l its mean there, I(l) = m_S l^2 + rho_T l^3 / 3; 1 if
+    the swing keeps its adiabatic action."""
+    t = np.asarray(r.time)
+    phi = np.abs(np.asarray(r.series["libration_out_of_plane"]))
+    length = np.asarray(r.series["length"])
+    last = t >= t[-1] - 3600.0
+    m_s, rho = sc.system.subsatellite_mass, sc.system.linear_density
+
+    def inertia(x):
+        return m_s * x**2 + rho * x**3 / 3.0
+
+    a0, a1 = phi[0], phi[last].max()
+    return float(
+        a1 * math.sqrt(inertia(length[last].mean())) / (a0 * math.sqrt(inertia(length[0])))
+    )
+
+
 def test_torque_laws_stay_within_the_limit():
+    """The retrieval's first 2 h on dx = 2000 m (100 km -> about 63 km).  Measured: the
+    out-of-plane action A sqrt(I) ends at 1.07 of its start under the paper's law and at 0.77
+    under the out-of-plane damper (eps = 1.2e-4 1/s: about 4.5e-5 1/s of averaged decay at
+    100 km, exp(-0.32) = 0.72 in 2 h)."""
     spec = _coarse("retrieve")
     limit = _limit(spec)
     saturated = 0
+    runs = {}
     for run, sc in build_runs(spec):
         if sc.control.law not in TORQUE_LAWS:
             continue
@@ -84,8 +117,18 @@ def test_torque_laws_stay_within_the_limit():
             peak = float(np.max(np.abs(r.series[name])))
             assert peak <= limit * (1 + 1e-12), (run.label, name, peak)
         saturated += int(r.attrs["torque_saturated_steps"])
+        runs[sc.control.law] = (r, sc)
+    assert set(runs) == set(TORQUE_LAWS)
     # measured: Rupp's law is held at 500 N m at the start of the retrieval (it asks for more)
     assert saturated > 0
+    # no law but the out-of-plane damper feeds phi back: the paper's law keeps the action
+    assert _out_of_plane_action(*runs["mission_function"]) > 0.95
+    assert _out_of_plane_action(*runs["out_of_plane_damper"]) < 0.85
+    # 50 km from its target the boundary damper's band factor underflows: the paper's law
+    mf, bd = runs["mission_function"][0], runs["boundary_damper"][0]
+    assert np.min(bd.series["length"]) > 10e3 + 40e3
+    for name in ("length", "torque", "libration_out_of_plane"):
+        np.testing.assert_array_equal(bd.series[name], mf.series[name], err_msg=name)
 
 
 def test_kinematic_laws_stop_near_their_target_through_the_rate_loop():
