@@ -207,7 +207,7 @@ def test_uniform_retrieval_keeps_the_out_of_plane_action():
 
 @pytest.mark.slow
 def test_full_study(tmp_path):
-    """The study at full size (about 6 min): both comparisons, the tuning, the reruns.
+    """The study at full size (about 9 min): both comparisons, the tuning, the reruns.
 
     Checked on its tables: every law within the limit (the kinematic ones through their rate
     loop), the kinematic deployments within 1 % of 100 km, the reference profile's exactly,
@@ -234,3 +234,21 @@ def test_full_study(tmp_path):
             assert float(r["length_error_m"]) == pytest.approx(0.0, abs=1e-6), r["label"]
         if r["law"] == "reference_profile":
             assert float(r["oop_ratio"]) == pytest.approx(float(r["oop_ratio_adiabatic"]), rel=0.02)
+        # only the law that observes phi leaves less swing than the length change alone
+        # (measured: 0.0546 against 0.0886; the others 0.0884 to 0.0996)
+        if r["law"] == "out_of_plane_damper":
+            assert float(r["oop_ratio"]) < 0.8 * float(r["oop_ratio_adiabatic"]), r["label"]
+        else:
+            assert float(r["oop_ratio"]) > 0.99 * float(r["oop_ratio_adiabatic"]), r["label"]
+    deploy = {r["law"]: r for r in tables["deploy"]}
+    # 26 m short of 100 km at 20 h, the boundary damper never enters its 5-m band: the
+    # paper's law (measured: the same length error to the printed digits)
+    assert float(deploy["boundary_damper"]["length_error_m"]) == pytest.approx(
+        float(deploy["mission_function"]["length_error_m"]), abs=0.01
+    )
+    retrieve = {r["law"]: r for r in tables["retrieve"]}
+    # measured: 1.98 deg against the paper's law's 13.88 deg over the last two periods
+    opd, mf = retrieve["out_of_plane_damper"], retrieve["mission_function"]
+    assert opd["status"] == "completed"
+    assert float(opd["oop_end_deg"]) < min(3.0, 0.25 * float(mf["oop_end_deg"]))
+    assert float(opd["min_tension_N"]) > 5.0
