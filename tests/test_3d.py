@@ -150,6 +150,27 @@ def test_3d_hamiltonian_is_conserved_at_fixed_length():
     assert np.ptp(r.series["w_probe"]) > 1.0
 
 
+def _drift(r, deviation) -> float:
+    """The least-squares trend of H_hat - H_hat(0) over the run, relative to its largest
+    excursion: ~0 for a bounded oscillating error, ~1 for a steady drift."""
+    h = r.series["modified_hamiltonian"]
+    slope = np.polyfit(r.time, h - h[0], 1)[0]
+    return abs(slope) * (r.time[-1] - r.time[0]) / deviation
+
+
+@pytest.mark.parametrize("length", [10e3, 100e3])
+def test_3d_hamiltonian_over_six_hours_has_no_secular_drift(length):
+    """In- and out-of-plane libration (5 deg, 2 deg) and v, w excited, reel locked, 6 h
+    (explicit, dx = 1000 m): |H_hat - H_hat(0)| <= 1e-5 E with no trend (measured
+    3.9e-7 E at 10 km, 5.5e-8 E at 100 km; trend over the run 0.0003 and 0.012 of the
+    largest excursion)."""
+    r, deviation, energy = _energy_error({"run.duration": 6 * 3600.0, "initial.length": length})
+    assert deviation <= 1e-5 * energy, deviation / energy
+    assert _drift(r, deviation) < 0.1, _drift(r, deviation)
+    phi = r.series["libration_out_of_plane"]
+    assert np.max(phi) == pytest.approx(math.radians(2.0), rel=0.05)
+
+
 @pytest.mark.slow
 def test_3d_imex_hamiltonian_is_conserved_and_second_order():
     """The IMEX scheme's 3x3 blocks (3D.37) with the out-of-plane gravity gradient on the
