@@ -241,3 +241,42 @@ def test_out_of_plane_damper_average_reduces_to_the_rod_formula_without_tension_
     eps_t = eps * amp**2 / (amp**2 + floor**2)
     expected = -sigma * eps_t * (0.5 - 2 * rod.omega**2 / (4 * w**2 - rod.libration_frequency**2))
     assert out_of_plane_decay_rate(sc, 10000.0, amp) == pytest.approx(expected, rel=2e-3)
+
+
+def test_pd_torque_roots_are_its_pd_pair_and_the_free_libration():
+    """``pd_torque`` (k_p = (3 Omega)^2, k_d = 3 Omega: damping ratio 0.5): the model's
+    length pair is -k_d/2 +- i sqrt(k_p - k_d^2/4) exactly and the libration is left free
+    (+-i Omega sqrt(3 (1 + kappa)): the torque cancels the tension, so nothing feeds the
+    libration back); a run from 50 m and 0.5 deg off (dx = 1000 m, 6000 s) gives both within
+    2 %, and so does the elastic mesh's linearization."""
+    kp, kd = (3 * OMEGA) ** 2, 3 * OMEGA
+    sc = load_scenario(
+        "stationkeep",
+        [
+            *QUIET,
+            'control.law="pd_torque"',
+            "control.target_length=10km",
+            f"control.k_p={kp}",
+            f"control.k_d={kd}",
+            "initial.length=10050",
+            "initial.libration_deg=0.5",
+            "output.interval=20",
+            "run.duration=6000",
+        ],
+    )
+    st = stability(sc)
+    pair = complex(-kd / 2, math.sqrt(kp - kd**2 / 4))
+    rod = Rod(l=10e3, m=M_S, rho=sc.system.linear_density, x_o=0.0, omega=OMEGA)
+    upper = sorted((s for s in _in_plane(st) if s.imag > 0), key=lambda s: s.imag)
+    assert upper[1] == pytest.approx(pair, rel=1e-12)
+    assert upper[0].real == 0.0
+    assert upper[0].imag == pytest.approx(rod.libration_frequency, rel=2e-3)  # kappa ~ 1e-3
+    r = simulate(sc)
+    assert r.status == "completed", r.message
+    fit = sorted((s for s in _identified_roots(r, 10e3, t0=100.0) if s.imag > 1e-12), key=abs)
+    mesh = sorted((s for s in _in_plane(stability(sc, model="mesh")) if s.imag > 0), key=abs)
+    for roots in (fit, mesh):
+        assert roots[0].imag == pytest.approx(upper[0].imag, rel=0.02), (roots, upper)
+        assert abs(_zeta(roots[0])) < 0.01, roots
+        assert roots[1].imag == pytest.approx(pair.imag, rel=0.02), (roots, upper)
+        assert _zeta(roots[1]) == pytest.approx(0.5, rel=0.02), (roots, upper)
