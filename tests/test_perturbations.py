@@ -2,19 +2,22 @@
 
 The study ``examples/perturbations/study.py`` (the runs of
 ``examples/compare/perturbations.toml``: the paper's deployment downward with drag, the
-electrodynamic force, eccentric orbits and their circular twins; J2 skipped while refused) is
-run once on a coarse grid (dx = 2000 m, 2 h; about half a minute), and its results files and
+electrodynamic force, eccentric orbits and their circular twins; and the J2 reference frame at
+i = 0, 51.6 and 97 deg, J2 with drag refused) is run once on a coarse grid (dx = 2000 m, 2 h;
+about a minute, plus the 3-D J2 kernels' compilation when cold), and its results files and
 table are checked:
 
 * Eq. (16) as the paper states it, M(t) - M(0) = -k int l'^2 dt, holds on a circle without
   forces to the grid's own error; with drag or the electrodynamic force M gains
-  a3 W_force / (E_T A_T L), and on an eccentric orbit a3 / (E_T A_T L) times the frame's work
-  and the law's equilibrium mismatch (``mission_perturbation``). The modified balance is
+  a3 W_force / (E_T A_T L), and on an eccentric orbit and in the J2 frame a3 / (E_T A_T L)
+  times the frame's work and the law's equilibrium mismatch (``mission_perturbation``). The modified balance is
   checked against the perturbation term itself: the grid's error of Eq. (16) is the same in a
   run and in its unperturbed twin, so their difference leaves the term to within 1 % of it;
 * the energy balance H_hat(t) - H_hat(0) + W_reel - E_in = W_force + W_frame closes in every run;
 * on an eccentric orbit M is no longer monotone (the law's guarantee is lost);
-* the J2 case is skipped with the scenario's refusal as its note (or runs, once J2 exists).
+* in the J2 frame the tether stays in the plane at i = 0 and leaves it at i = 51.6 and 97 deg
+  with the rigid rod's forced out-of-plane libration (5/2) J2 (R_E/a)^2 sin 2i;
+* a refused case (J2 with drag) is skipped with the scenario's refusal as its note.
 
 Slow: the full study on the paper's grid (dx = 250 m, 20 h), the numbers of
 docs/perturbations.md.
@@ -56,6 +59,8 @@ ECCENTRIC = {
     "eccentric, e = 0.01": "circular, n of e = 0.01",
     "eccentric, e = 0.05": "circular, n of e = 0.05",
 }
+J2 = ("J2, i = 0", "J2, i = 51.6 deg", "J2, i = 97 deg")
+J2_INCLINED = {"J2, i = 51.6 deg": 51.6, "J2, i = 97 deg": 97.0}
 
 
 def _rows(out: Path) -> dict[str, dict[str, str]]:
@@ -77,13 +82,13 @@ def coarse(tmp_path_factory):
 def test_every_run_completes_and_its_energy_balance_closes(coarse):
     rows = _rows(coarse)
     ran = [r for r in rows.values() if not r["status"].startswith("skipped")]
-    assert len(ran) >= 9
+    assert len(ran) >= 12
     for r in ran:
         assert r["status"] == "completed", r
         # H_hat(t) - H_hat(0) + W_reel - E_in = W_force + W_frame (measured <= 1.8e-4 of the
         # swing of H_hat on this grid)
         assert float(r["energy_closure"]) < 1e-3, r["label"]
-    for label in FORCED:  # the forces do work, and it enters the balance
+    for label in (*FORCED, *J2):  # the forces and the J2 frame do work; it enters the balance
         assert abs(float(rows[label]["perturbation_work_J"])) > 1e3, label
 
 
@@ -93,16 +98,18 @@ def test_eq16_as_stated_holds_only_without_perturbations(coarse):
         # the grid's own error of Eq. (16) (2.5e-4 of int k l'^2 dt at dx = 2000 m)
         assert float(rows[label]["eq16_stated"]) < 1e-3, label
         assert float(rows[label]["perturbation_share"]) == 0.0
-    for label in (*FORCED, *ECCENTRIC):
+    for label in (*FORCED, *ECCENTRIC, *J2):
         assert float(rows[label]["eq16_modified"]) < 1e-3, label
     for label in FORCED:  # 0.2-0.3 % of the dissipation over 2 h: above the grid's error
         assert float(rows[label]["eq16_stated"]) > 5 * float(rows[label]["eq16_modified"])
+    for label in J2:  # 1.1-2.7 % of the dissipation over 2 h (the grid's error 2.5e-4)
+        assert float(rows[label]["eq16_stated"]) > 20 * float(rows[label]["eq16_modified"])
     # on the eccentric orbits the stated law misses by 19 % and 64 % of int k l'^2 dt (2 h)
     for label in ECCENTRIC:
         assert float(rows[label]["eq16_stated"]) > 0.1, label
 
 
-@pytest.mark.parametrize("label", [*FORCED, *ECCENTRIC])
+@pytest.mark.parametrize("label", [*FORCED, *ECCENTRIC, *J2])
 def test_modified_eq16_closes_to_one_percent_of_the_perturbation_term(coarse, label):
     twin = ECCENTRIC.get(label, "unperturbed")
     s, c = _series(coarse, label), _series(coarse, twin)
@@ -113,7 +120,8 @@ def test_modified_eq16_closes_to_one_percent_of_the_perturbation_term(coarse, la
     twin_departure = np.interp(s["time"], c["time"], c["departure"])
     assert np.max(np.abs(s["departure"] - twin_departure)) > 0.5 * scale
     # ... to the grid's error of Eq. (16), which the unperturbed twin has too: the rest is
-    # within 1 % of the term (measured 0.23-0.51 % with the forces, 0.01 % eccentric, 2 h)
+    # within 1 % of the term (measured 0.23-0.51 % with the forces, 0.01 % eccentric,
+    # 0.01-0.04 % in the J2 frame, 2 h)
     residual = s["departure"] - term - twin_departure
     assert np.max(np.abs(residual)) < 0.01 * scale, np.max(np.abs(residual)) / scale
 
@@ -128,16 +136,93 @@ def test_the_mission_function_can_rise_on_an_eccentric_orbit(coarse):
     assert float(rows["eccentric, e = 0.05"]["mission_rise"]) > 0.3
 
 
-def test_a_refused_case_is_skipped_with_the_refusal_as_its_note(coarse):
+def test_the_j2_frame_enters_m_through_the_laws_equilibrium(coarse):
+    """In the J2 frame the law's Q_e follows omega_Z(t) while the reel equation and the inflow
+    see S_XX(t) and H_hat_e the frame at t = 0: the frame's work alone leaves 19-50 % of the
+    term unexplained (measured over 2 h); with the law's equilibrium mismatch it closes."""
+    c = _series(coarse, "unperturbed")
+    for label in J2:
+        path = coarse / study.RUNS_DIR / f"{study.slugify(label)}.nc"
+        with study.open_results(path) as ds:
+            work = np.asarray(ds["frame_work"].values + ds["force_work"].values, dtype=float)
+            sc = study.build_scenario(study.tomllib.loads(str(ds.attrs["scenario_toml"])))
+        s = _series(coarse, label)
+        frame_only = sc.control.a3 * work / sc.system.scaling.unit("energy")
+        twin = np.interp(s["time"], c["time"], c["departure"])
+        scale = float(np.max(np.abs(s["perturbation"])))
+        assert np.max(np.abs(s["departure"] - frame_only - twin)) > 0.1 * scale, label
+
+
+def test_j2_out_of_plane_libration_is_the_rigid_rods_forced_one(coarse):
+    """At i = 0 the J2 frame has omega_X = S_XZ = S_YZ = 0: the tether stays in the plane
+    exactly. Inclined, the frame drives the out-of-plane libration at the orbit frequency,
+    phi'' + 4 n^2 phi = S_XZ = (15/2) J2 (R_E/a)^2 n^2 sin(2i) sin u, forced amplitude
+    (5/2) J2 (R_E/a)^2 sin 2i (0.140 deg at 51.6 deg, 0.035 deg at 97 deg); started in the
+    plane the free libration at 2 n joins it, up to 1.30 times that for the rigid rod."""
     rows = _rows(coarse)
-    j2 = rows["J2"]
-    if j2["status"].startswith("skipped"):
-        assert "orbit.gravity" in j2["status"]
-        assert not (coarse / study.RUNS_DIR / "j2.nc").exists()
-        assert "J2: skipped" in (coarse / "perturbations.md").read_text()
-    else:  # J2 in the kernels: the case ran like the others
-        assert j2["status"] == "completed"
-        assert float(j2["energy_closure"]) < 1e-3
+    s = study.study_metrics(coarse / study.RUNS_DIR / "j2_i_0.nc", 1800.0)[1]
+    assert np.all(s["out_of_plane"] == 0.0)
+    assert float(rows["J2, i = 0"]["peak_out_of_plane_deg"]) == 0.0
+    for label, inclination in J2_INCLINED.items():
+        r = {k: float(v) for k, v in rows[label].items() if k not in ("label", "status")}
+        rigid = r["rigid_out_of_plane_deg"]
+        assert rigid == pytest.approx(
+            math.degrees(
+                2.5
+                * study.EARTH_J2
+                * (study.EARTH_RADIUS / 6620e3) ** 2
+                * abs(math.sin(2 * math.radians(inclination)))
+            )
+        )
+        # measured 1.2 % and 1.6 % above the rigid rod over the last 0.5 h of 2 h
+        assert r["out_of_plane_orbit_deg"] == pytest.approx(rigid, rel=0.05), label
+        # measured 1.11 times it: above the forced amplitude, within the rigid start's 1.30
+        assert rigid < r["peak_out_of_plane_deg"] < 1.3 * rigid, label
+
+
+def test_a_refused_case_is_skipped_with_the_refusal_as_its_note(coarse):
+    """J2 with drag stays refused (the drag reads a circular reference orbit): the study
+    skips it, with the scenario's refusal as its note, and writes no results file."""
+    rows = _rows(coarse)
+    refused = rows["J2, drag, NRLMSIS"]
+    assert refused["status"].startswith("skipped")
+    assert "orbit.gravity" in refused["status"] and "nrlmsis" in refused["status"]
+    assert not (coarse / study.RUNS_DIR / "j2_drag_nrlmsis.nc").exists()
+    assert "J2, drag, NRLMSIS: skipped" in (coarse / "perturbations.md").read_text()
+
+
+def test_j2_frame_helper_against_first_order_j2():
+    """The study's J2 frame (the kernels' table) against the first-order J2 closed forms of
+    ``rigid_out_of_plane``: omega_X = -(3/2) c n sin(2i) sin u, S_XZ = (15/2) c n^2 sin(2i)
+    sin u and the mean of S_XX - 3 omega_Z^2 (the reel's radial coefficient less the law's)
+    3 c n^2 (1 - (3/2) sin^2 i), c = J2 (R_E/a)^2, over one orbit (no kernel run)."""
+    from tetherdyn.config import load_scenario
+
+    for inclination in (0.0, 51.6, 97.0):
+        sc = load_scenario(
+            "probe",
+            {
+                "environment.atmosphere": "none",
+                "orbit.gravity": "j2",
+                "orbit.inclination_deg": inclination,
+                "run.duration": 5400.0,
+            },
+        )
+        n = sc.system.orbit_rate
+        c = study.EARTH_J2 * (study.EARTH_RADIUS / sc.orbit.semi_major_axis) ** 2
+        t = np.arange(0.0, 2 * math.pi / n, 10.0)
+        f = study.j2_frame(sc, t)
+        s2i = math.sin(2 * math.radians(inclination))
+        if inclination == 0.0:
+            assert np.all(f["omega_x"] == 0.0) and np.all(f["s_xz"] == 0.0)
+        else:  # the deployment is downward: the kernels' X is -X of the orbital frame
+            su = np.sin(f["mean_anomaly"])
+            assert np.max(np.abs(f["omega_x"] - 1.5 * c * n * s2i * su)) < 0.02 * 1.5 * c * n
+            assert np.max(np.abs(f["s_xz"] + 7.5 * c * n * n * s2i * su)) < 0.02 * 7.5 * c * n * n
+        mean = np.mean(f["gradient"] - 3 * f["rate"] ** 2) / (3 * n * n)
+        assert mean == pytest.approx(
+            c * (1 - 1.5 * math.sin(math.radians(inclination)) ** 2), abs=0.02 * c
+        )
 
 
 def test_static_tilt_and_kepler_helpers_against_closed_forms():

@@ -4,7 +4,9 @@ The runs are those of ``examples/compare/perturbations.toml`` (the paper's deplo
 downward, scenario ``probe``, with one perturbation at a time: drag from the exponential and
 the NRLMSIS atmosphere, the electrodynamic force in the dipole and the IGRF field, eccentric
 orbits e = 0.01 and 0.05 beside circular twins at their mean motion), plus the cases of
-:data:`EXTRA_RUNS` (J2), which are skipped with a note while the scenario refuses them. They
+:data:`EXTRA_RUNS`: the J2 reference frame at i = 0, 51.6 and 97 deg, and J2 with drag,
+which the scenario refuses (the drag reads a circular reference orbit): a refused case is
+skipped with the refusal as its note. They
 run through ``tetherdyn.compare`` (results files ``runs/<label>.nc``, ``comparison.md/.csv``
 and its overlaid figures of length, libration, |v| at the probe and torque); everything after
 that is read back from the results files. For each run (SI; angles in degrees):
@@ -31,7 +33,10 @@ that is read back from the results files. For each run (SI; angles in degrees):
   docs/model.md, sections 4.14-4.15, with the density and the field along the tether),
   against the final angle;
 * on an eccentric orbit, the libration's response at the orbit frequency over the window
-  against the rigid rod's forced libration Theta = e sin M (:func:`forced_libration`).
+  against the rigid rod's forced libration Theta = e sin M (:func:`forced_libration`);
+* in the J2 frame, the out-of-plane libration's response at the orbit frequency over the
+  window against the rigid rod's, phi = (5/2) J2 (R_E/a)^2 sin(2i) sin u
+  (:func:`rigid_out_of_plane`, :func:`forced_out_of_plane`).
 
 Written: ``perturbations.md`` and ``perturbations.csv`` (the study's table), ``eq16.png``
 (M(t) - M(0) + int k l'^2 dt against the perturbations' term) and ``final_state.png`` (length
@@ -73,21 +78,34 @@ from tetherdyn.compare import (
     slugify,
 )
 from tetherdyn.config import Scenario, build_scenario
-from tetherdyn.environment.constants import EARTH_RADIUS, EARTH_ROTATION_RATE
+from tetherdyn.environment.constants import EARTH_J2, EARTH_RADIUS, EARTH_ROTATION_RATE
 from tetherdyn.environment.magnetic import DIPOLE_B0
 from tetherdyn.environment.orbit import solve_kepler, true_to_mean_anomaly
 from tetherdyn.errors import ConfigError
 from tetherdyn.metrics import settle_time
+from tetherdyn.physics.environment import FRAME_TABLE_INTERVALS, FRAME_TABLE_STEP
 from tetherdyn.physics.equilibrium import equilibrium_reelout_strain
 from tetherdyn.results import open_results
+from tetherdyn.simulate import j2_frame_table
 
 HERE = Path(__file__).resolve().parent
 COMPARISON = HERE.parent / "compare" / "perturbations.toml"
 HOUR = 3600.0
 #: cases beyond the comparison file: kept when the scenario accepts them, else skipped with
-#: the refusal as the note (J2 is not yet in the kernels)
+#: the refusal as the note. The J2 frame equatorial (it stays in the plane), at the ISS's
+#: inclination and at a sun-synchronous one (the out-of-plane forcing ~ sin 2i), and J2 with
+#: the NRLMSIS drag of the probe scenario (refused: the drag reads a circular orbit).
 EXTRA_RUNS: tuple[CompareRun, ...] = (
-    CompareRun("J2", ('environment.atmosphere="none"', 'orbit.gravity="j2"')),
+    CompareRun("J2, i = 0", ('environment.atmosphere="none"', 'orbit.gravity="j2"')),
+    CompareRun(
+        "J2, i = 51.6 deg",
+        ('environment.atmosphere="none"', 'orbit.gravity="j2"', "orbit.inclination_deg=51.6"),
+    ),
+    CompareRun(
+        "J2, i = 97 deg",
+        ('environment.atmosphere="none"', 'orbit.gravity="j2"', "orbit.inclination_deg=97.0"),
+    ),
+    CompareRun("J2, drag, NRLMSIS", ('orbit.gravity="j2"',)),
 )
 SETTLE_TOLERANCE = 0.002
 
@@ -123,11 +141,47 @@ def study_spec(args: argparse.Namespace) -> tuple[CompareSpec, list[tuple[str, s
 # ------------------------------------------------------------------------------ physics
 
 
+def j2_frame(sc: Scenario, time: np.ndarray) -> dict[str, np.ndarray]:
+    """The J2 frame as the kernels fly it (docs/model.md, section 4.17), from the same table
+    of cubics (:func:`tetherdyn.simulate.j2_frame_table`, built from the scenario: the run's
+    duration and elements) at ``time`` (s, from 0): the frame rates omega_Z ("rate") and
+    omega_X (rad/s, the kernels' axes), the entries S_XX ("gradient", the radial coefficient
+    of the reel equation and the inflow potential) and S_XZ of S = G + |omega|^2 I -
+    omega omega^T (1/s^2), and the in-plane turn u = u(0) + int omega_Z dt (rad, from the
+    argument of latitude at t = 0)."""
+    table = j2_frame_table(sc)
+    unit = sc.system.scaling.time
+    x = np.asarray(time, dtype=float) / unit
+    step = float(table[0, FRAME_TABLE_STEP])
+    count = int(table[0, FRAME_TABLE_INTERVALS])
+    k = np.clip((x // step).astype(int), 0, count - 1)
+    tau = x - k * step
+    rows = table[k + 1]
+
+    def value(q: int) -> np.ndarray:
+        c = rows[:, 4 * q : 4 * q + 4]
+        return np.asarray(((c[:, 0] * tau + c[:, 1]) * tau + c[:, 2]) * tau + c[:, 3])
+
+    rate = value(2) / unit
+    u0 = math.radians(sc.orbit.argument_of_perigee_deg + sc.orbit.true_anomaly_deg)
+    turn = u0 + cumulative(np.asarray(time, dtype=float), rate)
+    return {
+        "rate": rate,
+        "gradient": value(3) / unit**2,
+        "omega_x": value(0) / unit,
+        "s_xz": value(7) / unit**2,
+        "mean_anomaly": turn,
+    }
+
+
 def kepler(sc: Scenario, time: np.ndarray) -> dict[str, np.ndarray]:
     """The reference orbit's frame rate nu' (rad/s), its radial gravity-gradient coefficient
     g = nu'^2 + 2 mu/R^3 (1/s^2; 3 Omega^2 on a circle) and the mean anomaly M (rad) at
     ``time`` (s): mean motion n = system.orbit_rate and mu = n^2 a^3, as the kernels take it
-    (docs/model.md, section 4.16)."""
+    (docs/model.md, section 4.16). In the J2 frame (``orbit.gravity = "j2"``) the same keys
+    from :func:`j2_frame`: omega_Z for nu', S_XX for g, the in-plane turn for M."""
+    if sc.orbit.gravity == "j2":
+        return j2_frame(sc, time)
     n = sc.system.orbit_rate
     e = sc.orbit.eccentricity
     if e == 0.0:
@@ -171,7 +225,8 @@ def mission_perturbation(sc: Scenario, time: np.ndarray, s: dict[str, np.ndarray
     (d cos alpha)^2) dt].
 
     The force terms' and the frame's work enter H_hat, so M, with the weight a3 (in the
-    paper's energy unit E_T A_T L). On an eccentric orbit the law's equilibrium reel force
+    paper's energy unit E_T A_T L). On an eccentric orbit (and in the J2 frame, with omega_Z
+    for nu' and S_XX for g: :func:`kepler`) the law's equilibrium reel force
     Q_e(t) is that of a circle at the frame rate nu'(t) (radial coefficient 3 nu'^2, not the
     frame's g(t) = nu'^2 + 2 mu/R^3), while the recorded H_hat_e(l) is the equilibrium of the
     frame frozen at t = 0 (radial coefficient g_0, reel force Q_e^0 at the rate
@@ -181,7 +236,7 @@ def mission_perturbation(sc: Scenario, time: np.ndarray, s: dict[str, np.ndarray
     sy = sc.system
     energy_unit = sy.scaling.unit("energy")
     work = s["force_work"] + s["frame_work"]
-    if sc.orbit.eccentricity > 0.0:
+    if sc.orbit.eccentricity > 0.0 or sc.orbit.gravity == "j2":
         k = kepler(sc, time)
         g0 = float(k["gradient"][0])
         q_now = equilibrium_reel_force(sc, s["length"], k["rate"])
@@ -313,6 +368,45 @@ def forced_libration(
     return math.degrees(math.hypot(coef[1], coef[2]))
 
 
+def rigid_out_of_plane(sc: Scenario) -> float:
+    """The rigid rod's forced out-of-plane libration in the J2 frame (deg; NaN otherwise).
+
+    Linearized about the local vertical (Theta = phi = 0, the rod's length constant), the
+    Z component of the frame's equations (docs/model.md 4.17) for a point on the rod is
+    phi'' + (S_XX - S_ZZ) phi = S_XZ - omega'_X Theta - 2 omega_X Theta' (omega_Y = 0 in the
+    orbital frame), with S_XX - S_ZZ = 4 n^2 to O(J2): the free out-of-plane libration at
+    2 n. The J2 frame gives, to first order in J2 (u the argument of latitude, c = J2 (R_E/a)^2):
+    omega_X = R a_W / h = -(3/2) c n sin(2i) sin u from the J2 acceleration across the plane,
+    and S_XZ = G_XZ - omega_X omega_Z with G_XZ = 6 c n^2 sin(2i) sin u (the J2 potential's
+    mixed second derivative), so S_XZ = (15/2) c n^2 sin(2i) sin u, at the orbit frequency.
+    About the vertical (Theta = 0) the forced response is
+    phi = S_XZ / (4 n^2 - n^2) = (5/2) c sin(2i) sin u; started in the plane at rest at
+    u = 0 the free libration at 2 n joins it, phi = (5/2) c sin(2i) (sin u - sin(2u)/2), peak
+    1.30 times the forced amplitude."""
+    if sc.orbit.gravity != "j2":
+        return math.nan
+    c = EARTH_J2 * (EARTH_RADIUS / sc.orbit.semi_major_axis) ** 2
+    return math.degrees(2.5 * c * abs(math.sin(2 * math.radians(sc.orbit.inclination_deg))))
+
+
+def forced_out_of_plane(
+    sc: Scenario, time: np.ndarray, out_of_plane: np.ndarray, window: np.ndarray
+) -> float:
+    """Amplitude (deg) of the out-of-plane libration's component at the orbit frequency over
+    ``window`` in the J2 frame (a least-squares fit of mean + sin u + cos u + the free
+    libration at 2 n, u the frame's in-plane turn), NaN otherwise; against
+    :func:`rigid_out_of_plane`."""
+    if sc.orbit.gravity != "j2":
+        return math.nan
+    turn = j2_frame(sc, time)["mean_anomaly"][window]
+    free = 2.0 * sc.system.orbit_rate * time[window]
+    basis = np.stack(
+        [np.ones_like(turn), np.sin(turn), np.cos(turn), np.sin(free), np.cos(free)], axis=1
+    )
+    coef, *_ = np.linalg.lstsq(basis, out_of_plane[window], rcond=None)
+    return math.degrees(math.hypot(coef[1], coef[2]))
+
+
 # ------------------------------------------------------------------------------ metrics
 
 
@@ -355,6 +449,10 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
         "final_length_range_m": float(np.ptp(s["length"][late])),
         "peak_libration_deg": base["peak_libration_deg"],
         "peak_out_of_plane_deg": base["peak_libration_out_of_plane_deg"],
+        "out_of_plane_orbit_deg": forced_out_of_plane(
+            sc, t, s.get("libration_out_of_plane", np.zeros_like(t)), late
+        ),
+        "rigid_out_of_plane_deg": rigid_out_of_plane(sc),
         "final_angle_deg": float(np.mean(lib[late])),
         "static_angle_deg": static_angle(sc, final_length),
         "forced_libration_deg": forced_libration(sc, t, s["libration"], late),
@@ -380,7 +478,8 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
     series["perturbation"] = pert
     series["target"] = np.full_like(t, target)
     series["dissipation"] = np.asarray(scale)
-    series["eccentric"] = np.asarray(sc.orbit.eccentricity > 0.0)
+    series["eccentric"] = np.asarray(sc.orbit.eccentricity > 0.0 or sc.orbit.gravity == "j2")
+    series["out_of_plane"] = np.degrees(s.get("libration_out_of_plane", np.zeros_like(t)))
     return row, series
 
 
@@ -397,6 +496,8 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("final_length_range_m", "length range over the window [m]"),
     ("peak_libration_deg", "peak libration [deg]"),
     ("peak_out_of_plane_deg", "peak out-of-plane [deg]"),
+    ("out_of_plane_orbit_deg", "out-of-plane at orbit frequency [deg]"),
+    ("rigid_out_of_plane_deg", "rigid rod, J2 out-of-plane [deg]"),
     ("final_angle_deg", "final angle [deg]"),
     ("static_angle_deg", "static tilt, rigid [deg]"),
     ("forced_libration_deg", "libration at orbit frequency [deg]"),
@@ -466,7 +567,7 @@ def plot(series: dict[str, dict[str, np.ndarray]], out: Path, window: float) -> 
         ax.plot(s["time"] / HOUR, s["departure"] * scale, color=color, lw=1.4, label=label)
         ax.plot(s["time"] / HOUR, s["perturbation"] * scale, color="k", lw=0.7, ls="--")
     axes[0].set_title("circular orbit, with a force", fontsize=10)
-    axes[1].set_title("eccentric orbit", fontsize=10)
+    axes[1].set_title("eccentric orbit, J2 frame", fontsize=10)
     axes[0].set_ylabel("M(t) - M(0) + int k l'^2 dt  [% of int k l'^2 dt at the end]")
     for ax in axes:
         ax.set_xlabel("time [h]")
@@ -480,7 +581,7 @@ def plot(series: dict[str, dict[str, np.ndarray]], out: Path, window: float) -> 
     fig.tight_layout()
     fig.savefig(out / "eq16.png", dpi=110)
     plt.close(fig)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(9, 9.5), sharex=True)
     for i, (label, s) in enumerate(series.items()):
         late = s["time"] >= s["time"][-1] - 2 * window
         th = s["time"][late] / HOUR
@@ -488,11 +589,16 @@ def plot(series: dict[str, dict[str, np.ndarray]], out: Path, window: float) -> 
             th, (s["length"][late] - s["target"][late]) / 1e3, color=f"C{i % 10}", lw=1, label=label
         )
         ax2.plot(th, s["libration"][late], color=f"C{i % 10}", lw=1)
+        if np.any(s["out_of_plane"] != 0.0):
+            ax3.plot(th, s["out_of_plane"][late], color=f"C{i % 10}", lw=1, label=label)
     ax1.set_ylabel("l - l_m [km]")
     ax2.set_ylabel("in-plane libration [deg]")
-    ax2.set_xlabel("time [h]")
+    ax3.set_ylabel("out-of-plane libration [deg]")
+    ax3.set_xlabel("time [h]")
     ax1.set_title("Where the law comes to rest: length and angle over the last hours", fontsize=10)
-    for ax in (ax1, ax2):
+    if ax3.get_legend_handles_labels()[0]:
+        ax3.legend(fontsize=7)
+    for ax in (ax1, ax2, ax3):
         ax.grid(alpha=0.3)
     ax1.legend(fontsize=7, ncol=2)
     fig.tight_layout()
