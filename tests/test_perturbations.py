@@ -274,7 +274,7 @@ def test_static_tilt_and_kepler_helpers_against_closed_forms():
 
 @pytest.mark.slow
 def test_full_study_on_the_paper_grid(tmp_path):
-    """The study on the paper's mesh (about 9 min): the numbers of docs/perturbations.md."""
+    """The study on the paper's mesh (about 10 min): the numbers of docs/perturbations.md."""
     study.main(["--full", "--out", str(tmp_path)])
     rows = {k: r for k, r in _rows(tmp_path).items() if not r["status"].startswith("skipped")}
     num = {
@@ -315,3 +315,17 @@ def test_full_study_on_the_paper_grid(tmp_path):
         # ... the libration at the orbit frequency the rigid rod's e sin M (within 0.4 %)
         assert r["forced_libration_deg"] == pytest.approx(r["rigid_forced_deg"], rel=0.02)
         assert r["mission_rise"] > 0.3, label  # M far from monotone (0.64, 2.8 M(0))
+    # the J2 frame: in the plane exactly at i = 0; inclined, the rigid rod's forced
+    # out-of-plane libration (measured within 0.3 % and 0.6 %)
+    assert num["J2, i = 0"]["peak_out_of_plane_deg"] == 0.0
+    for label in J2_INCLINED:
+        r = num[label]
+        assert r["out_of_plane_orbit_deg"] == pytest.approx(r["rigid_out_of_plane_deg"], rel=0.02)
+    for label in J2:
+        r = num[label]
+        # the rest moves by the first-order (a3/a2) c (1 - 3/2 sin^2 i) Q_e L / (E_T A_T)
+        # (+915, +72, -437 m; measured +926, +76, -433 m from the unperturbed final length)
+        shift = 1e3 * (r["final_length_km"] - base["final_length_km"])
+        assert shift == pytest.approx(r["j2_rest_shift_m"], abs=20.0), label
+        # M is not positive definite in the J2 frame (measured -0.10 to -0.03 M(0) at the end)
+        assert r["mission_end"] < 0.0, label

@@ -389,6 +389,30 @@ def rigid_out_of_plane(sc: Scenario) -> float:
     return math.degrees(2.5 * c * abs(math.sin(2 * math.radians(sc.orbit.inclination_deg))))
 
 
+def j2_rest_shift(sc: Scenario) -> float:
+    """The J2 frame's first-order shift (m) of the law's rest length from the circle's (NaN
+    outside the J2 frame; p = 0).
+
+    The tension follows the radial coefficient S_XX of the reel equation, but the law's Q_e
+    is that of a circle at the frame rate omega_Z (radial coefficient 3 omega_Z^2). To first
+    order in c = J2 (R_E/a)^2 (:func:`rigid_out_of_plane`: G_XX = 2 mu/R^3 + 6 c n^2
+    (1 - 3 sin^2 i sin^2 u), and the radial balance of the near-circular orbit
+    omega_Z^2 = mu/R^3 + (3/2) c n^2 (1 - 3 sin^2 i sin^2 u)),
+    S_XX - 3 omega_Z^2 = 3 c n^2 (1 - 3 sin^2 i sin^2 u), whose orbit mean is
+    3 c n^2 (1 - (3/2) sin^2 i): the reel force exceeds Q_e by that fraction of it, and the
+    rest condition of section 2 (l - l_m = (a3/a2) (T_O - T_e) L / (E_T A_T)) moves the rest by
+    (a3/a2) c (1 - (3/2) sin^2 i) Q_e(l_m) L / (E_T A_T)."""
+    if sc.orbit.gravity != "j2" or sc.control.p != 0.0:
+        return math.nan
+    sy, c = sc.system, sc.control
+    lm = float(c.target_length)
+    j2 = EARTH_J2 * (EARTH_RADIUS / sc.orbit.semi_major_axis) ** 2
+    share = j2 * (1 - 1.5 * math.sin(math.radians(sc.orbit.inclination_deg)) ** 2)
+    q_e = float(equilibrium_reel_force(sc, np.array([lm]), np.array([sy.orbit_rate]))[0])
+    ea = sy.youngs_modulus * sy.cross_section
+    return c.a3 / c.a2 * share * q_e / ea * sy.scaling.length
+
+
 def forced_out_of_plane(
     sc: Scenario, time: np.ndarray, out_of_plane: np.ndarray, window: np.ndarray
 ) -> float:
@@ -453,6 +477,7 @@ def study_metrics(path: Path, window: float) -> tuple[dict[str, Any], dict[str, 
             sc, t, s.get("libration_out_of_plane", np.zeros_like(t)), late
         ),
         "rigid_out_of_plane_deg": rigid_out_of_plane(sc),
+        "j2_rest_shift_m": j2_rest_shift(sc),
         "final_angle_deg": float(np.mean(lib[late])),
         "static_angle_deg": static_angle(sc, final_length),
         "forced_libration_deg": forced_libration(sc, t, s["libration"], late),
@@ -498,6 +523,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("peak_out_of_plane_deg", "peak out-of-plane [deg]"),
     ("out_of_plane_orbit_deg", "out-of-plane at orbit frequency [deg]"),
     ("rigid_out_of_plane_deg", "rigid rod, J2 out-of-plane [deg]"),
+    ("j2_rest_shift_m", "J2 rest shift, first order [m]"),
     ("final_angle_deg", "final angle [deg]"),
     ("static_angle_deg", "static tilt, rigid [deg]"),
     ("forced_libration_deg", "libration at orbit frequency [deg]"),
