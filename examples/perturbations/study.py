@@ -398,7 +398,7 @@ def j2_rest_shift(sc: Scenario) -> float:
     order in c = J2 (R_E/a)^2 (:func:`rigid_out_of_plane`: G_XX = 2 mu/R^3 + 6 c n^2
     (1 - 3 sin^2 i sin^2 u), and the radial balance of the near-circular orbit
     omega_Z^2 = mu/R^3 + (3/2) c n^2 (1 - 3 sin^2 i sin^2 u) + R''/R),
-    S_XX - 3 omega_Z^2 = 3 c n^2 (1 - 3 sin^2 i sin^2 u) - 3 R''/R, whose orbit mean is
+    S_XX - 3 omega_Z^2 = 3 c n^2 (1 - 3 sin^2 i sin^2 u) - 2 R''/R, whose orbit mean is
     3 c n^2 (1 - (3/2) sin^2 i): the reel force exceeds Q_e by that fraction of it, and the
     rest condition of section 2 (l - l_m = (a3/a2) (T_O - T_e) L / (E_T A_T)) moves the rest by
     (a3/a2) c (1 - (3/2) sin^2 i) Q_e(l_m) L / (E_T A_T)."""
