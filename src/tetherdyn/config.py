@@ -40,6 +40,11 @@ Time = Annotated[float, BeforeValidator(parse_time)]
 PAPER_DT = 0.0365
 #: The paper's node spacing (m).
 PAPER_DX = 250.0
+#: Multirate kick of the slow forces in the explicit scheme (``numerics.slow_force_steps``
+#: unset): the kick interval k dt at most this many acoustic crossings dx / c of a segment ...
+SLOW_FORCE_COURANT = 10.0
+#: ... and at most this fraction of the shortest transverse period 2 dx / c_t on the grid.
+SLOW_FORCE_PERIOD_FRACTION = 0.2
 #: Most mesh segments tether_length / dx a scenario may ask for (10^6: dx >= 0.13 m for the
 #: paper's 130-km tether; the paper's grid has 520).  A finer mesh would not fit in memory.
 MAX_SEGMENTS = 10**6
@@ -542,6 +547,18 @@ class NumericsSettings(_Section):
         "allowed", description="allowed: tension = EA eps (the paper); none: EA max(eps, 0)"
     )
 
+    slow_force_steps: int | None = Field(
+        None,
+        ge=1,
+        le=1000,
+        description=(
+            "Explicit scheme: steps k between two evaluations of the non-conservative "
+            "environment forces (drag, Lorentz), each applied as a kick of k dt (multirate, "
+            "docs/model.md 4.14). Unset: the largest k with k dt <= 10 dx / c and <= 0.2 of "
+            "the shortest transverse period 2 dx / c_t (10 at the paper's step); 1: every step"
+        ),
+        json_schema_extra={"unit": "1"},
+    )
     strain_limit: Real = Field(
         0.05,
         gt=0,
@@ -892,6 +909,24 @@ class Scenario(_Section):
             oop = self.initial.out_of_plane or any(f.out_of_plane for f in self.force_terms)
             return 3 if oop else 2
         return int(setting)
+
+    @property
+    def slow_force_steps(self) -> int:
+        """Steps k between two evaluations of the non-conservative force terms in the
+        explicit scheme (``numerics.slow_force_steps``, else the largest k with
+        k dt <= min(10 dx / c, 0.2 x 2 dx / c_t): a kick interval well inside the shortest
+        elastic periods the grid carries; 1 for the IMEX scheme, which evaluates them
+        every step)."""
+        if self.numerics.scheme != "explicit":
+            return 1
+        if self.numerics.slow_force_steps is not None:
+            return self.numerics.slow_force_steps
+        dx = self.numerics.dx
+        span = SLOW_FORCE_COURANT * dx / self.system.wave_speed
+        c_t = self.transverse_wave_speed
+        if c_t > 0.0:
+            span = min(span, SLOW_FORCE_PERIOD_FRACTION * 2.0 * dx / c_t)
+        return max(1, math.floor(span / self.dt * (1.0 + 1e-9)))
 
     @property
     def courant(self) -> float:

@@ -154,7 +154,7 @@ class Problem:
             sys, dx, STRAIN_MODELS[sc.numerics.strain], COMPRESSION_LAWS[sc.numerics.compression]
         )
         ini = sc.initial
-        forces = build_forces(sc.force_terms, scaling, sys)
+        forces = build_forces(sc.force_terms, scaling, sys).with_slow_steps(sc.slow_force_steps)
         state = initial_state(
             sys,
             dx,

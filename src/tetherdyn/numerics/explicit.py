@@ -92,20 +92,50 @@ def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
 
 
 @njit(cache=True)
+def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy):
+    """The force terms' share of ``force`` on nodes 0..m: the conservative terms at every
+    step; the non-conservative ones into ``f_nc`` (rows 0..m) times ``scale`` and added,
+    or, with ``scale`` = 0 (a step between two multirate kicks), not evaluated at all.
+    With ``scale`` = 1 the arithmetic of :func:`tetherdyn.physics.force_terms.add_forces`."""
+    ndim = pos.shape[1]
+    if not force_terms.has_nonconservative(findex):
+        force_terms.call_terms(t, fdata, findex, pos, vel, mass, m, force, dummy, dummy, 1, -1)
+        return
+    if force_terms.has_conservative(findex):
+        force_terms.call_terms(t, fdata, findex, pos, vel, mass, m, force, dummy, dummy, 1, 1)
+    if scale == 0.0:
+        return
+    for j in range(m + 1):
+        for c in range(ndim):
+            f_nc[j, c] = 0.0
+    force_terms.call_terms(t, fdata, findex, pos, vel, mass, m, f_nc, dummy, dummy, 1, 0)
+    if scale != 1.0:
+        for j in range(m + 1):
+            for c in range(ndim):
+                f_nc[j, c] *= scale
+    for j in range(m + 1):
+        for c in range(ndim):
+            force[j, c] += f_nc[j, c]
+
+
+@njit(cache=True)
 def _node_forces(
-    proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
+    proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc, scale
 ):
     """Elastic forces and the force terms ``fdata``/``findex`` on nodes 0..m into ``force``
     (:class:`tetherdyn.physics.force_terms.ForceSet`; None for both without terms, and
     the branch is compiled away; ``mass``: the node masses; the non-conservative terms'
-    share also in ``f_nc``).  Returns ``-dE/dl``, the work-conjugate tension at O."""
+    share, times ``scale`` (the multirate kick: k or 0, :func:`_term_forces`), also in
+    ``f_nc``).  Returns ``-dE/dl``, the work-conjugate tension at O."""
     dx = prm.dx
     h = length - m * dx
     out = elastic_forces_nd(
         proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
     )
     if findex is not None:
-        force_terms.add_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc)
+        # the Jacobian arguments are never touched without F_JACOBIAN (the interface)
+        dummy = force
+        _term_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy)
     return out[3]
 
 
@@ -127,15 +157,17 @@ def accelerations(
     fdata,
     findex,
     f_nc,
+    scale,
 ):
     """Non-Coriolis accelerations (elastic + environment + force terms) of nodes 0..m,
     ndim = ``len(proto)`` (:func:`_node_forces`, then :func:`_node_accelerations`).
 
-    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`).
+    ``env``: the environment at the time of ``pos`` (:func:`tetherdyn.physics.environment.at`);
+    ``scale``: the non-conservative terms' multirate factor (:func:`_term_forces`).
     Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
     q_l = _node_forces(
-        proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
+        proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc, scale
     )
     _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc)
     return q_l
@@ -177,6 +209,7 @@ def _event(
     fdata,
     findex,
     f_nc,
+    scale,
 ):
     """Deploy (kind +1) or wind (-1) a node at the end of a step (positions and velocities
     at one time level), ``tau`` after the threshold was crossed (``boundary.node_event``,
@@ -218,6 +251,7 @@ def _event(
         fdata,
         findex,
         f_nc,
+        scale,
     )
     correct_event(kind, tau, vel, acc, m, env, old)
     if kinematic:
@@ -373,6 +407,13 @@ def advance_nd(
         force_work = force_terms.has_nonconservative(findex)
     f_nc = np.zeros((n_nodes if force_work else 1, NDIM))
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
+    # multirate: the non-conservative terms act every `slow`-th step boundary as an impulse
+    # of slow * dt (f_nc holds slow times their force there; docs/model.md section 4.14)
+    slow = 1
+    if findex is not None:
+        slow = force_terms.slow_steps(findex)
+    kicked = integers[INTEGERS.step] % slow == 0  # f_nc acts at this boundary
+    scale = float(slow) if kicked else 0.0
 
     m = integers[INTEGERS.m]
     length = scalars[SCALARS.length]
@@ -398,6 +439,7 @@ def advance_nd(
         fdata,
         findex,
         f_nc,
+        scale,
     )
     l_acc = 0.0
     if not kinematic:
@@ -407,13 +449,16 @@ def advance_nd(
         scalars[SCALARS.torque] = torque
     else:
         scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
-    power_a = power_b = 0.0
+    power_a = power_b = power_start = 0.0
+    if findex is not None:
+        if force_work and kicked:
+            power_start = force_terms.power_of(f_nc, vel, m)
     frame_p0 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
     for _ in range(n_steps):
         h_start = length - m * dx
         if findex is not None:  # (pruned without force terms)
-            if force_work:  # work of the non-conservative terms per half kick: f . (v + v')/2
-                power_a = force_terms.power_of(f_nc, vel, m)
+            # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
+            power_a = power_start  # f_nc . v at the step's start (the last step's end)
         # kick (half) with the Coriolis term at the current velocity, and drift
         for j in range(m + 1):
             v = row_as(vel, j, proto)
@@ -425,7 +470,7 @@ def advance_nd(
                 vel[j, c] = v_h[c]
                 pos[j, c] += dt * v_h[c]
         if findex is not None:
-            if force_work:
+            if force_work and kicked:
                 power_b = force_terms.power_of(f_nc, vel, m)
                 scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
         rate0 = rate
@@ -450,11 +495,28 @@ def advance_nd(
             if findex is not None:
                 mass[m] = node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
         env = environment.at(t_end, prm)
+        if findex is not None:  # does the step's end take a multirate kick?
+            kicked = (integers[INTEGERS.step] + 1) % slow == 0
+            scale = float(slow) if kicked else 0.0
         q_l = _node_forces(
-            proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc
+            proto,
+            pos,
+            vel,
+            m,
+            length,
+            prm,
+            env,
+            force,
+            eps,
+            scratch,
+            mass,
+            fdata,
+            findex,
+            f_nc,
+            scale,
         )
         if findex is not None:
-            if force_work:
+            if force_work and kicked:
                 power_a = force_terms.power_of(f_nc, vel, m)
         # accelerations, and the second half kick with the Coriolis term at the central
         # velocity (the environment's implicit solve), in one pass
@@ -483,9 +545,11 @@ def advance_nd(
                 integers[INTEGERS.saturated] += 1
         inflow_pot = environment.inflow_potential(env)
         if findex is not None:
-            if force_work:
+            power_start = 0.0
+            if force_work and kicked:
                 power_b = force_terms.power_of(f_nc, vel, m)
                 scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
+                power_start = power_b
         if env.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
             frame_p1 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
             scalars[SCALARS.frame_work] += half * (frame_p0 + frame_p1)
@@ -536,9 +600,13 @@ def advance_nd(
                 fdata,
                 findex,
                 f_nc,
+                scale,
             )
             if integers[INTEGERS.status] != 0:
                 break
+            if findex is not None:
+                if force_work and kicked:  # the forces on the new mesh
+                    power_start = force_terms.power_of(f_nc, vel, m)
         finite = np.isfinite(rate)
         for c in range(NDIM):
             finite = finite and np.isfinite(pos[0, c])

@@ -37,7 +37,10 @@ It returns 0.0 for the flags it does not serve, and must not touch ``out``, ``ja
 A :class:`ForceSet` holds every configured term: ``data``, the terms' parameter vectors
 one after the other (tables of data are arrays of any length there), and ``rows``, one
 int64 row per term: the three function addresses, the offset and length of its
-parameters in ``data`` and its conservative flag.  With no term configured the steppers
+parameters in ``data``, its conservative flag and, for a non-conservative term, the
+number of steps k between two of its evaluations in the explicit scheme (1: every step;
+k > 1: the multirate kick of docs/model.md section 4.14, the force applied as an impulse
+of k dt every k-th step; :meth:`ForceSet.with_slow_steps`).  With no term configured the steppers
 receive None for both (:meth:`tetherdyn.numerics.schemes.Scheme.advance`), and numba
 compiles a variant of them with every force branch removed: the paper's runs execute the
 code they ran before this interface existed (bit-identical, and as fast).
@@ -73,7 +76,8 @@ X_JIT_ADDR = 2
 X_OFFSET = 3
 X_SIZE = 4
 X_CONSERVATIVE = 5
-X_COLUMNS = 6
+X_EVERY = 6  # explicit scheme: steps between two evaluations of a non-conservative term
+X_COLUMNS = 7
 
 _ARR1 = types.float64[::1]
 _ARR2 = types.float64[:, ::1]
@@ -106,10 +110,19 @@ class ForceSet(NamedTuple):
             index[k, X_OFFSET] = offset
             index[k, X_SIZE] = p.size
             index[k, X_CONSERVATIVE] = 1 if conservative else 0
+            index[k, X_EVERY] = 1
             chunks.append(p)
             offset += p.size
         data = np.concatenate(chunks) if chunks else np.zeros(1)
         return cls(data if data.size else np.zeros(1), index)
+
+    def with_slow_steps(self, every: int) -> ForceSet:
+        """The same terms with the non-conservative ones evaluated every ``every`` steps
+        of the explicit scheme (the multirate kick; the IMEX scheme evaluates every term
+        every step)."""
+        rows = self.rows.copy()
+        rows[rows[:, X_CONSERVATIVE] == 0, X_EVERY] = max(1, int(every))
+        return ForceSet(self.data, rows)
 
 
 def no_forces() -> ForceSet:
@@ -208,6 +221,26 @@ def nonconservative_power(t, data, index, pos, vel, mass, m):
     """Power ``sum_j f_j . v_j`` of the non-conservative terms (0 when there are none)."""
     dummy = np.zeros((1, pos.shape[1] ** 2))
     return call_terms(t, data, index, pos, vel, mass, m, dummy, dummy, dummy, F_POWER, 0)
+
+
+@njit(cache=True)
+def slow_steps(index):
+    """Steps between two evaluations of the non-conservative terms in the explicit scheme
+    (the largest ``X_EVERY`` of them; 1 without such terms)."""
+    k = 1
+    for i in range(index.shape[0]):
+        if index[i, X_CONSERVATIVE] == 0 and index[i, X_EVERY] > k:
+            k = index[i, X_EVERY]
+    return k
+
+
+@njit(cache=True)
+def has_conservative(index):
+    """True when a conservative term is configured."""
+    for k in range(index.shape[0]):
+        if index[k, X_CONSERVATIVE] != 0:
+            return True
+    return False
 
 
 @njit(cache=True)
