@@ -119,6 +119,17 @@ def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy)
 
 
 @njit(cache=True)
+def _reopen(f_nc, acc, inv_mass, m, ratio):
+    """The multirate kick's second half for a window of another length: ``f_nc`` and its
+    share of ``acc`` (nodes 0..m) times ``ratio`` (the new over the old window length)."""
+    for j in range(m + 1):
+        for c in range(f_nc.shape[1]):
+            extra = (ratio - 1.0) * f_nc[j, c]
+            acc[j, c] += extra * inv_mass[j]
+            f_nc[j, c] += extra
+
+
+@njit(cache=True)
 def _node_forces(
     proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc, scale
 ):
@@ -407,13 +418,17 @@ def advance_nd(
         force_work = force_terms.has_nonconservative(findex)
     f_nc = np.zeros((n_nodes if force_work else 1, NDIM))
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
-    # multirate: the non-conservative terms act every `slow`-th step boundary as an impulse
-    # of slow * dt (f_nc holds slow times their force there; docs/model.md section 4.14)
+    # multirate (docs/model.md section 4.14): the call's steps are cut into windows of
+    # `slow` steps (the last one shorter); the non-conservative terms are evaluated at the
+    # windows' ends only and act there as two half kicks, each of the adjacent window's
+    # length (f_nc holds that length times their force), so that the state at the call's end
+    # (an output time) has closed its last window
     slow = 1
     if findex is not None:
         slow = force_terms.slow_steps(findex)
-    kicked = integers[INTEGERS.step] % slow == 0  # f_nc acts at this boundary
-    scale = float(slow) if kicked else 0.0
+    last_b = 0  # the step (counted from the call's start) of the last window end
+    kicked = True  # f_nc acts at the current step boundary (a window end)
+    scale = float(max(1, min(slow, n_steps)))  # the length of the window it opens
 
     m = integers[INTEGERS.m]
     length = scalars[SCALARS.length]
@@ -454,7 +469,7 @@ def advance_nd(
         if force_work and kicked:
             power_start = force_terms.power_of(f_nc, vel, m)
     frame_p0 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
-    for _ in range(n_steps):
+    for i in range(n_steps):
         h_start = length - m * dx
         if findex is not None:  # (pruned without force terms)
             # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
@@ -495,9 +510,12 @@ def advance_nd(
             if findex is not None:
                 mass[m] = node_mass(m, m, length - m * dx, dx, prm.subsatellite_mass)
         env = environment.at(t_end, prm)
-        if findex is not None:  # does the step's end take a multirate kick?
-            kicked = (integers[INTEGERS.step] + 1) % slow == 0
-            scale = float(slow) if kicked else 0.0
+        close = 0  # the length of the window the step's end closes (0: inside a window)
+        if findex is not None:
+            if i + 1 - last_b == slow or i + 1 == n_steps:
+                close = i + 1 - last_b
+            kicked = close > 0
+            scale = float(close)
         q_l = _node_forces(
             proto,
             pos,
@@ -550,6 +568,14 @@ def advance_nd(
                 power_b = force_terms.power_of(f_nc, vel, m)
                 scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
                 power_start = power_b
+            if kicked:  # a window end: the next window opens with its own length
+                last_b = i + 1
+                opening = min(slow, n_steps - last_b)
+                if opening > 0 and opening != close:
+                    ratio = opening / close
+                    _reopen(f_nc, acc, inv_mass, m, ratio)
+                    power_start *= ratio
+                scale = float(opening)
         if env.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
             frame_p1 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
             scalars[SCALARS.frame_work] += half * (frame_p0 + frame_p1)
