@@ -146,6 +146,31 @@ def test_energy_residual_falls_at_least_as_dt_squared():
     assert min(orders) >= 1.8, (errors, orders)
 
 
+def test_multirate_kick_converges_as_its_interval_squared():
+    """The explicit scheme's multirate kick (the drag evaluated every k-th step, applied
+    as an impulse of k dt split over the two adjacent half kicks): a symmetric
+    composition, so the series differ from the every-step run (k = 1) by O((k dt)^2), and
+    the energy balance closes at every k.  Measured (1200 s, dx = 1000 m, dt = 0.146 s):
+    max |v_probe(k) - v_probe(1)| = 1.15e-4, 4.64e-4, 1.86e-3 m at k = 4, 8, 16 (orders
+    2.02, 2.00), libration 2.0e-9, 1.2e-8, 5.6e-8 rad, force_work 4.8e-5, 3.5e-4,
+    1.7e-3 J (2.9, 2.3); the balance's residual 4.0e-4 J at k = 1, 4.9e-4 J at 16."""
+    runs = {
+        k: simulate(_station("explicit", f"numerics.slow_force_steps={k}")) for k in (1, 4, 8, 16)
+    }
+    energy = _libration_energy(runs[1].scenario)
+    for r in runs.values():
+        assert r.status == "completed"
+        h, work = r["hamiltonian"], r["force_work"]
+        assert np.max(np.abs(h - h[0] - work)) <= 1e-5 * energy
+    for name in ("v_probe", "libration", "force_work"):
+        errors = [np.max(np.abs(runs[k][name] - runs[1][name])) for k in (4, 8, 16)]
+        orders = [math.log2(a / b) for a, b in itertools.pairwise(errors[::-1])]
+        assert min(orders) >= 1.8, (name, errors, orders)
+    # the default k at the paper's step: 10 (10 acoustic crossings of a segment)
+    assert load_scenario("probe").slow_force_steps == 10
+    assert load_scenario("probe", ['numerics.scheme="imex"']).slow_force_steps == 1
+
+
 # --------------------------------------------------------------------------------------
 # the compiled term: force paths, Jacobians, power
 # --------------------------------------------------------------------------------------
