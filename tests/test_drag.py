@@ -676,3 +676,88 @@ def test_electrodynamic_force_in_igrf_is_3d_and_balances_energy():
     assert np.max(np.abs(work)) > 100.0
     assert np.max(np.abs(h - h[0] - work)) <= 1e-5 * np.max(np.abs(work))
     assert np.max(np.abs(r["libration_out_of_plane"])) > math.radians(0.1)
+
+
+def _dipole_station(*over: str):
+    return load_scenario(
+        "stationkeep",
+        [
+            "numerics.dx=1000",
+            'environment.magnetic_field="dipole"',
+            "environment.current=3",
+            "run.duration=1200",
+            "initial.libration_deg=5",
+            *over,
+        ],
+    )
+
+
+def test_lorentz_work_closes_the_energy_balance_at_order_two():
+    """Stationkeeping from 5 deg in the aligned dipole (equatorial, I = 3 A): the recorded
+    ``lorentz_work`` is the kernels' ``force_work`` (the only non-conservative term) and
+    H(t) - H(0) = lorentz_work with a residual that falls as dt^2 (the multirate interval
+    fixed at k = 4 steps).  Measured: 803 J of work; residual 5.5e-4, 1.5e-4 J at dt =
+    0.146, 0.073 s (order 1.83; without the current the scheme's own 3.7e-4, 9.2e-5 J)."""
+    residuals = []
+    for dt in (0.146, 0.073):
+        r = simulate(_dipole_station(f"numerics.dt={dt}", "numerics.slow_force_steps=4"))
+        assert r.status == "completed"
+        h, work = r["hamiltonian"], r["lorentz_work"]
+        assert np.array_equal(work, r["force_work"])
+        assert abs(work[-1]) > 500.0  # the work the balance has to account for
+        residuals.append(np.max(np.abs(h - h[0] - work)))
+    order = math.log2(residuals[0] / residuals[1])
+    assert order >= 1.75, (residuals, order)
+    assert residuals[1] <= 1e-6 * abs(work[-1])
+    # with drag too, the kernels integrate both works together: neither series is recorded
+    both = simulate(_dipole_station("run.duration=60", 'environment.atmosphere="exponential"'))
+    assert "lorentz_work" not in both.series and "drag_work" not in both.series
+    assert "lorentz_force" in both.series and "force_work" in both.series
+
+
+def test_lorentz_force_of_a_straight_tether_is_i_l_b():
+    """The total Lorentz force on the tether (``lorentz_force``): for a straight tether
+    perpendicular to a uniform field (the term's field table set to a constant B along the
+    orbit normal), |sum I dl x B| = I L B to round-off, whatever the node spacing, in 2-D
+    and 3-D; in the aligned dipole of an equatorial orbit, the recorded value at t = 0
+    (the straight radial tether of the initial state) equals the analytic
+    I B_0 R_E^3 int dr / r^3 along it (within 2e-6: the field table's linear
+    interpolation in r^-3 on 5 km, the trapezoidal lumping on 1 km)."""
+    from tetherdyn.environment.magnetic import DIPOLE_B0
+    from tetherdyn.forces.electrodynamic import Q_HEADER, Q_NT, Q_NX, lorentz_total
+
+    sc = _dipole_station("initial.libration_deg=0", "initial.v_amplitude=0")
+    pb = Problem.from_scenario(sc)
+    scaling = sc.system.scaling
+    p = pb.lorentz.copy()
+    nt, nx = int(p[Q_NT]), int(p[Q_NX])
+    q = 3.0 * 2.5e-5 * scaling.length / scaling.unit("force")  # I B L / F_unit, B = 25 uT
+    table = np.zeros((nt, nx, 3))
+    table[..., 2] = q
+    p[Q_HEADER:] = table.reshape(-1)
+    rng = np.random.default_rng(5)
+    out = np.zeros(3)
+    for ndim in (2, 3):
+        m = 9
+        s = np.sort(rng.uniform(0.05, 1.0, m + 1))[::-1]  # uneven spacing, node 0 farthest
+        direction = np.array([0.8, 0.6, 0.0])[:ndim]
+        pos = np.zeros((m + 3, ndim))
+        pos[: m + 1] = 0.1 * s[:, None] * direction  # from O along the direction
+        lorentz_total(0.3, p, pos, m, out)
+        chord = float(np.linalg.norm(pos[0]))
+        assert math.hypot(*out) == pytest.approx(q * chord, rel=1e-14)
+        assert out[2] == 0.0
+    # the aligned dipole, as recorded
+    r = simulate(
+        _dipole_station("initial.libration_deg=0", "initial.v_amplitude=0", "run.duration=20")
+    )
+    pos = pb.state.pos
+    m = pb.state.m
+    L = scaling.length
+    x0 = sc.orbit.semi_major_axis + sc.system.drum_offset * math.cos(sc.system.drum_angle)
+    x1 = x0 + float(pos[0, 0]) * L
+    exact = 3.0 * DIPOLE_B0 * 6378137.0**3 * 0.5 * (1.0 / x0**2 - 1.0 / x1**2)
+    lorentz_total(0.0, pb.lorentz, pos, m, out)
+    seen = math.hypot(*out) * scaling.unit("force")
+    assert seen == pytest.approx(exact, rel=2e-6)
+    assert r["lorentz_force"][0] == pytest.approx(seen, rel=1e-15)

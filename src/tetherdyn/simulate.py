@@ -25,6 +25,7 @@ from .control.laws import ControlLaw, build_law
 from .environment.orbit import true_to_mean_anomaly
 from .errors import ConfigError
 from .forces.drag import subsatellite_drag
+from .forces.electrodynamic import lorentz_total
 from .forces.terms import FORCES, build_forces
 from .numerics import record as R
 from .numerics.mesh import (
@@ -71,7 +72,28 @@ DRAG_SERIES: dict[str, tuple[str, str, str]] = {
         "force",
     ),
 }
+#: Series of a run with the electrodynamic force (``environment.magnetic_field`` and
+#: ``current``), as :data:`DRAG_SERIES`.  ``lorentz_work`` is ``force_work`` when the Lorentz
+#: force is the only non-conservative term (so that H(t) - H(0) = lorentz_work, plus
+#: frame_work and the reel's terms); with drag too the kernels integrate the two together
+#: (``force_work``) and neither work series is recorded.
+LORENTZ_SERIES: dict[str, tuple[str, str, str]] = {
+    "lorentz_work": (
+        "J",
+        "work done by the electrodynamic (Lorentz) force on the tether",
+        "energy",
+    ),
+    "lorentz_force": (
+        "N",
+        "magnitude of the total Lorentz force I dl x B on the deployed tether (the "
+        "segment half at the reel-out point included)",
+        "force",
+    ),
+}
 SERIES.update({name: (unit, long) for name, (unit, long, _) in DRAG_SERIES.items()})
+SERIES.update({name: (unit, long) for name, (unit, long, _) in LORENTZ_SERIES.items()})
+#: every series evaluated by the driver at output times: name -> (unit, long, quantity)
+EXTRA_SERIES = {**DRAG_SERIES, **LORENTZ_SERIES}
 
 
 def series_names(ndim: int) -> tuple[str, ...]:
@@ -136,6 +158,10 @@ class Problem:
     drag: np.ndarray | None = None
     #: whether the drag is the only non-conservative term (``force_work`` is its work)
     drag_only_nonconservative: bool = False
+    #: the electrodynamic term's parameter vector (a view into ``forces.data``), or None
+    lorentz: np.ndarray | None = None
+    #: whether the Lorentz force is the only non-conservative term
+    lorentz_only_nonconservative: bool = False
     #: the eccentric reference orbit (``physics.environment.kepler_vector``), None: circular
     orbit: np.ndarray | None = None
 
@@ -177,13 +203,17 @@ class Problem:
         per_snap = sc.outputs_per_snapshot
         terms = sc.force_terms
         kinds = [t.kind for t in terms]
-        drag = None
-        only = False
-        if "drag" in kinds:
-            k = kinds.index("drag")
+        n_nc = sum(not FORCES[t.kind].conservative for t in terms)
+
+        def term_vector(kind: str) -> np.ndarray | None:
+            if kind not in kinds:
+                return None
+            k = kinds.index(kind)
             off, size = forces.rows[k, X_OFFSET], forces.rows[k, X_SIZE]
-            drag = forces.data[off : off + size]
-            only = sum(not FORCES[t.kind].conservative for t in terms) == 1
+            return forces.data[off : off + size]
+
+        drag = term_vector("drag")
+        lorentz = term_vector("electrodynamic")
         return cls(
             sc,
             scaling,
@@ -200,7 +230,9 @@ class Problem:
             n_outputs,
             per_snap,
             drag,
-            only,
+            drag is not None and n_nc == 1,
+            lorentz,
+            lorentz is not None and n_nc == 1,
             reference_orbit(sc, sys),
         )
 
@@ -268,10 +300,15 @@ class _Recorder:
         self._mission = law.mission_function if law.has_mission_function else None
         # the drag series (dimensionless until result()), evaluated at output times
         self.extra: dict[str, np.ndarray] = {}
+        self._drag_out = np.zeros(4)
         if pb.drag is not None:
             names = [n for n in DRAG_SERIES if n != "drag_work" or pb.drag_only_nonconservative]
-            self.extra = {name: np.full(n_out, np.nan) for name in names}
-            self._drag_out = np.zeros(4)
+            self.extra.update({name: np.full(n_out, np.nan) for name in names})
+        if pb.lorentz is not None:
+            names = [
+                n for n in LORENTZ_SERIES if n != "lorentz_work" or pb.lorentz_only_nonconservative
+            ]
+            self.extra.update({name: np.full(n_out, np.nan) for name in names})
 
     @property
     def last_time(self) -> float:
@@ -359,8 +396,10 @@ class _Recorder:
             self.table[R.ROW.mission_function, k] = self._mission(
                 state.length, state.length_rate, d[T.DIAGNOSTICS.hat_h] - h_e
             )
-        if self.extra:
+        if self.pb.drag is not None:
             self._record_drag(state, k)
+        if self.pb.lorentz is not None:
+            self._record_lorentz(state, k)
         if self.first_slack is None and d[T.DIAGNOSTICS.eps_min] <= 0.0:
             self.first_slack = (
                 float(self.time[k] * self.si_factors[R.ROW.time]),
@@ -387,11 +426,23 @@ class _Recorder:
         if "drag_work" in self.extra:
             self.extra["drag_work"][k] = self.table[R.ROW.force_work, k]
 
+    def _record_lorentz(self, state: State, k: int) -> None:
+        """The electrodynamic series at output k (the total Lorentz force on the tether by
+        one compiled call; the work is the integrated ``force_work``)."""
+        out = self._drag_out
+        assert self.pb.lorentz is not None
+        lorentz_total(state.time, self.pb.lorentz, state.pos, state.m, out)
+        self.extra["lorentz_force"][k] = math.sqrt(
+            out[0] * out[0] + out[1] * out[1] + out[2] * out[2]
+        )
+        if "lorentz_work" in self.extra:
+            self.extra["lorentz_work"][k] = self.table[R.ROW.force_work, k]
+
     def si_extra(self) -> dict[str, np.ndarray]:
-        """The drag series recorded so far, in SI."""
+        """The drag and electrodynamic series recorded so far, in SI."""
         sc = self.pb.scaling
         return {
-            name: arr[: self.k] * sc.unit(DRAG_SERIES[name][2])  # type: ignore[arg-type]
+            name: arr[: self.k] * sc.unit(EXTRA_SERIES[name][2])  # type: ignore[arg-type]
             for name, arr in self.extra.items()
         }
 

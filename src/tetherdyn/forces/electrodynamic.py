@@ -166,6 +166,70 @@ def electrodynamic(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
     return power
 
 
+@njit(cache=True, inline="always")
+def _field_at(p, i, w, x):
+    """I B L / F_unit at radial offset x (kernel frame, from O: x = 0 at O) in the time cell
+    (i, w) of the table: bilinear, clamped to the table's offsets."""
+    nx = int(p[Q_NX])
+    q = (p[Q_OFFSET_X] * p[Q_SIGN] + x - p[Q_X0]) / p[Q_DX]
+    q = min(max(q, 0.0), nx - 1.0)
+    k = min(int(q), nx - 2)
+    u = q - k
+    r0 = Q_HEADER + (i * nx + k) * 3
+    r1 = r0 + nx * 3
+    b0 = (1.0 - w) * ((1.0 - u) * p[r0] + u * p[r0 + 3]) + w * ((1.0 - u) * p[r1] + u * p[r1 + 3])
+    b1 = (1.0 - w) * ((1.0 - u) * p[r0 + 1] + u * p[r0 + 4]) + w * (
+        (1.0 - u) * p[r1 + 1] + u * p[r1 + 4]
+    )
+    b2 = (1.0 - w) * ((1.0 - u) * p[r0 + 2] + u * p[r0 + 5]) + w * (
+        (1.0 - u) * p[r1 + 2] + u * p[r1 + 5]
+    )
+    return b0, b1, b2
+
+
+@njit(cache=True)
+def lorentz_total(t, p, pos, m, out):
+    """The total Lorentz force on the deployed tether, ``out`` (3,) = sum over the segments
+    k = 0..m of I dl_k x B (physical orbital components, dimensionless force), each
+    segment's two halves with B at its own end (as the term lumps them), the half at O
+    included (it acts on the main body, so the term leaves it out of the node forces).
+    For a straight tether in a uniform field: I (r_0 - O) x B, of magnitude I L B when the
+    chord of length L is perpendicular to B."""
+    ndim = pos.shape[1]
+    sg = p[Q_SIGN]
+    nt = int(p[Q_NT])
+    s = (t - p[Q_T0]) / p[Q_DT]
+    s = min(max(s, 0.0), nt - 1.0)
+    i = min(int(s), nt - 2)
+    w = s - i
+    fx = fy = fz = 0.0
+    for j in range(m + 1):
+        px = sg * pos[j, 0]
+        py = sg * pos[j, 1]
+        pz = pos[j, 2] if ndim == 3 else 0.0
+        if j < m:
+            qx = sg * pos[j + 1, 0]
+            qy = sg * pos[j + 1, 1]
+            qz = pos[j + 1, 2] if ndim == 3 else 0.0
+        else:
+            qx = qy = qz = 0.0
+        lx = 0.5 * (px - qx)  # half of segment j (node j + 1, or O, to node j)
+        ly = 0.5 * (py - qy)
+        lz = 0.5 * (pz - qz)
+        # B at both ends of the segment
+        b0, b1, b2 = _field_at(p, i, w, px)
+        c0, c1, c2 = _field_at(p, i, w, qx)
+        b0 += c0
+        b1 += c1
+        b2 += c2
+        fx += ly * b2 - lz * b1
+        fy += lz * b0 - lx * b2
+        fz += lx * b1 - ly * b0
+    out[0] = fx
+    out[1] = fy
+    out[2] = fz
+
+
 class Electrodynamic(ForceTerm):
     """The Lorentz force on the current-carrying tether (dipole or IGRF field)."""
 
