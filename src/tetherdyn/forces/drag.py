@@ -269,7 +269,7 @@ def drag(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
     if pos.shape[1] == 2:
         if want_jac or m < 2:
             return _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, 0, m)
-        return _drag_planar_fast(t, p, pos, vel, m, out, want_force)
+        return _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force)
     return _drag_3d(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac)
 
 
@@ -377,11 +377,12 @@ def _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, j_l
 
 
 @njit(cache=True)
-def _drag_planar_fast(t, p, pos, vel, m, out, want_force):
+def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
     """:func:`_drag_planar` without the Jacobian (the explicit scheme's force pass, the
-    power): the interior nodes 1..m-1 in one loop without branches (both neighbouring
-    segments recomputed per node; LLVM does not vectorize it: about 20-30 ns per node on
-    the shared machine), the end nodes 0 and m (the body drag, the segment to O) by
+    power): the interior nodes 1..m-1 in one loop without branches, each segment's
+    normal and 1 / l_k^2 computed once and carried to the next node (one division per
+    segment), the density read by index arithmetic on the uniform altitude table (no
+    search); the end nodes 0 and m (the body drag, the segment to O) by
     :func:`_drag_planar` on their own.  The same forces to rounding (tests/test_drag.py)."""
     sg = p[P_SIGN]
     a = p[P_RADIUS]
@@ -398,21 +399,20 @@ def _drag_planar_fast(t, p, pos, vel, m, out, want_force):
     idh = 1.0 / p[P_DH]
     w0 = 1.0 - w
     power = 0.0
+    # segment 0 (node 1 to node 0), carried as the segment "b" of node 1
+    px = sg * pos[1, 0] if m >= 1 else 0.0
+    py = sg * pos[1, 1] if m >= 1 else 0.0
+    dxb = sg * pos[0, 0] - px
+    dyb = sg * pos[0, 1] - py
+    invb = 1.0 / (dxb * dxb + dyb * dyb)
     for j in range(1, m):
-        x0 = sg * pos[j - 1, 0]
-        y0 = sg * pos[j - 1, 1]
-        px = sg * pos[j, 0]
-        py = sg * pos[j, 1]
         x2 = sg * pos[j + 1, 0]
         y2 = sg * pos[j + 1, 1]
         vx = sg * vel[j, 0]
         vy = sg * vel[j, 1]
         dxa = px - x2
         dya = py - y2
-        dxb = x0 - px
-        dyb = y0 - py
         inva = 1.0 / (dxa * dxa + dya * dya)
-        invb = 1.0 / (dxb * dxb + dyb * dyb)
         ax = ox + px
         ry = oy + py
         wx = vx - k_rot * ry
@@ -435,10 +435,15 @@ def _drag_planar_fast(t, p, pos, vel, m, out, want_force):
             out[j, 0] += sg * fx
             out[j, 1] += sg * fy
         power += fx * vx + fy * vy
+        # segment j becomes the next node's segment "b"
+        dxb = dxa
+        dyb = dya
+        invb = inva
+        px = x2
+        py = y2
     # the end nodes: the body drag on node 0, the segment to O on node m
-    dummy = np.zeros((1, 4))
-    power += _drag_planar(t, p, pos, vel, m, out, dummy, dummy, want_force, False, 0, 0)
-    power += _drag_planar(t, p, pos, vel, m, out, dummy, dummy, want_force, False, m, m)
+    power += _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, False, 0, 0)
+    power += _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, False, m, m)
     return power
 
 
