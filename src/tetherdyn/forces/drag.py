@@ -28,8 +28,10 @@ the argument of latitude (u_0 = argument of perigee + true anomaly at t = 0).
 Density.  ``exponential``: rho_0 exp(-(h - h_0)/H) at the geocentric altitude
 h = |a e_X + R| - R_E (a spherical Earth of the equatorial radius).  ``nrlmsis``: the table
 of :func:`tetherdyn.environment.atmosphere.msis_density_table` along the reference orbit
-(sampled every 30 s over the run, 500 m in geodetic altitude over the range the tether can
-reach), read by a clamped log-bilinear lookup at the node's geodetic altitude
+(sampled every 30 s over the run, 2 km in geodetic altitude over the range the tether can
+reach; the exponential model is tabulated the same way), read linearly in time and by a
+4-point cubic in altitude (the row by index arithmetic on the uniform grid, no search;
+clamped beyond it) at the node's geodetic altitude
 h = h_ref(t) + (|a e_X + R| - a) + R_E f (sin^2 psi_node - sin^2 psi_ref)
 (:func:`tetherdyn.environment.atmosphere.node_altitude`); the table holds the sub-satellite
 point's latitude and longitude, so the node's horizontal offset from it is neglected.
@@ -76,8 +78,11 @@ from .base import ForceSettings, ForceTerm
 
 #: Time step of the NRLMSIS table along the run, s (docs/environment.md: about 5e-5 error).
 TABLE_TIME_STEP = 30.0
-#: Altitude step of the NRLMSIS table, m (at most 4.2e-4 error over 100-400 km).
-TABLE_ALTITUDE_STEP = 500.0
+#: Altitude step of the density tables, m, read by cubic (4-point Lagrange) interpolation in
+#: altitude: against NRLMSIS 2.1 on a 100 m grid, at most 7.1e-4 relative error over
+#: 100-150 km and 1.4e-5 over 150-400 km (the linear reading on 500 m erred by 1.3e-3 and
+#: 1.1e-4; docs/environment.md), with a quarter of the table's points.
+TABLE_ALTITUDE_STEP = 2000.0
 #: Margin of the NRLMSIS table's altitude range beyond the reach of the tether, m.
 TABLE_ALTITUDE_MARGIN = 10e3
 
@@ -186,9 +191,23 @@ def _time_cell(p, t):
 
 
 @njit(cache=True, inline="always")
+def _cubic_weights(q, nh):
+    """(first row s0, weights w0..w3) of the 4-point Lagrange interpolation at the
+    fractional row q (clamped to [0, nh - 1]) of a uniform table of nh >= 4 rows: the
+    stencil s0..s0 + 3 around q, shifted inside the table at its ends."""
+    s0 = min(max(int(q) - 1, 0), nh - 4)
+    t = q - s0
+    t1 = t - 1.0
+    t2 = t - 2.0
+    t3 = t - 3.0
+    return s0, -t1 * t2 * t3 / 6.0, 0.5 * t * t2 * t3, -0.5 * t * t1 * t3, t * t1 * t2 / 6.0
+
+
+@njit(cache=True, inline="always")
 def _density(p, row, w, h):
     """(rho, d rho / dh) at altitude h in the time cell (``row``, ``w``) of the table:
-    bilinear in rho (clamped: constant beyond the table's altitudes)."""
+    linear in time, cubic (4-point Lagrange) in altitude on the uniform altitude grid,
+    the row by index arithmetic (clamped: constant beyond the table's altitudes)."""
     nh = int(p[P_NH])
     q = (h - p[P_HT0]) / p[P_DH]
     inside = 1.0
@@ -198,16 +217,24 @@ def _density(p, row, w, h):
     if q > nh - 1:
         q = nh - 1.0
         inside = 0.0
-    k = min(int(q), nh - 2)
-    u = q - k
-    b = row + k
-    a00 = p[b]
-    a01 = p[b + 1]
-    a10 = p[b + nh]
-    a11 = p[b + nh + 1]
-    lo = (1.0 - w) * a00 + w * a10
-    hi = (1.0 - w) * a01 + w * a11
-    return lo + u * (hi - lo), inside * (hi - lo) / p[P_DH]
+    s0, c0, c1, c2, c3 = _cubic_weights(q, nh)
+    t = q - s0
+    t1 = t - 1.0
+    t2 = t - 2.0
+    t3 = t - 3.0
+    d0 = -(t2 * t3 + t1 * t3 + t1 * t2) / 6.0
+    d1 = 0.5 * (t2 * t3 + t * t3 + t * t2)
+    d2 = -0.5 * (t1 * t3 + t * t3 + t * t1)
+    d3 = (t1 * t2 + t * t2 + t * t1) / 6.0
+    b = row + s0
+    w0 = 1.0 - w
+    r0 = w0 * p[b] + w * p[b + nh]
+    r1 = w0 * p[b + 1] + w * p[b + nh + 1]
+    r2 = w0 * p[b + 2] + w * p[b + nh + 2]
+    r3 = w0 * p[b + 3] + w * p[b + nh + 3]
+    rho = c0 * r0 + c1 * r1 + c2 * r2 + c3 * r3
+    drho = inside * (d0 * r0 + d1 * r1 + d2 * r2 + d3 * r3) / p[P_DH]
+    return rho, drho
 
 
 @njit(cache=True, inline="always")
@@ -394,7 +421,6 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
     oy = sg * p[P_OFFSET_Y]
     nh = int(p[P_NH])
     qmax = nh - 1.0
-    kmax = nh - 2
     h_off = href - a - p[P_HT0]
     idh = 1.0 / p[P_DH]
     w0 = 1.0 - w
@@ -419,12 +445,13 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
         wy = vy + k_rot * ax
         q = (math.sqrt(ax * ax + ry * ry) + h_off) * idh
         q = min(max(q, 0.0), qmax)
-        k = min(int(q), kmax)
-        u = q - k
-        b = row + k
-        lo = w0 * p[b] + w * p[b + nh]
-        hi = w0 * p[b + 1] + w * p[b + nh + 1]
-        c = half_ct * (lo + u * (hi - lo))
+        s0, c0, c1, c2, c3 = _cubic_weights(q, nh)
+        b = row + s0
+        r0 = w0 * p[b] + w * p[b + nh]
+        r1 = w0 * p[b + 1] + w * p[b + nh + 1]
+        r2 = w0 * p[b + 2] + w * p[b + nh + 2]
+        r3 = w0 * p[b + 3] + w * p[b + nh + 3]
+        c = half_ct * (c0 * r0 + c1 * r1 + c2 * r2 + c3 * r3)
         vna = wy * dxa - wx * dya
         vnb = wy * dxb - wx * dyb
         ga = -c * abs(vna) * vna * inva
