@@ -136,14 +136,14 @@ def _node_forces(
     """Elastic forces and the force terms ``fdata``/``findex`` on nodes 0..m into ``force``
     (:class:`tetherdyn.physics.force_terms.ForceSet`; None for both without terms, and
     the branch is compiled away; ``mass``: the node masses; the non-conservative terms'
-    share, times ``scale`` (the multirate kick: k or 0, :func:`_term_forces`), also in
-    ``f_nc``).  Returns ``-dE/dl``, the work-conjugate tension at O."""
+    share, times ``scale`` (the multirate kick: k or 0, :func:`_term_forces`; -1 when no
+    term acts at this step), also in ``f_nc``).  Returns ``-dE/dl``, the work-conjugate tension at O."""
     dx = prm.dx
     h = length - m * dx
     out = elastic_forces_nd(
         proto, pos, m, h, dx, prm.strain_model, prm.compression, force, eps, scratch
     )
-    if findex is not None:
+    if findex is not None and scale >= 0.0:  # (scale < 0: no term acts at this step)
         # the Jacobian arguments are never touched without F_JACOBIAN (the interface)
         dummy = force
         _term_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy)
@@ -424,8 +424,11 @@ def advance_nd(
     # length (f_nc holds that length times their force), so that the state at the call's end
     # (an output time) has closed its last window
     slow = 1
+    idle = 0.0  # the scale of a step inside a window: -1 when no term acts there at all
     if findex is not None:
         slow = force_terms.slow_steps(findex)
+        if force_work and not force_terms.has_conservative(findex):
+            idle = -1.0
     last_b = 0  # the step (counted from the call's start) of the last window end
     kicked = True  # f_nc acts at the current step boundary (a window end)
     scale = float(max(1, min(slow, n_steps)))  # the length of the window it opens
@@ -515,7 +518,7 @@ def advance_nd(
             if i + 1 - last_b == slow or i + 1 == n_steps:
                 close = i + 1 - last_b
             kicked = close > 0
-            scale = float(close)
+            scale = float(close) if kicked else idle
         q_l = _node_forces(
             proto,
             pos,
