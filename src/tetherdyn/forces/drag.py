@@ -86,6 +86,8 @@ TABLE_ALTITUDE_STEP = 2000.0
 #: Margin of the NRLMSIS table's altitude range beyond the reach of the tether, m.
 TABLE_ALTITUDE_MARGIN = 10e3
 
+SIXTH = 1.0 / 6.0  # of the cubic's weights (a product, not a division per node)
+
 # parameter vector layout (dimensionless)
 P_SIGN = 0  # +1: X up (deployment "up"), -1: X down
 P_RADIUS = 1  # a
@@ -200,7 +202,9 @@ def _cubic_weights(q, nh):
     t1 = t - 1.0
     t2 = t - 2.0
     t3 = t - 3.0
-    return s0, -t1 * t2 * t3 / 6.0, 0.5 * t * t2 * t3, -0.5 * t * t1 * t3, t * t1 * t2 / 6.0
+    a = t * t1
+    b = t2 * t3
+    return s0, -SIXTH * t1 * b, 0.5 * t * b, -0.5 * a * t3, SIXTH * a * t2
 
 
 @njit(cache=True, inline="always")
@@ -222,10 +226,10 @@ def _density(p, row, w, h):
     t1 = t - 1.0
     t2 = t - 2.0
     t3 = t - 3.0
-    d0 = -(t2 * t3 + t1 * t3 + t1 * t2) / 6.0
+    d0 = -SIXTH * (t2 * t3 + t1 * t3 + t1 * t2)
     d1 = 0.5 * (t2 * t3 + t * t3 + t * t2)
     d2 = -0.5 * (t1 * t3 + t * t3 + t * t1)
-    d3 = (t1 * t2 + t * t2 + t * t1) / 6.0
+    d3 = SIXTH * (t1 * t2 + t * t2 + t * t1)
     b = row + s0
     w0 = 1.0 - w
     r0 = w0 * p[b] + w * p[b + nh]
