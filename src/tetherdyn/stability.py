@@ -67,6 +67,8 @@ if TYPE_CHECKING:
 LINEARIZED_LAWS = {
     "mission_function": "torque law, Eqs. (14)-(15), about l = l_m",
     "boundary_damper": "the mission-function law with k + k_b and the spring s_b, about l = l_m (|dl| << w)",
+    "out_of_plane_damper": "the mission-function law about l = l_m (its damper is of second order in phi); "
+    "out of the plane the averaged decay rate A'/A of the swing",
     "rupp_tension": "tension loop through the virtual drum, about l = l_c (stationkeeping gains)",
     "prescribed_torque": "constant torque holding l_e (no feedback)",
     "reference_profile": "kinematic rate loop l' = -k (l - l_1), after the profile",
@@ -251,7 +253,7 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
     law = c.law
     rod = _rod(scenario, length)
     w2 = rod.libration_frequency**2
-    if law in ("mission_function", "boundary_damper"):
+    if law in ("mission_function", "boundary_damper", "out_of_plane_damper"):
         scaling = scenario.system.scaling
         m0, t0, l0 = scaling.mass, scaling.time, scaling.length
         a1, a2, a3, p, k = (float(getattr(c, n)) for n in ("a1", "a2", "a3", "p", "k"))
@@ -291,19 +293,149 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
     return A, model
 
 
-def stability(scenario: Scenario, length: float | None = None) -> Stability:
+def out_of_plane_decay_rate(scenario: Scenario, length: float, amplitude: float) -> float:
+    """A'/A (1/s) of the out-of-plane swing of amplitude ``amplitude`` (rad) under the
+    ``out_of_plane_damper`` law about ``length`` (m), averaged over a swing (docs/control.md).
+
+    The law commands the reel rate r = -eps~ l cos(nu t), nu = 2 omega_phi, eps~ = eps A^2 /
+    (A^2 + A_0^2), for phi = A cos(omega_phi t); its feed-forward drives the mission-function
+    closed loop (:func:`closed_loop_matrix`) with l'' += (i nu + damping / mass) r, whose
+    forced response gives the reel rate l' = H_l r and the libration rate Theta' = H_Theta r.
+    With E = (phi'^2 + omega_phi^2 phi^2)/2 and the rod's out-of-plane equation phi'' + (2 S_1
+    l'/I) phi' + [(Theta' + Omega)^2 + 3 Omega^2 cos^2 Theta] phi = 0 (3D.52, 3D.59), the
+    cycle averages are the reeling's <-(2 S_1 l'/I) phi'^2> and the in-plane libration's
+    parametric share <-2 Omega Theta' phi phi'>; A'/A = <dE/dt> / (omega_phi^2 A^2).
+    """
+    c: Any = scenario.control
+    rod = _rod(scenario, length)
+    A, _ = closed_loop_matrix(scenario, length)
+    scaling = scenario.system.scaling
+    w = float(c.out_of_plane_frequency)
+    nu = 2.0 * w
+    a1, a3, k = float(c.a1), float(c.a3), float(c.k)
+    mass = 1 + (a3 / a1) * rod.mass / scaling.mass
+    damping = (k / a1) / scaling.time
+    floor = math.radians(float(c.amplitude_floor_deg))
+    eps = float(c.out_of_plane_gain) * amplitude**2 / (amplitude**2 + floor**2)
+    r = -eps * length  # r = Re(R e^{i nu t}), R real
+    # the law's feed-forward: l'' += u / M_e with u = M_e r' + (k/a1) r (SI)
+    m_ff = 1 + (a3 / a1) * (float(c.subsatellite_mass) + rod.rho * length) / scaling.mass
+    b = np.zeros(4, dtype=complex)
+    b[3] = (m_ff * 1j * nu + damping) * r / mass
+    x = np.linalg.solve(1j * nu * np.eye(4) - A, b)
+    rate, lib_rate = x[3], x[1]  # complex amplitudes of l' and Theta'
+    a2w2 = amplitude**2 * w**2
+    # phi'^2 = (A^2 w^2 / 2)(1 - Re e^{i nu t}); phi phi' = -(A^2 w / 2) Re(-i e^{i nu t})
+    reeling = -(2 * rod.first_moment / rod.inertia) * (-(a2w2 / 4) * rate.real)
+    parametric = rod.omega * amplitude**2 * w / 2 * (1j * lib_rate).real
+    return float((reeling + parametric) / a2w2)
+
+
+def discrete_roots(scenario: Scenario, length: float | None = None) -> np.ndarray:
+    """The characteristic roots s (1/s) of the discretized elastic model with the law in the
+    loop, linearized numerically about the stationkeeping equilibrium at ``length`` (m;
+    default as :func:`stability`).
+
+    The state is every active node's position and velocity and the reel's length and rate
+    (the scenario's mesh ``numerics.dx``, its dimensions and scheme); the equilibrium is the
+    discrete static one (``initial.u_factor = 1``, no libration, no vibration) at rest, so a
+    torque law holds it (the laws feed back q - q_e of the same mesh).  The Jacobian of one
+    time step of the scheme, by central differences, has the eigenvalues mu = exp(s dt): every
+    mode of the mesh (the libration and the reel, the longitudinal and transverse modes of the
+    tether, the subsatellite on the tether's axial spring), its elasticity and its moving mass
+    included.  Returned sorted by |s|.  A kinematic law holds the reel, as in the run.
+    """
+    from .control.laws import build_law
+    from .numerics.mesh import INTEGERS, SCALARS, initial_state
+    from .numerics.schemes import Workspace
+    from .physics.layout import parameter_vector
+    from .physics.strain import COMPRESSION_LAWS, STRAIN_MODELS
+
+    sc = scenario
+    scaling = sc.system.scaling
+    sys = sc.dimensionless_system()
+    l_e = linearization_length(sc) if length is None else float(length)
+    dx = scaling.to_dimensionless(sc.numerics.dx, "length")
+    dt = scaling.to_dimensionless(sc.dt, "time")
+    prm = parameter_vector(
+        sys, dx, STRAIN_MODELS[sc.numerics.strain], COMPRESSION_LAWS[sc.numerics.compression]
+    )
+    base = initial_state(
+        sys, dx, scaling.to_dimensionless(l_e, "length"), u_factor=1.0, ndim=sc.dimensions
+    )
+    ctrl = build_law(sc.control, scaling).compiled(**sc.control.motor_vector_entries(scaling))
+    m = int(base.integers[INTEGERS.m])
+    nd = base.pos.shape[1]
+    n_nodes = (m + 1) * nd
+    work = Workspace.for_state(base)
+    scheme = sc.scheme
+
+    def pack(st: Any) -> np.ndarray:
+        return np.concatenate(
+            [
+                st.pos[: m + 1].ravel(),
+                st.vel[: m + 1].ravel(),
+                [st.scalars[SCALARS.length], st.scalars[SCALARS.rate]],
+            ]
+        )
+
+    def step(z: np.ndarray) -> np.ndarray:
+        st = base.copy()
+        st.pos[: m + 1] = z[:n_nodes].reshape(m + 1, nd)
+        st.vel[: m + 1] = z[n_nodes : 2 * n_nodes].reshape(m + 1, nd)
+        st.scalars[SCALARS.length], st.scalars[SCALARS.rate] = z[-2], z[-1]
+        w = Workspace.for_state(st) if scheme.name != "explicit" else work
+        scheme.advance(st, prm, ctrl, dt, 1, w)
+        if int(st.integers[INTEGERS.m]) != m:
+            raise ConfigError("--length", "a node event within the linearization step")
+        return pack(st)
+
+    z0 = pack(base)
+    n = z0.size
+    # perturbations: positions and lengths against dx, velocities and rates against dx/dt
+    scale = np.concatenate([np.full(n_nodes, dx), np.full(n_nodes, dx / dt), [dx, dx / dt]])
+    jac = np.empty((n, n))
+    for i in range(n):
+        h = 1e-7 * scale[i]
+        zp, zm = z0.copy(), z0.copy()
+        zp[i] += h
+        zm[i] -= h
+        jac[:, i] = (step(zp) - step(zm)) / (2 * h)
+    mu = np.linalg.eigvals(jac).astype(complex)
+    s = np.log(mu) / sc.dt
+    return s[np.argsort(np.abs(s))]
+
+
+#: the linearization models of :func:`stability`
+MODELS = ("auto", "rigid", "mesh")
+#: the laws whose rigid model misses the run by more than 2 % (``model = "auto"`` takes the
+#: mesh for them): the boundary spring's length mode, in series with the tether's axial spring
+MESH_BY_DEFAULT = ("boundary_damper",)
+
+
+def stability(scenario: Scenario, length: float | None = None, model: str = "auto") -> Stability:
     """The closed-loop roots of the scenario's law about ``length`` (m; default the law's
-    goal length, else the initial length), in-plane and out-of-plane."""
+    goal length, else the initial length), in-plane and out-of-plane.
+
+    ``model``: ``"rigid"``, the rigid rod with tip mass (:func:`closed_loop_matrix`);
+    ``"mesh"``, the roots of the discretized elastic model (:func:`discrete_roots`) nearest
+    to each rigid root (the same modes, with the tether's elasticity and moving mass);
+    ``"auto"``, the mesh for the laws of :data:`MESH_BY_DEFAULT`, else the rigid rod.
+    """
     law = scenario.control.law
     if law not in LINEARIZED_LAWS:
         raise ConfigError(
             "--law", f"law {law!r} has no linearization (laws: {', '.join(LINEARIZED_LAWS)})"
         )
+    if model not in MODELS:
+        raise ConfigError("--model", f"unknown model {model!r}; models: {', '.join(MODELS)}")
+    if model == "auto":
+        model = "mesh" if law in MESH_BY_DEFAULT else "rigid"
     l_e = linearization_length(scenario) if length is None else float(length)
     if not l_e > 0:
         raise ConfigError("--length", f"must be > 0 (got {l_e:g} m)")
     rod = _rod(scenario, l_e)
-    A, model = closed_loop_matrix(scenario, l_e)
+    A, description = closed_loop_matrix(scenario, l_e)
     values, vectors = np.linalg.eig(A)
     order = np.lexsort((-values.imag, np.abs(values)))
     roots = [Root(_label(rod, vectors, int(i)), complex(values[i]), rod.omega) for i in order]
@@ -312,14 +444,41 @@ def stability(scenario: Scenario, length: float | None = None) -> Stability:
         Root("out-of-plane libration", complex(0.0, w), rod.omega),
         Root("out-of-plane libration", complex(0.0, -w), rod.omega),
     ]
+    if model == "mesh":
+        mesh = discrete_roots(scenario, l_e)
+        planar = scenario.dimensions == 2
+        matched = []
+        for r in roots:
+            if planar and r.mode == "out-of-plane libration":
+                matched.append(r)  # decoupled at linear order (3D.41): the rod's
+                continue
+            i = int(np.argmin(np.abs(mesh - r.s)))
+            matched.append(Root(r.mode, complex(mesh[i]), rod.omega))
+        roots = matched
+        description = (
+            f"discretized elastic tether (dx = {scenario.numerics.dx:g} m, "
+            f"{scenario.numerics.scheme}), the law in the loop, one time step linearized "
+            "about the static equilibrium; the modes of the rigid rod + tip mass"
+        )
     notes = [
         f"kappa = X_O S_1 / I = {rod.kappa:.4g} (3D.48); omega_Theta = {rod.libration_frequency / rod.omega:.6f} Omega "
         f"without the length coupling, omega_phi = {w / rod.omega:.6f} Omega (3D.50)",
         "rigid tether: the elastic longitudinal and transverse modes are not in this model",
     ]
+    if law == "out_of_plane_damper":
+        rates = ", ".join(
+            f"{a:g} deg: {out_of_plane_decay_rate(scenario, l_e, math.radians(a)):.4g} 1/s"
+            for a in (0.5, 1.0, 2.0, 5.0)
+        )
+        notes.append(
+            "out of the plane the damper is of second order in phi (undamped roots); averaged "
+            f"over a swing of amplitude A, A'/A = {rates}"
+        )
     if scenario.control.torque_limit is not None:
         notes.append("the torque limit is taken as not reached")
-    return Stability(law, l_e, rod.omega, model, tuple(roots), tuple(notes))
+    if model == "mesh":
+        notes[1] = "elastic mesh: the roots nearest to the rigid model's (discrete_roots has all)"
+    return Stability(law, l_e, rod.omega, description, tuple(roots), tuple(notes))
 
 
 def format_table(st: Stability) -> str:

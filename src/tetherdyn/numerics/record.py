@@ -146,8 +146,16 @@ SERIES: tuple[SeriesDefinition, ...] = (
         "frame_work",
         "energy",
         "J",
-        "work done by the time dependence of an eccentric orbit's frame (Euler force, "
+        "work done by the time dependence of an eccentric or J2 orbit's frame (Euler force, "
         "varying gravity gradient and frame rate; 0 on a circular orbit)",
+    ),
+    SeriesDefinition(
+        "true_anomaly",
+        None,
+        "rad",
+        "true anomaly nu of the reference orbit, unwrapped (circular orbit: the argument of "
+        "latitude from orbit.true_anomaly_deg advanced at the orbit rate; J2: nu(0) plus the "
+        "frame's turn about the orbit normal)",
     ),
     SeriesDefinition(
         "motor_power",
