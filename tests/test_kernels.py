@@ -35,7 +35,7 @@ from tetherdyn.numerics.mesh import (
 from tetherdyn.numerics.schemes import SCHEMES, Workspace
 from tetherdyn.physics import environment, strain, tether
 from tetherdyn.physics.equilibrium import equilibrium_reelout_strain, equilibrium_strain
-from tetherdyn.physics.vector import NDIM, ZERO, ZERO_MAT
+from tetherdyn.physics.vector import NDIM, ZERO, ZERO3, ZERO_MAT
 from tetherdyn.simulate import Problem
 
 MODELS = [strain.LARGE_DEFLECTION, strain.LINEAR]
@@ -321,6 +321,51 @@ def test_tangent_pass_equals_reference(model, law):
         - q4 * np.array(jr).reshape(NDIM, NDIM)
         - half * np.array(jv).reshape(NDIM, NDIM)
     )
+    np.testing.assert_allclose(lb, masses[:, None] * loc.ravel()[None, :], rtol=1e-15)
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("law", LAWS)
+def test_3d_tangent_pass_equals_reference(model, law):
+    """The 3-D tangents (closed form of Q k Q^T) and local blocks against the rotated
+    reference tangents of strain.segment_tangent, on a random out-of-plane state."""
+    pb = _problem("retrieve", ["initial.out_of_plane_deg=3"])
+    st = pb.state.copy()
+    assert st.pos.shape[1] == 3
+    rng = np.random.default_rng(5)
+    m, dx = st.m, pb.parameters.dx
+    h = st.length - m * dx
+    st.pos[: m + 1] += rng.normal(size=(m + 1, 3)) * np.array([2e-5, 2e-4, 2e-4])
+    st.vel[: m + 1] = rng.normal(size=(m + 1, 3)) * 1e-4
+    n = st.pos.shape[0]
+    eps = np.zeros(n)
+    scratch = np.zeros((n + 1, 6))
+    tether.elastic_forces_nd(
+        ZERO3, st.pos, m, h, dx, model, law, np.zeros_like(st.pos), eps, scratch
+    )
+    assert eps[: m + 1].min() < 0.0 < eps[: m + 1].max()  # both signs of strain
+    masses = np.array(
+        [tether.node_mass(j, m, h, dx, pb.parameters.subsatellite_mass) for j in range(m + 1)]
+    )
+    env = environment.at(0.0, pb.parameters)
+    q4, half = 0.25 * 0.25, 0.25
+    kc = np.zeros((m + 1, 9))
+    lb = np.zeros((m + 1, 9))
+    imex._tangents(ZERO3, st.pos, st.vel, m, h, dx, eps, model, law, masses, env, q4, half, kc, lb)
+    frame, _ = tether.axis_frame_as(st.pos, ZERO3)
+    rot = np.array(frame).reshape(3, 3).T  # columns: e_x, e_y, e_z
+    tv = np.array([[tether.project(st.pos, j, frame, k) for k in (1, 2)] for j in range(m + 1)])
+    tv = np.vstack([tv, np.zeros(2)])
+    want = []
+    for j in range(m + 1):
+        delta = dx if j < m else h
+        t = tuple((tv[j] - tv[j + 1]) / delta)
+        k = np.array(strain.segment_tangent(eps[j], t, delta, model, law)).reshape(3, 3)
+        want.append((rot @ k @ rot.T).ravel())
+    want = np.array(want)
+    np.testing.assert_allclose(kc, want, rtol=0, atol=1e-13 * np.max(np.abs(want)))
+    jr, jv = environment.jacobian(env, ZERO3, ZERO3, 0)
+    loc = np.eye(3) - q4 * np.array(jr).reshape(3, 3) - half * np.array(jv).reshape(3, 3)
     np.testing.assert_allclose(lb, masses[:, None] * loc.ravel()[None, :], rtol=1e-15)
 
 
