@@ -38,7 +38,6 @@ from numba.extending import overload
 from ..physics import environment, force_terms, reel
 from ..physics.layout import unpack
 from ..physics.strain import (
-    LARGE_DEFLECTION,
     half_square_sum,
     reel_force,
     reel_force_gradient,
@@ -46,7 +45,6 @@ from ..physics.strain import (
     segment_tangent_numerators,
     strain,
     tension,
-    tension_slope,
 )
 from ..physics.tether import (
     axis_frame_as,
@@ -124,55 +122,6 @@ def _to_cartesian(frame, k):
                 t += a[c * NDIM + b] * frame[b * NDIM + d]
             out = tuple_setitem(out, c * NDIM + d, t)
     return out
-
-
-def _cartesian_tangent3(frame, eps, t, inv_delta, model, compression):  # pragma: no cover
-    """The Cartesian tangent ``Q k Q^T`` of :func:`_to_cartesian` for a 3-D segment (``frame``
-    a flat 3 x 3 tuple) of reference length ``1 / inv_delta``, in closed form: with
-    ``k = dN/deps s sl^T + N diag(0, 1, 1)`` (:func:`tetherdyn.physics.strain.segment_tangent_numerators`),
-    ``K = (dN/deps g gl^T + N (e_y e_y^T + e_z e_z^T)) / delta``, ``g = Q s``, ``gl = Q sl``.
-    Equal to the rotated numerators to round-off, in a third of the operations."""
-    raise NotImplementedError("compiled only (numba)")
-
-
-def _cartesian_tangent3_impl(frame, eps, t, inv_delta, model, compression):
-    n = tension(eps, compression) * inv_delta
-    w2 = tension_slope(eps, compression) * inv_delta
-    t1 = t[0]
-    t2 = t[len(t) - 1]
-    l1 = 0.0  # the linear strain does not see the transverse coordinates
-    l2 = 0.0
-    if model == LARGE_DEFLECTION:
-        l1 = t1
-        l2 = t2
-    ex0, ex1, ex2, ey0, ey1, ey2, ez0, ez1, ez2 = frame
-    g0 = ex0 + t1 * ey0 + t2 * ez0
-    g1 = ex1 + t1 * ey1 + t2 * ez1
-    g2 = ex2 + t1 * ey2 + t2 * ez2
-    h0 = w2 * (ex0 + l1 * ey0 + l2 * ez0)
-    h1 = w2 * (ex1 + l1 * ey1 + l2 * ez1)
-    h2 = w2 * (ex2 + l1 * ey2 + l2 * ez2)
-    return (
-        g0 * h0 + n * (ey0 * ey0 + ez0 * ez0),
-        g0 * h1 + n * (ey0 * ey1 + ez0 * ez1),
-        g0 * h2 + n * (ey0 * ey2 + ez0 * ez2),
-        g1 * h0 + n * (ey1 * ey0 + ez1 * ez0),
-        g1 * h1 + n * (ey1 * ey1 + ez1 * ez1),
-        g1 * h2 + n * (ey1 * ey2 + ez1 * ez2),
-        g2 * h0 + n * (ey2 * ey0 + ez2 * ez0),
-        g2 * h1 + n * (ey2 * ey1 + ez2 * ez1),
-        g2 * h2 + n * (ey2 * ey2 + ez2 * ez2),
-    )
-
-
-def _cartesian_tangent3_unused(frame, eps, t, inv_delta, model, compression):
-    return frame  # the planar specialization never takes the 3-D branch
-
-
-@overload(_cartesian_tangent3, inline="always")
-def _cartesian_tangent3_overload(frame, eps, t, inv_delta, model, compression):
-    count = frame.count if isinstance(frame, types.UniTuple) else len(frame.types)
-    return _cartesian_tangent3_impl if count == 9 else _cartesian_tangent3_unused
 
 
 @njit(cache=True, inline="always")
@@ -431,14 +380,11 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
                 vk += p[NDIM * (j + 1) + c] * frame[kk * NDIM + c]
             v_n = tuple_setitem(v_n, kk - 1, vk)
             t = tuple_setitem(t, kk - 1, (v_j[kk - 1] - vk) * inv_dx)
-        if NDIM == 3:
-            kj = _cartesian_tangent3(frame, eps[j], t, inv_dx, model, compression)
-        else:
-            num = segment_tangent_numerators(eps[j], t, model, compression)
-            kl = num
-            for i in range(nn):
-                kl = tuple_setitem(kl, i, num[i] * inv_dx)
-            kj = _to_cartesian(frame, kl)
+        num = segment_tangent_numerators(eps[j], t, model, compression)
+        kl = num
+        for i in range(nn):
+            kl = tuple_setitem(kl, i, num[i] * inv_dx)
+        kj = _to_cartesian(frame, kl)
         loc = _local_block(env, load(p, NDIM * j, ZERO), load(w, NDIM * j, ZERO), j, q4, half_dt)
         mj = masses[j]
         for i in range(nn):
@@ -448,10 +394,7 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
     t = ZERO_T
     for kk in range(1, NDIM):
         t = tuple_setitem(t, kk - 1, v_j[kk - 1] / h)
-    if NDIM == 3:
-        km = _cartesian_tangent3(frame, eps[m], t, 1.0 / h, model, compression)
-    else:
-        km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
     loc = _local_block(env, row_as(pos, m, proto), row_as(vel, m, proto), m, q4, half_dt)
     for i in range(nn):
         kc[m, i] = km[i]
@@ -614,12 +557,12 @@ def _adj_times(adj, d, bm, proto_mat, n):
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out (the same arithmetic, every
-    carried block a tuple of nine named entries, so that they stay in registers), without
-    the two-node products ``gp``, ``hp``: the 3 x 3 substitutions (:func:`_solve3`) advance
-    one node per link."""
+    carried block a tuple of nine named entries, so that they stay in registers)."""
     z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     p_s = z
     c_p = z
+    g_p = z
+    h_p = z
     for j in range(m + 1):
         kq = (
             q4 * kc[j, 0],
@@ -680,6 +623,14 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             for i in range(9):
                 bw[j, i] = w_j[i]
                 fw[j, i] = f_j[i]
+            if j > 0:
+                gpj = _matmul3(f_j, g_p)
+                hpj = _matmul3(h_p, w_j)
+                for i in range(9):
+                    gp[j - 1, i] = gpj[i]
+                    hp[j - 1, i] = hpj[i]
+            g_p = f_j
+            h_p = w_j
             c_p = kq
 
 
@@ -693,8 +644,7 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (not for
-    n = 3, whose substitutions do not use them: :func:`_factorize3`), and in
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
     ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
     of the block inverse for n != 2.
 
@@ -768,10 +718,7 @@ def _refresh_last(
     t = ZERO_T
     for kk in range(1, NDIM):
         t = tuple_setitem(t, kk - 1, project(pos, m, frame, kk) / h)
-    if NDIM == 3:
-        km = _cartesian_tangent3(frame, eps[m], t, 1.0 / h, model, compression)
-    else:
-        km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
     for i in range(nn):
         kc[m, i] = km[i]
     d = ZERO_MAT
@@ -781,61 +728,6 @@ def _refresh_last(
     _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, work)
     for i in range(nn):
         dinv[m, i] = inv[i]
-
-
-@njit(cache=True, inline="always")
-def _border_step(m, q4, di, ym, fh, border, proto):
-    """The reel row of :func:`block_solve`: ``(zm, d_len)`` with ``zm = q4 dinv_m fh`` the
-    node-m column and d_len the reel's step (or the imposed one)."""
-    n = len(proto)
-    nn = n * n
-    active, qr, alpha, reel_rhs, f_q = border
-    zm = matvec_plain(di, nn * m, fh)
-    for a in range(n):
-        zm = tuple_setitem(zm, a, q4 * zm[a])
-    if active:
-        sy = qr[0] * ym[0]
-        sz = qr[0] * zm[0]
-        for a in range(1, n):
-            sy += qr[a] * ym[a]
-            sz += qr[a] * zm[a]
-        c_y = q4 * f_q * sy
-        c_z = q4 * f_q * sz
-        d_len = (reel_rhs + c_y) / (alpha - c_z)
-    else:
-        d_len = reel_rhs
-    return zm, d_len
-
-
-@njit(cache=True)
-def _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto):
-    """:func:`block_solve` for 3 x 3 blocks: one node per link (``b_j+1 = r_j+1 + fw_j b_j``,
-    ``x_j = dinv_j b_j + bw_j x_j+1``).  A 3 x 3 link is three fused multiply-adds deep, as
-    long as the twelve of the two-node link's extra product take to issue, so the two-node
-    form would add a quarter to the work without shortening the pass."""
-    n = len(proto)
-    nn = n * n
-    r = flat(rhs)
-    y = flat(bp)
-    x = flat(dr)
-    f = flat(fw)
-    w = flat(bw)
-    di = flat(dinv)
-    b = load(r, 0, proto)
-    for j in range(m):
-        i = nn * j
-        store(y, n * j, matvec(di, i, b))
-        b = matvec_acc(f, i, b, load(r, n * j + n, proto))
-    ym = matvec(di, nn * m, b)
-    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
-    xv = proto
-    for a in range(n):
-        xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
-    store(x, n * m, xv)
-    for k in range(m - 1, -1, -1):
-        xv = matvec_acc(w, nn * k, xv, load(y, n * k, proto))
-        store(x, n * k, xv)
-    return d_len
 
 
 @njit(cache=True)
@@ -851,12 +743,9 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     Both substitutions are recurrences through one block product per node; they advance
     two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
     ``hp`` going back), computing the node in between off the chain, which halves the
-    latency-bound chain (for n = 3, :func:`_solve3`: one node per link).  The carried
-    vectors are tuples (in registers).
+    latency-bound chain.  The carried vectors are tuples (in registers).
     """
     n = len(proto)
-    if n == 3:
-        return _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto)
     nn = n * n
     r = flat(rhs)
     y = flat(bp)
@@ -887,7 +776,21 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
         store(y, n * j, matvec(di, i, b))
         b = matvec_acc(f, i, b, load(r, n * j + n, proto))
     ym = matvec(di, nn * m, b)
-    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
+    active, qr, alpha, reel_rhs, f_q = border
+    zm = matvec_plain(di, nn * m, fh)
+    for a in range(n):
+        zm = tuple_setitem(zm, a, q4 * zm[a])
+    if active:
+        sy = qr[0] * ym[0]
+        sz = qr[0] * zm[0]
+        for a in range(1, n):
+            sy += qr[a] * ym[a]
+            sz += qr[a] * zm[a]
+        c_y = q4 * f_q * sy
+        c_z = q4 * f_q * sz
+        d_len = (reel_rhs + c_y) / (alpha - c_z)
+    else:
+        d_len = reel_rhs
     xv = proto
     for a in range(n):
         xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
