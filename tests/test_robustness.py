@@ -92,7 +92,7 @@ BAD_INPUTS = [
     (
         ['control.law="prescribed_rate"', "control.torque=5"],
         "control.torque",
-        "its settings: motor_efficiency, power_limit, rate, rate_limit, regenerative_efficiency, target_length, torque_limit",
+        "its settings: motor_efficiency, power_limit, rate, rate_limit, rate_loop_gain, regenerative_efficiency, target_length, torque_limit",
     ),
     (["control.torque_limit=-5"], "control.torque_limit", "> 0"),
     (["run.duration=0"], "run.duration", "> 0"),

@@ -71,7 +71,6 @@ LINEARIZED_LAWS = {
     "out of the plane the averaged decay rate A'/A of the swing",
     "rupp_tension": "tension loop through the virtual drum, about l = l_c (stationkeeping gains)",
     "prescribed_torque": "constant torque holding l_e (no feedback)",
-    "pd_torque": "l'' = -k_p (l - l_t) - k_d l' through the torque, about l = l_t",
     "reference_profile": "kinematic rate loop l' = -k (l - l_1), after the profile",
     "locked": "kinematic, drum held",
     "prescribed_rate": "kinematic, after the stop (drum held)",
@@ -254,6 +253,10 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
     law = c.law
     rod = _rod(scenario, length)
     w2 = rod.libration_frequency**2
+    own = c.linear_length_equation()  # a law that states its own linear length equation
+    if own is not None:
+        mass, damping, stiffness, gain, what = own
+        return _coupled(rod, mass, damping, stiffness, gain), f"rigid rod + tip mass, {what}"
     if law in ("mission_function", "boundary_damper", "out_of_plane_damper"):
         scaling = scenario.system.scaling
         m0, t0, l0 = scaling.mass, scaling.time, scaling.length
@@ -282,11 +285,6 @@ def closed_loop_matrix(scenario: Scenario, length: float) -> tuple[np.ndarray, s
         mass = reel_mass + rod.mass
         A = _coupled(rod, mass, 0.0, -3 * rod.omega**2 * rod.mass, rod.coriolis_force)
         model = "rigid rod + tip mass, constant torque holding l_e (no feedback)"
-    elif law == "pd_torque":
-        # the torque cancels the reel force and the wound tether's weight: the length obeys
-        # the PD law whatever the tether does, and drives the libration through Coriolis
-        A = _coupled(rod, 1.0, float(c.k_d), float(c.k_p), 0.0)
-        model = "rigid rod + tip mass, l'' = -k_p dl - k_d l' (the torque cancels the reel force)"
     elif law == "reference_profile":
         g = float(c.gain)
         A = np.array([[0.0, 1.0, 0.0], [-w2, 0.0, rod.coupling * g], [0.0, 0.0, -g]])
@@ -429,9 +427,11 @@ def stability(scenario: Scenario, length: float | None = None, model: str = "aut
     ``"auto"``, the mesh for the laws of :data:`MESH_BY_DEFAULT`, else the rigid rod.
     """
     law = scenario.control.law
-    if law not in LINEARIZED_LAWS:
+    if law not in LINEARIZED_LAWS and scenario.control.linear_length_equation() is None:
         raise ConfigError(
-            "--law", f"law {law!r} has no linearization (laws: {', '.join(LINEARIZED_LAWS)})"
+            "--law",
+            f"law {law!r} has no linearization (laws: {', '.join(LINEARIZED_LAWS)}, and the "
+            "laws whose settings give linear_length_equation)",
         )
     if model not in MODELS:
         raise ConfigError("--model", f"unknown model {model!r}; models: {', '.join(MODELS)}")

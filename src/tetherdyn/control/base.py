@@ -93,6 +93,16 @@ class LawSettings(BaseModel):
             "regenerative_efficiency": float(self.regenerative_efficiency),
         }
 
+    def linear_length_equation(self) -> tuple[float, float, float, float, str] | None:
+        """The law's own linearization about its goal length on the rigid rod, for
+        ``tetherdyn stability`` (:mod:`tetherdyn.stability`), if the law gives one:
+        ``(mass, damping, stiffness, gain, description)`` of the length equation
+        ``mass l'' + damping l' + stiffness dl - gain Theta' = 0`` (SI, any common scale:
+        ``mass = 1`` when the law commands l'' itself), which the rod's libration equation
+        closes.  None (the default): no such form from the law itself (the laws of
+        ``stability.LINEARIZED_LAWS`` are linearized there, with the rod's inertia)."""
+        return None
+
     @property
     def goal_length(self) -> float | None:
         """The deployed length (m) the law steers to or stops at; None if there is none."""

@@ -62,6 +62,17 @@ class PDTorqueSettings(LawSettings):
     def check(self, *, initial_rate: float, dx: float, tether_length: float) -> None:
         check_length("control.target_length", self.target_length, dx, tether_length)
 
+    def linear_length_equation(self) -> tuple[float, float, float, float, str]:
+        """l'' = -k_p dl - k_d l' exactly (the torque cancels the reel force and the wound
+        tether's weight, so no tension and no libration term enters)."""
+        return (
+            1.0,
+            float(self.k_d),
+            float(self.k_p),
+            0.0,
+            "l'' = -k_p dl - k_d l' (the torque cancels the reel force)",
+        )
+
 
 @njit(cache=True)  # compiled for reel.LAW_SIGNATURE on first use
 def pd_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
