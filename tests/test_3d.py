@@ -171,18 +171,24 @@ def test_3d_hamiltonian_over_six_hours_has_no_secular_drift(length):
     assert np.max(phi) == pytest.approx(math.radians(2.0), rel=0.05)
 
 
-def test_3d_imex_energy_drift_over_six_hours_is_the_lagged_jacobian_s():
+@pytest.mark.parametrize(
+    "dims",
+    [pytest.param(3, marks=pytest.mark.slow), 2],  # 3-D imex: ~75 s to compile cold
+)
+def test_imex_energy_drift_over_six_hours_is_the_lagged_jacobian_s(dims):
     """IMEX at 10 km over 6 h (dx = 1000 m): the energy error stays within 1e-5 E at
     dt = 0.5 s but it is a drift (dissipative, the trend ~ its whole excursion), which falls
     faster than the scheme's dt^2: measured trend 9.2e-6, 6.5e-7, 4.3e-8 E for dt = 1, 0.5,
-    0.25 s (order ~3.8).  It comes from the simplified Newton iterations' Jacobian, rebuilt
-    every fourth step: rebuilt every step the drift at dt = 0.5 s is 3.7e-8 E (planar, the same
-    as 3-D), at 1.65x the instructions per step (docs/validation.md, "IMEX against explicit").
+    0.25 s (order ~3.8; planar 1.0e-5, 6.9e-7, 4.2e-8 E without the out-of-plane motion).
+    It comes from the simplified Newton iterations' Jacobian, rebuilt every fourth step:
+    rebuilt every step the drift at dt = 0.5 s is 3.7e-8 E, at 1.65x the instructions per
+    step (docs/validation.md, "IMEX against explicit").
     """
     trends = []
+    planar = {} if dims == 3 else {"initial.out_of_plane_deg": 0.0, "initial.w_amplitude": 0.0}
     for dt in (1.0, 0.5):
         r, deviation, energy = _energy_error(
-            {"run.duration": 6 * 3600.0, "numerics.scheme": "imex", "numerics.dt": dt}
+            {"run.duration": 6 * 3600.0, "numerics.scheme": "imex", "numerics.dt": dt, **planar}
         )
         h = r.series["modified_hamiltonian"]
         trend = np.polyfit(r.time, h - h[0], 1)[0] * (r.time[-1] - r.time[0])

@@ -29,7 +29,10 @@ from conftest import exact_timing, fitted_order, run_scenario, wave_speed
 from tetherdyn.config import PAPER_COURANT
 from tetherdyn.numerics.schemes import SCHEMES
 
-SCHEME_NAMES = sorted(SCHEMES)
+#: the 3-D imex kernel takes ~75 s to compile cold: its cases run with the slow tests
+SCHEME_NAMES = [
+    pytest.param(n, marks=pytest.mark.slow) if n == "imex" else n for n in sorted(SCHEMES)
+]
 OOP = {"initial.out_of_plane_deg": 2.0, "initial.w_amplitude": 1.0}
 KEYS = ("libration_out_of_plane", "w_probe")
 TOL = 0.3  # |measured - declared order|

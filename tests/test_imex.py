@@ -224,6 +224,7 @@ def _compare_3d(
     assert checked >= 6
 
 
+@pytest.mark.slow  # the 3-D imex kernel takes ~75 s to compile cold
 @pytest.mark.parametrize("name", ["deploy", "retrieve"])
 def test_imex_in_3d_matches_explicit_on_a_coarse_grid(name):
     """The paper's scenarios with 5 deg of out-of-plane libration, dx = 1000 m: imex at
