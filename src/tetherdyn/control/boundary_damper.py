@@ -47,14 +47,11 @@ from pydantic import Field
 from ..parameters import Length, Real, Scaling
 from ..physics import reel
 from .mission_function import (
-    A2_A1,
-    A3_A1,
     K_A1,
-    P_1,
     TARGET,
     MissionFunction,
     MissionFunctionSettings,
-    P,
+    eq14_terms,
 )
 
 # after the mission-function slots: k_b / a1 and 1 / w (dimensionless)
@@ -95,14 +92,12 @@ def boundary_damper_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_
     """Drum torque Tr of Eq. (14) with the boundary damper and spring in its free part
     (dimensionless)."""
     lm = c[TARGET]
-    p = c[P]
-    shape = c[A2_A1] * length ** c[P_1] * (length - lm) * (0.5 * p * (length - lm) + length)
-    energy = c[A3_A1] * (0.5 * rate * rate - reel_force + eps_e)
     d = (length - lm) * c[INV_BAND]
     band = math.exp(-d * d)
     gain = c[K_A1] + c[KB_A1] * band  # k_eff / a1
     hold = c[KS_A1] * band * (length - lm)
-    return r_d * (gain * rate * mass - gravity + reel_force + mass * (shape + energy + hold))
+    shaped = eq14_terms(c, length, rate, reel_force, eps_e) + hold
+    return r_d * (gain * rate * mass - gravity + reel_force + mass * shaped)
 
 
 @dataclass(frozen=True)

@@ -94,15 +94,25 @@ class MissionFunctionSettings(LawSettings):
         check_length("control.target_length", self.target_length, dx, tether_length)
 
 
-@njit(cache=True)  # compiled for reel.LAW_SIGNATURE on first use
-def mission_function_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
-    """Drum torque Tr of Eqs. (14)-(15), dimensionless (``eps_e`` the equilibrium reel force)."""
+@njit(cache=True, inline="always")
+def eq14_terms(c, length, rate, reel_force, eps_e):
+    """The length- and energy-shaping terms of Eq. (14), (a2/a1) l^(p-1) (l - l_m)
+    (p (l - l_m)/2 + l) + (a3/a1) (l'^2/2 - q + q_e), shared by the laws built on it
+    (dimensionless, in the layout of this module's vector)."""
     lm = c[TARGET]
     p = c[P]
     shape = c[A2_A1] * length ** c[P_1] * (length - lm) * (0.5 * p * (length - lm) + length)
     energy = c[A3_A1] * (0.5 * rate * rate - reel_force + eps_e)
+    return shape + energy
+
+
+@njit(cache=True)  # compiled for reel.LAW_SIGNATURE on first use
+def mission_function_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
+    """Drum torque Tr of Eqs. (14)-(15), dimensionless (``eps_e`` the equilibrium reel force)."""
     free = c[K_A1] * rate * mass  # Eq. (15) divided by r_D
-    return r_d * (free - gravity + reel_force + mass * (shape + energy))
+    return r_d * (
+        free - gravity + reel_force + mass * eq14_terms(c, length, rate, reel_force, eps_e)
+    )
 
 
 @dataclass(frozen=True)

@@ -42,14 +42,11 @@ from pydantic import Field
 from ..parameters import Real, Scaling
 from ..physics import reel
 from .mission_function import (
-    A2_A1,
     A3_A1,
     K_A1,
-    P_1,
-    TARGET,
     MissionFunction,
     MissionFunctionSettings,
-    P,
+    eq14_terms,
 )
 
 # after the mission-function slots: eps, omega^2, omega^2 A_0^2, (a3/a1) m_S + 1, a3/a1 (rho l)
@@ -105,10 +102,6 @@ class OutOfPlaneDamperSettings(MissionFunctionSettings):
 def out_of_plane_damper_torque(c, length, rate, reel_force, mass, gravity, eps_e, r_d, time, dt):
     """Drum torque Tr of Eq. (14) plus the feed-forward of the out-of-plane damping rate
     (dimensionless; phi, phi' from the observation slots)."""
-    lm = c[TARGET]
-    p = c[P]
-    shape = c[A2_A1] * length ** c[P_1] * (length - lm) * (0.5 * p * (length - lm) + length)
-    energy = c[A3_A1] * (0.5 * rate * rate - reel_force + eps_e)
     free = c[K_A1] * rate * mass
     phi = c[OBS_PHI]
     phi_r = c[OBS_PHI_RATE]
@@ -119,7 +112,8 @@ def out_of_plane_damper_torque(c, length, rate, reel_force, mass, gravity, eps_e
     r_dot = c[EPS] * (rate * num - 4.0 * w2 * length * phi * phi_r) / den
     m_e = c[FF_CONST] + c[A3_A1] * length  # 1 + (a3/a1)(m_S + l), tether line density 1
     u = m_e * r_dot + c[K_A1] * r
-    return r_d * (free - gravity + reel_force + mass * (shape + energy - u))
+    shaped = eq14_terms(c, length, rate, reel_force, eps_e) - u
+    return r_d * (free - gravity + reel_force + mass * shaped)
 
 
 @dataclass(frozen=True)
