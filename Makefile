@@ -40,7 +40,7 @@ lint: $(STAMP)
 ## Lint, type check, import contracts, then the test suite (slow tests excluded).
 test: lint
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict -q -d /tmp/tetherdyn-site-check
-	$(BIN)/python -m pytest -m "not slow" -q --durations=15; rc=$$?; \
+	$(BIN)/python -m pytest -m "not slow" -q --durations=15 -n 2 --dist loadfile; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests: set-up failure" >&2; exit 1; fi; exit $$rc
 
 test-slow: $(STAMP)
