@@ -9,7 +9,7 @@
 * the NRLMSIS density the term reads (its parameter vector, its compiled lookup, at the
   nodes' altitudes) against direct pymsis calls at the nodes' exact geodetic coordinates;
 * refusals through the CLI: space weather out of range, an epoch outside NRLMSIS, the
-  replaced ``system.orbit_radius``, an eccentric or J2 orbit (exit 2, one line).
+  replaced ``system.orbit_radius``, an orbit above the NRLMSIS range (exit 2, one line).
 
 The IMEX cases compile a kernel variant of their own (about 2 min cold): marked slow.
 """
@@ -473,8 +473,7 @@ RUNNER = CliRunner()
         ('orbit.epoch="2099-12-31T23:00:00"', "orbit.epoch"),
         ('orbit.epoch="not a date"', "orbit.epoch"),
         ("system.orbit_radius=7000000", "orbit.semi_major_axis"),
-        ("orbit.eccentricity=0.01", "eccentric"),
-        ('orbit.gravity="j2"', "J2"),
+        ("orbit.semi_major_axis=7500000", "orbit.semi_major_axis"),
         ('environment.atmosphere="jacchia"', "environment.atmosphere"),
     ],
 )

@@ -172,22 +172,6 @@ def test_small_eccentricity_approaches_the_circular_run():
     assert np.max(np.abs(lib_a - lib_b)) > 0.0  # the eccentric kernels did run
 
 
-@pytest.mark.parametrize(
-    "extra",
-    [['environment.atmosphere="exponential"'], ['environment.magnetic_field="dipole"']],
-)
-def test_eccentric_orbit_with_a_circular_orbit_force_term_is_refused(extra):
-    """Drag and the electrodynamic force read a circular reference orbit: refused with e > 0
-    (one ConfigError naming orbit.eccentricity)."""
-    from tetherdyn.errors import ConfigError
-
-    with pytest.raises(ConfigError, match=r"orbit\.eccentricity"):
-        load_scenario(
-            "stationkeep",
-            ["orbit.eccentricity=0.01", "initial.length=10km", *extra],
-        )
-
-
 def test_energy_balance_while_deploying_on_the_eccentric_orbit():
     """With the reel moving on e = 0.05: H_hat(t) - H_hat(0) + reel_work - energy_inflow =
     frame_work (the frame's work on the deployed mass and on the material reeled out at O),

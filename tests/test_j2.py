@@ -374,11 +374,10 @@ def test_equatorial_j2_run_stays_in_the_orbit_plane():
 
 
 def test_j2_refusals():
-    """A planar J2 run and J2 with drag are refused with one ConfigError naming the key."""
+    """A planar J2 run is refused with one ConfigError naming the key (drag and the
+    electrodynamic force on the J2 frame: tests/test_orbit_forces.py)."""
     with pytest.raises(ConfigError, match=r"numerics\.dimensions"):
         _scenario(['numerics.dimensions="2"'])
-    with pytest.raises(ConfigError, match=r"orbit\.gravity"):
-        _scenario(['environment.atmosphere="exponential"'])
 
 
 # ---------------------------------------------------------------------------------------

@@ -102,7 +102,7 @@ class OrbitSettings(_Section):
         ge=0,
         lt=1,
         allow_inf_nan=False,
-        description="Eccentricity e of the reference orbit (mean motion system.orbit_rate; e > 0: the frame of docs/model.md 4.16, not with drag or the electrodynamic force)",
+        description="Eccentricity e of the reference orbit (mean motion system.orbit_rate; e > 0: the frame of docs/model.md 4.16; drag and the electrodynamic force follow it)",
         json_schema_extra={"unit": "1"},
     )
     inclination_deg: Real = Field(
@@ -145,7 +145,7 @@ class OrbitSettings(_Section):
         description=(
             "Gravity of the reference orbit: central (the circle, or the Kepler ellipse with "
             "eccentricity) or j2 (the frame of the J2-propagated orbit, docs/model.md 4.17: "
-            "a 3-D run; not with drag or the electrodynamic force)"
+            "a 3-D run; drag and the electrodynamic force follow it)"
         ),
     )
 
@@ -738,30 +738,8 @@ class Scenario(_Section):
         return self
 
     def _check_orbit_and_environment(self) -> None:
-        """What the kernels cannot integrate yet, and the NRLMSIS epochs (ConfigError)."""
+        """What the kernels cannot integrate, and the NRLMSIS and IGRF epochs (ConfigError)."""
         orbit, env = self.orbit, self.environment
-        if orbit.eccentricity > 0.0 and env.atmosphere != "none":
-            raise ConfigError(
-                "orbit.eccentricity",
-                f"{orbit.eccentricity:g} with environment.atmosphere = {env.atmosphere!r}: the "
-                'drag term reads a circular reference orbit; give 0, or atmosphere = "none"',
-            )
-        if orbit.eccentricity > 0.0 and env.magnetic_field != "none":
-            raise ConfigError(
-                "orbit.eccentricity",
-                f"{orbit.eccentricity:g} with environment.magnetic_field = "
-                f"{env.magnetic_field!r}: the electrodynamic term reads a circular reference "
-                'orbit; give 0, or magnetic_field = "none"',
-            )
-        if orbit.gravity == "j2" and (env.atmosphere != "none" or env.magnetic_field != "none"):
-            key = "atmosphere" if env.atmosphere != "none" else "magnetic_field"
-            raise ConfigError(
-                "orbit.gravity",
-                f'"j2" with environment.{key} = {getattr(env, key)!r}: the drag and '
-                "electrodynamic terms read a circular reference orbit, not the J2 frame; "
-                'give "central", or '
-                f'{key} = "none"',
-            )
         if orbit.gravity == "j2" and self.numerics.dimensions == "2":
             raise ConfigError(
                 "numerics.dimensions",
@@ -772,6 +750,17 @@ class Scenario(_Section):
         if env.atmosphere == "nrlmsis":
             import numpy as np
 
+            perigee = orbit.semi_major_axis * (1.0 - orbit.eccentricity) - _EARTH_RADIUS
+            lowest = perigee - (
+                self.longest_length if self.system.deployment_direction == "down" else 0.0
+            )
+            if lowest >= 1000e3:
+                raise ConfigError(
+                    "orbit.semi_major_axis",
+                    f'{orbit.semi_major_axis:g} m: with environment.atmosphere = "nrlmsis" '
+                    f"the tether must come below 1000 km (the NRLMSIS range), but its lowest "
+                    f"altitude is {lowest:g} m",
+                )
             start = np.datetime64(orbit.epoch.rstrip("Z"), "ns")
             end = start + np.timedelta64(math.ceil(self.run.duration + 60.0), "s")
             lo, hi = np.datetime64("1957-10-01", "ns"), np.datetime64("2100-01-01", "ns")
@@ -794,15 +783,16 @@ class Scenario(_Section):
                     "the IGRF-14 range 1900-01-01 to 2030-01-01",
                 )
         if env.atmosphere != "none":
-            perigee_height = orbit.semi_major_axis - _EARTH_RADIUS
+            perigee_height = orbit.semi_major_axis * (1.0 - orbit.eccentricity) - _EARTH_RADIUS
             reach = self.longest_length
             if self.system.deployment_direction == "down" and reach >= perigee_height:
+                at = "perigee " if orbit.eccentricity > 0.0 else ""
                 raise ConfigError(
                     "system.tether_length"
                     if reach == self.system.tether_length
                     else "initial.length",
                     f"the deployed tether ({reach:g} m) would reach the ground from "
-                    f"{perigee_height:g} m altitude",
+                    f"{perigee_height:g} m {at}altitude",
                 )
 
     @property
@@ -832,6 +822,10 @@ class Scenario(_Section):
             "epoch": orbit.epoch,
             "duration": self.run.duration,
             "reach": 1.05 * self.longest_length,
+            "eccentricity": orbit.eccentricity,
+            "argument_of_perigee": math.radians(orbit.argument_of_perigee_deg),
+            "true_anomaly": math.radians(orbit.true_anomaly_deg),
+            "gravity": orbit.gravity,
         }
         terms: list[ForceSettings] = []
         if env.magnetic_field != "none" and env.current != 0.0:

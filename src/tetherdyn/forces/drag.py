@@ -70,7 +70,7 @@ from ..environment.atmosphere import (
     tether_diameter,
 )
 from ..environment.constants import EARTH_RADIUS, EARTH_ROTATION_RATE, WGS84_FLATTENING
-from ..environment.orbit import OrbitalElements, kepler_orbit
+from ..environment.orbit import OrbitalElements, ReferenceOrbit, j2_orbit, kepler_orbit
 from ..environment.tables import check_uniform
 from ..parameters import DimensionlessSystem, Real, Scaling
 from ..physics.force_terms import F_FORCE, F_JACOBIAN, F_POWER
@@ -107,7 +107,19 @@ P_HT0 = 14
 P_DH = 15
 P_NT = 16
 P_NH = 17
-P_HEADER = 18  # then h_ref(t) (nt values), then rho (nt x nh, row-major)
+P_ORBIT_N = 18  # intervals of the orbit-state table (0: the circular reference orbit)
+P_ORBIT_STEP = 19  # its time step
+P_ORBIT_AT = 20  # its first entry's index in the vector
+P_HEADER = 21  # then h_ref(t) (nt values), rho (nt x nh, row-major), the orbit-state table
+
+#: Quantities of the orbit-state table (an eccentric or J2 reference orbit), each a cubic in
+#: the local time of its interval (4 coefficients, tau^3 first), physical orbital components,
+#: dimensionless: the orbit radius R, its rate R', the frame's angular velocity omega_X,
+#: omega_Z (omega_Y = 0 in the orbital frame), the Earth's axis z_ECI (3), the reference
+#: point's altitude h_ref (geodetic for nrlmsis, R - R_E for exponential).
+ORBIT_QUANTITIES = 8
+#: (The table is on the density table's samples, every TABLE_TIME_STEP: a not-a-knot cubic
+#: spline, error about (n step)^4 / 384 of each quantity's variation, 4e-9 at 30 s.)
 
 
 class OrbitalTermSettings(ForceSettings):
@@ -126,14 +138,43 @@ class OrbitalTermSettings(ForceSettings):
     reach: Real = Field(
         0.0, description="Longest deployed length (table range)", json_schema_extra={"unit": "m"}
     )
+    eccentricity: Real = Field(0.0, description="Eccentricity e of the reference orbit")
+    argument_of_perigee: Real = Field(
+        0.0, description="Argument of perigee", json_schema_extra={"unit": "rad"}
+    )
+    true_anomaly: Real = Field(
+        0.0, description="True anomaly at t = 0", json_schema_extra={"unit": "rad"}
+    )
+    gravity: Literal["central", "j2"] = Field("central", description="Gravity of the orbit")
+
+    @property
+    def circular(self) -> bool:
+        """The circular reference orbit of central gravity (the constant frame)."""
+        return self.eccentricity == 0.0 and self.gravity == "central"
 
     def elements(self, rate: float) -> OrbitalElements:
-        """The circular reference orbit turning at ``rate`` [rad/s] (mu = rate^2 a^3)."""
+        """The reference orbit's elements at t = 0 with mu = rate^2 a^3 (``rate`` [rad/s] the
+        mean motion, as the kernels' frame has it): the circle (the argument of latitude as
+        its true anomaly) or the eccentric orbit's own elements."""
         a = self.semi_major_axis
+        if self.circular:
+            return OrbitalElements(
+                a, 0.0, self.inclination, self.raan, 0.0, self.argument_of_latitude,
+                self.epoch, rate * rate * a**3,
+            )  # fmt: skip
         return OrbitalElements(
-            a, 0.0, self.inclination, self.raan, 0.0, self.argument_of_latitude,
-            self.epoch, rate * rate * a**3,
+            a, self.eccentricity, self.inclination, self.raan, self.argument_of_perigee,
+            self.true_anomaly, self.epoch, rate * rate * a**3,
         )  # fmt: skip
+
+    def orbit_samples(self, rate: float, step: float) -> ReferenceOrbit:
+        """The reference orbit along the run, at 0, step, ... to one step beyond its end
+        (SI): Kepler's solution (the circle, or the ellipse), or the J2 propagation
+        (:func:`tetherdyn.environment.orbit.j2_orbit`, the frame the kernels fly)."""
+        steps = max(1, math.ceil(self.duration / step))
+        if self.gravity == "j2":
+            return j2_orbit(self.elements(rate), step * (steps + 1), step)
+        return kepler_orbit(self.elements(rate), step * np.arange(steps + 2))
 
 
 class DragSettings(OrbitalTermSettings):
@@ -158,13 +199,14 @@ class DragSettings(OrbitalTermSettings):
         return abs(math.sin(self.inclination)) > 1e-12
 
 
-def density_table(settings: DragSettings, rate: float):
+def density_table(settings: DragSettings, rate: float, orbit: ReferenceOrbit | None = None):
     """The NRLMSIS table the term reads (:class:`~tetherdyn.environment.atmosphere.DensityTable`):
-    every TABLE_TIME_STEP over the run, the altitudes the tether can reach plus a margin."""
+    every TABLE_TIME_STEP over the run along the reference orbit's true path (``orbit``, by
+    default :meth:`DragSettings.orbit_samples`), the altitudes the tether can reach plus a
+    margin."""
     s = settings
-    steps = max(1, math.ceil(s.duration / TABLE_TIME_STEP))
-    times = TABLE_TIME_STEP * np.arange(steps + 2)
-    orbit = kepler_orbit(s.elements(rate), times)
+    if orbit is None:
+        orbit = s.orbit_samples(rate, TABLE_TIME_STEP)
     from ..environment.atmosphere import subsatellite_points
 
     _, _, href = subsatellite_points(orbit)
@@ -242,11 +284,43 @@ def _density(p, row, w, h):
 
 
 @njit(cache=True, inline="always")
-def _altitude(p, href, sx, sy, cz, ax, ry, rz, r):
-    """Altitude of the node at (ax, ry, rz) from the Earth's centre (|.| = r): geodetic
-    (nrlmsis: h_ref + r - a + R_E f (sin^2 psi_node - sin^2 psi_ref)) or geocentric above
-    the equatorial radius (exponential: P_SHAPE = 0, h_ref = a - R_E)."""
-    h = href + r - p[P_RADIUS]
+def _frame(p, t):
+    """The reference orbit at time t, as the term reads it once per call: ``(row, w, href,
+    R, R', omega_Z, omega_X, k_X, k_Y, k_Z)`` with (row, w) the density table's time cell,
+    h_ref the reference point's altitude, R its distance from the Earth's centre, omega the
+    frame's angular velocity and k the Earth's axis, in physical orbital components.  The
+    circular orbit (P_ORBIT_N = 0): R = a, R' = 0, omega = Omega e_Z, k from the argument
+    of latitude u_0 + Omega t, h_ref linear in the density table's header.  Otherwise the
+    cubics of the orbit-state table (Horner; the first and last extrapolated)."""
+    row, w, href = _time_cell(p, t)
+    n = int(p[P_ORBIT_N])
+    if n == 0:
+        om = p[P_RATE]
+        u = p[P_U0] + om * t
+        si = p[P_SIN_I]
+        return row, w, href, p[P_RADIUS], 0.0, om, 0.0, si * math.sin(u), si * math.cos(u), p[P_COS_I]  # fmt: skip
+    step = p[P_ORBIT_STEP]
+    k = min(max(int(t // step), 0), n - 1)
+    tau = t - k * step
+    b = int(p[P_ORBIT_AT]) + 4 * ORBIT_QUANTITIES * k
+    rad = ((p[b] * tau + p[b + 1]) * tau + p[b + 2]) * tau + p[b + 3]
+    rd = ((p[b + 4] * tau + p[b + 5]) * tau + p[b + 6]) * tau + p[b + 7]
+    ox = ((p[b + 8] * tau + p[b + 9]) * tau + p[b + 10]) * tau + p[b + 11]
+    om = ((p[b + 12] * tau + p[b + 13]) * tau + p[b + 14]) * tau + p[b + 15]
+    kx = ((p[b + 16] * tau + p[b + 17]) * tau + p[b + 18]) * tau + p[b + 19]
+    ky = ((p[b + 20] * tau + p[b + 21]) * tau + p[b + 22]) * tau + p[b + 23]
+    kz = ((p[b + 24] * tau + p[b + 25]) * tau + p[b + 26]) * tau + p[b + 27]
+    href = ((p[b + 28] * tau + p[b + 29]) * tau + p[b + 30]) * tau + p[b + 31]
+    return row, w, href, rad, rd, om, ox, kx, ky, kz
+
+
+@njit(cache=True, inline="always")
+def _altitude(p, href, rad, sx, sy, cz, ax, ry, rz, r):
+    """Altitude of the node at (ax, ry, rz) from the Earth's centre (|.| = r), the reference
+    point at distance rad: geodetic (nrlmsis: h_ref + r - R + R_E f (sin^2 psi_node -
+    sin^2 psi_ref)) or geocentric above the equatorial radius (exponential: P_SHAPE = 0,
+    h_ref = R - R_E)."""
+    h = href + r - rad
     if p[P_SHAPE] != 0.0:
         sin_node = (ax * sx + ry * sy + rz * cz) / r
         h += p[P_SHAPE] * (sin_node * sin_node - sx * sx)
@@ -260,14 +334,8 @@ def drag_state(t, p, pos, vel, j, out):
     recorder's and the tests' view of what the term sees."""
     ndim = pos.shape[1]
     sg = p[P_SIGN]
-    a = p[P_RADIUS]
-    om = p[P_RATE]
     we = p[P_EARTH_RATE]
-    u = p[P_U0] + om * t
-    sx = p[P_SIN_I] * math.sin(u)
-    sy = p[P_SIN_I] * math.cos(u)
-    cz = p[P_COS_I]
-    row, w, href = _time_cell(p, t)
+    row, w, href, a, rd, om, ox, sx, sy, cz = _frame(p, t)
     ax = a + sg * (p[P_OFFSET_X] + pos[j, 0])
     ry = sg * (p[P_OFFSET_Y] + pos[j, 1])
     rz = pos[j, 2] if ndim == 3 else 0.0
@@ -275,11 +343,15 @@ def drag_state(t, p, pos, vel, j, out):
     vy = sg * vel[j, 1]
     vz = vel[j, 2] if ndim == 3 else 0.0
     r = math.sqrt(ax * ax + ry * ry + rz * rz)
-    h = _altitude(p, href, sx, sy, cz, ax, ry, rz, r)
+    h = _altitude(p, href, a, sx, sy, cz, ax, ry, rz, r)
     rho, drho = _density(p, row, w, h)
     out[0] = vx - om * ry - we * (sy * rz - cz * ry)
     out[1] = vy + om * ax - we * (cz * ax - sx * rz)
     out[2] = vz - we * (sx * ry - sy * ax)
+    if p[P_ORBIT_N] != 0.0:  # the frame's radial velocity R' e_X and its turn omega_X e_X
+        out[0] += rd
+        out[1] -= ox * rz
+        out[2] += ox * ry
     out[3] = rho
     out[4] = drho
     out[5] = ax
@@ -313,13 +385,10 @@ def _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, j_l
     ``-c rho |v.n~| n~ n~^T / l_k^2``.  Nodes j_lo..j_hi only (of the deployed 0..m).
     Returns their power."""
     sg = p[P_SIGN]
-    a = p[P_RADIUS]
-    om = p[P_RATE]
     we = p[P_EARTH_RATE]
-    cz = p[P_COS_I]
-    k_rot = om - we * cz  # the wind is (Omega - w_E cos i) e_Z x R in the plane
+    row, w, href, a, rd, om, _, _, _, cz = _frame(p, t)
+    k_rot = om - we * cz  # the wind is (Omega - w_E cos i) e_Z x R in the plane (+ R' e_X)
     ct = p[P_TETHER]
-    row, w, href = _time_cell(p, t)
     ox = a + sg * p[P_OFFSET_X]
     oy = sg * p[P_OFFSET_Y]
     power = 0.0
@@ -352,6 +421,8 @@ def _drag_planar(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac, j_l
         ax = ox + px
         ry = oy + py
         wx = vx - k_rot * ry
+        if rd != 0.0:
+            wx += rd
         wy = vy + k_rot * ax
         r = math.sqrt(ax * ax + ry * ry)
         h = href + r - a  # in an equatorial orbit the node's latitude is the reference's
@@ -416,11 +487,9 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
     search); the end nodes 0 and m (the body drag, the segment to O) by
     :func:`_drag_planar` on their own.  The same forces to rounding (tests/test_drag.py)."""
     sg = p[P_SIGN]
-    a = p[P_RADIUS]
-    om = p[P_RATE]
-    k_rot = om - p[P_EARTH_RATE] * p[P_COS_I]
+    row, w, href, a, rd, om, _, _, _, cz = _frame(p, t)
+    k_rot = om - p[P_EARTH_RATE] * cz
     half_ct = 0.5 * p[P_TETHER]
-    row, w, href = _time_cell(p, t)
     ox = a + sg * p[P_OFFSET_X]
     oy = sg * p[P_OFFSET_Y]
     nh = int(p[P_NH])
@@ -445,7 +514,7 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
         inva = 1.0 / (dxa * dxa + dya * dya)
         ax = ox + px
         ry = oy + py
-        wx = vx - k_rot * ry
+        wx = vx - k_rot * ry + rd
         wy = vy + k_rot * ax
         q = (math.sqrt(ax * ax + ry * ry) + h_off) * idh
         q = min(max(q, 0.0), qmax)
@@ -482,16 +551,11 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
 def _drag_3d(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac):
     """The 3-D drag (any inclination).  Returns the power."""
     sg = p[P_SIGN]
-    a = p[P_RADIUS]
-    om = p[P_RATE]
     we = p[P_EARTH_RATE]
-    u = p[P_U0] + om * t
-    sx = p[P_SIN_I] * math.sin(u)
-    sy = p[P_SIN_I] * math.cos(u)
-    cz = p[P_COS_I]
+    row, w, href, a, rd, om, ox, sx, sy, cz = _frame(p, t)
+    moving = p[P_ORBIT_N] != 0.0  # the frame's R' e_X and omega_X e_X (not on the circle)
     ct = p[P_TETHER]
     cb = p[P_BODY]
-    row, w, href = _time_cell(p, t)
     power = 0.0
     # the tangent and length of the segment j-1 (node j-1 to node j), carried along
     tpx = 0.0
@@ -527,8 +591,12 @@ def _drag_3d(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac):
         wx = vx - om * ry - we * (sy * rz - cz * ry)
         wy = vy + om * ax - we * (cz * ax - sx * rz)
         wz = vz - we * (sx * ry - sy * ax)
+        if moving:
+            wx += rd
+            wy -= ox * rz
+            wz += ox * ry
         r = math.sqrt(ax * ax + ry * ry + rz * rz)
-        h = _altitude(p, href, sx, sy, cz, ax, ry, rz, r)
+        h = _altitude(p, href, a, sx, sy, cz, ax, ry, rz, r)
         rho, drho = _density(p, row, w, h)
         fx = 0.0
         fy = 0.0
@@ -580,10 +648,13 @@ def _drag_3d(t, p, pos, vel, m, out, jac_r, jac_v, want_force, want_jac):
         if want_jac:
             # kernel blocks S J S (S = diag(s, s, 1)): the X-Z and Y-Z couplings take s
             jv = (j00, j01, sg * j02, j01, j11, sg * j12, sg * j02, sg * j12, j22)
-            # dv_rel/dR = A: Omega e_Z x - omega_E x; the density's gradient along R / r
+            # dv_rel/dR = A: omega x - omega_E x; the density's gradient along R / r
             a00, a01, a02 = 0.0, -om + we * cz, -we * sy
             a10, a11, a12 = om - we * cz, 0.0, we * sx
             a20, a21, a22 = we * sy, -we * sx, 0.0
+            if moving:
+                a12 -= ox
+                a21 += ox
             g = drho / (rho * r) if rho > 0.0 else 0.0
             gx, gy, gz = g * ax, g * ry, g * rz
             # physical J_r = J_v A + f grad(ln rho)^T
@@ -648,10 +719,11 @@ class Drag(ForceTerm):
         head[P_BODY] = (
             0.5 * s.drag_coefficient_subsatellite * sc.to_dimensionless(s.subsatellite_area, "area")
         )
+        orbit = None if s.circular else s.orbit_samples(rate, TABLE_TIME_STEP)
         if s.atmosphere == "exponential":
-            times, href, altitude, rho = exponential_table(s)
+            times, href, altitude, rho = exponential_table(s, orbit)
         else:
-            table = density_table(s, rate)
+            table = density_table(s, rate, orbit)
             times, href = table.time, table.reference_altitude
             altitude, rho = table.altitude, np.exp(table.log_density)
             head[P_SHAPE] = EARTH_RADIUS * WGS84_FLATTENING / length
@@ -662,18 +734,56 @@ class Drag(ForceTerm):
         head[P_HT0] = h0 / length
         head[P_DH] = dh / length
         head[P_NT], head[P_NH] = rho.shape
-        return np.concatenate(
-            [head, np.asarray(href) / length, (rho / sc.unit("density")).reshape(-1)]
-        )
+        parts = [head, np.asarray(href) / length, (rho / sc.unit("density")).reshape(-1)]
+        if orbit is not None:
+            # h_ref along the samples: the table's (nrlmsis, geodetic) or R - R_E (exponential)
+            h_samples = orbit.radius - EARTH_RADIUS if s.atmosphere == "exponential" else href
+            table = orbit_state_table(orbit, h_samples, sc)
+            head[P_ORBIT_N] = table.shape[0]
+            head[P_ORBIT_STEP] = sc.to_dimensionless(TABLE_TIME_STEP, "time")
+            head[P_ORBIT_AT] = P_HEADER + href.size + rho.size
+            parts.append(table.reshape(-1))
+        return np.concatenate(parts)
 
 
-def exponential_table(s: DragSettings):
+def orbit_state_table(orbit: ReferenceOrbit, href: np.ndarray, scaling: Scaling) -> np.ndarray:
+    """The orbit-state table of an eccentric or J2 reference orbit (layout
+    :data:`ORBIT_QUANTITIES`; one row of 4 x 8 cubic coefficients per interval of the
+    orbit's uniform samples, dimensionless): the not-a-knot cubic spline in time of R, R',
+    omega_X, omega_Z, the Earth's axis in orbital components (the third column of the
+    rotation ECI -> orbital) and h_ref (``href`` [m], one per sample), as
+    :func:`tetherdyn.physics.environment.frame_table` splines the J2 frame."""
+    from scipy.interpolate import CubicSpline
+
+    length, time = scaling.unit("length"), scaling.unit("time")
+    t = orbit.time / time
+    values = np.column_stack(
+        [
+            orbit.radius / length,
+            orbit.radius_rate * (time / length),
+            orbit.angular_velocity[:, 0] * time,
+            orbit.angular_velocity[:, 2] * time,
+            orbit.rotation[:, :, 2],
+            np.asarray(href) / length,
+        ]
+    )
+    spline = CubicSpline(t, values, axis=0, bc_type="not-a-knot")
+    # spline.c: (4, n, quantities), highest power first, in tau = t - t_k
+    return np.ascontiguousarray(np.transpose(spline.c, (1, 2, 0)).reshape(t.size - 1, -1))
+
+
+def exponential_table(s: DragSettings, orbit: ReferenceOrbit | None = None):
     """(times, h_ref, altitudes, rho) of the exponential atmosphere as the term reads it: two
     time rows (it does not change in time), the geocentric altitudes the tether can reach
-    by TABLE_ALTITUDE_STEP, rho_0 exp(-(h - h_0)/H)."""
+    by TABLE_ALTITUDE_STEP (from the circle, or over the altitudes R - R_E of an eccentric
+    or J2 orbit's samples ``orbit``, whose h_ref the orbit-state table holds),
+    rho_0 exp(-(h - h_0)/H)."""
     h_orbit = s.semi_major_axis - EARTH_RADIUS
     lo = max(h_orbit - s.reach - TABLE_ALTITUDE_MARGIN, 0.0)
     hi = h_orbit + s.reach + TABLE_ALTITUDE_MARGIN
+    if orbit is not None:
+        lo = max(float(orbit.radius.min()) - EARTH_RADIUS - s.reach - TABLE_ALTITUDE_MARGIN, 0.0)
+        hi = float(orbit.radius.max()) - EARTH_RADIUS + s.reach + TABLE_ALTITUDE_MARGIN
     lo = TABLE_ALTITUDE_STEP * math.floor(lo / TABLE_ALTITUDE_STEP)
     count = math.ceil((hi - lo) / TABLE_ALTITUDE_STEP) + 1
     altitude = lo + TABLE_ALTITUDE_STEP * np.arange(count)

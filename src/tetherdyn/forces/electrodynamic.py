@@ -37,7 +37,6 @@ from numba import njit
 from pydantic import Field
 
 from ..environment.magnetic import aligned_dipole_moment, dipole_field, igrf_field
-from ..environment.orbit import kepler_orbit
 from ..parameters import DimensionlessSystem, Real, Scaling
 from ..physics.force_terms import F_FORCE, F_POWER
 from .base import ForceTerm
@@ -79,10 +78,12 @@ class ElectrodynamicSettings(OrbitalTermSettings):
 
 
 def field_table(s: ElectrodynamicSettings, rate: float):
-    """(times [s], radial offsets [m], B (nt, nx, 3) [T] in orbital components)."""
-    steps = max(1, math.ceil(s.duration / FIELD_TIME_STEP))
-    times = FIELD_TIME_STEP * np.arange(steps + 2)
-    orbit = kepler_orbit(s.elements(rate), times)
+    """(times [s], radial offsets [m], B (nt, nx, 3) [T] in orbital components) along the
+    reference orbit's true path (:meth:`~tetherdyn.forces.drag.OrbitalTermSettings.orbit_samples`:
+    the circle, the Kepler ellipse or the J2 propagation), every FIELD_TIME_STEP, at radial
+    offsets from the reference point along its own local vertical e_X(t)."""
+    orbit = s.orbit_samples(rate, FIELD_TIME_STEP)
+    times = orbit.time
     reach = s.reach + FIELD_MARGIN
     count = 2 * math.ceil(reach / FIELD_RADIAL_STEP) + 1
     offsets = -FIELD_RADIAL_STEP * (count // 2) + FIELD_RADIAL_STEP * np.arange(count)
