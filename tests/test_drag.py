@@ -182,11 +182,13 @@ def test_multirate_kick_converges_as_its_interval_squared():
         (2, ['system.deployment_direction="down"']),
         (2, ['environment.atmosphere="nrlmsis"']),
         (3, ["orbit.inclination_deg=51.6", 'environment.atmosphere="nrlmsis"']),
+        (2, ["orbit.semi_major_axis=6900000", "orbit.eccentricity=0.05"]),
+        (3, ["orbit.semi_major_axis=6900000", 'orbit.gravity="j2"', "orbit.inclination_deg=51.6"]),
     ],
 )
 def test_term_force_jacobian_and_power_agree(ndim, over):
-    """On a bent, moving 12-node tether: the force-only pass (the planar one vectorizable)
-    equals the force of the Jacobian pass; the velocity Jacobian blocks equal central
+    """On a bent, moving 12-node tether (on the circle, the eccentric and the J2 orbit): the
+    force-only pass (the planar one vectorizable) equals the force of the Jacobian pass; the velocity Jacobian blocks equal central
     differences of the node's force in its own velocity (the force on node j depends on
     v_j only); the power is sum f_j . v_j."""
     sc = load_scenario("stationkeep", ['environment.atmosphere="exponential"', *over])

@@ -3,7 +3,8 @@
 The study ``examples/perturbations/study.py`` (the runs of
 ``examples/compare/perturbations.toml``: the paper's deployment downward with drag, the
 electrodynamic force, eccentric orbits and their circular twins; and the J2 reference frame at
-i = 0, 51.6 and 97 deg, J2 with drag refused) is run once on a coarse grid (dx = 2000 m, 2 h;
+i = 0, 51.6 and 97 deg, the NRLMSIS drag on e = 0.01 and in the J2 frame, the J2 frame on
+the planar kernels refused) is run once on a coarse grid (dx = 2000 m, 2 h;
 about a minute, plus the 3-D J2 kernels' compilation when cold), and its results files and
 table are checked:
 
@@ -17,7 +18,8 @@ table are checked:
 * on an eccentric orbit M is no longer monotone (the law's guarantee is lost);
 * in the J2 frame the tether stays in the plane at i = 0 and leaves it at i = 51.6 and 97 deg
   with the rigid rod's forced out-of-plane libration (5/2) J2 (R_E/a)^2 sin 2i;
-* a refused case (J2 with drag) is skipped with the scenario's refusal as its note.
+* a refused case (the J2 frame on the planar kernels) is skipped with the refusal as its note;
+* the drag on the eccentric and J2 orbits does work beside the frame's.
 
 Slow: the full study on the paper's grid (dx = 250 m, 20 h), the numbers of
 docs/perturbations.md.
@@ -181,14 +183,30 @@ def test_j2_out_of_plane_libration_is_the_rigid_rods_forced_one(coarse):
 
 
 def test_a_refused_case_is_skipped_with_the_refusal_as_its_note(coarse):
-    """J2 with drag stays refused (the drag reads a circular reference orbit): the study
-    skips it, with the scenario's refusal as its note, and writes no results file."""
+    """The J2 frame on the planar kernels is refused (the frame turns the tether out of the
+    plane): the study skips it, with the scenario's refusal as its note, and writes no
+    results file."""
     rows = _rows(coarse)
-    refused = rows["J2, drag, NRLMSIS"]
+    refused = rows["J2, planar"]
     assert refused["status"].startswith("skipped")
-    assert "orbit.gravity" in refused["status"] and "nrlmsis" in refused["status"]
-    assert not (coarse / study.RUNS_DIR / "j2_drag_nrlmsis.nc").exists()
-    assert "J2, drag, NRLMSIS: skipped" in (coarse / "perturbations.md").read_text()
+    assert "numerics.dimensions" in refused["status"] and "j2" in refused["status"]
+    assert not (coarse / study.RUNS_DIR / "j2_planar.nc").exists()
+    assert "J2, planar: skipped" in (coarse / "perturbations.md").read_text()
+
+
+def test_drag_on_the_eccentric_and_j2_orbits_does_work_in_the_balance(coarse):
+    """The NRLMSIS drag on the e = 0.01 orbit and in the J2 frame: both runs complete (their
+    balance, with the drag's and the frame's work, closes in the test above) and the drag
+    does work of its own (``drag_work``, against the motion in the frame) beside the
+    frame's."""
+    rows = _rows(coarse)
+    for label in ("eccentric, e = 0.01, drag, NRLMSIS", "J2, i = 51.6 deg, drag, NRLMSIS"):
+        assert rows[label]["status"] == "completed", rows[label]
+        with study.open_results(coarse / study.RUNS_DIR / f"{study.slugify(label)}.nc") as ds:
+            drag = float(ds["drag_work"].values[-1])
+            frame = float(ds["frame_work"].values[-1])
+        assert abs(drag) > 10.0, (label, drag)
+        assert abs(frame) > 1e3, (label, frame)
 
 
 def test_j2_frame_helper_against_first_order_j2():

@@ -4,9 +4,10 @@ The runs are those of ``examples/compare/perturbations.toml`` (the paper's deplo
 downward, scenario ``probe``, with one perturbation at a time: drag from the exponential and
 the NRLMSIS atmosphere, the electrodynamic force in the dipole and the IGRF field, eccentric
 orbits e = 0.01 and 0.05 beside circular twins at their mean motion), plus the cases of
-:data:`EXTRA_RUNS`: the J2 reference frame at i = 0, 51.6 and 97 deg, and J2 with drag,
-which the scenario refuses (the drag reads a circular reference orbit): a refused case is
-skipped with the refusal as its note. They
+:data:`EXTRA_RUNS`: the J2 reference frame at i = 0, 51.6 and 97 deg, the NRLMSIS drag on
+the eccentric orbit e = 0.01 and in the J2 frame at 51.6 deg, and a case the scenario refuses
+(the J2 frame on the planar kernels): a refused case is skipped with the refusal as its
+note. They
 run through ``tetherdyn.compare`` (results files ``runs/<label>.nc``, ``comparison.md/.csv``
 and its overlaid figures of length, libration, |v| at the probe and torque); everything after
 that is read back from the results files. For each run (SI; angles in degrees):
@@ -93,8 +94,10 @@ COMPARISON = HERE.parent / "compare" / "perturbations.toml"
 HOUR = 3600.0
 #: cases beyond the comparison file: kept when the scenario accepts them, else skipped with
 #: the refusal as the note. The J2 frame equatorial (it stays in the plane), at the ISS's
-#: inclination and at a sun-synchronous one (the out-of-plane forcing ~ sin 2i), and J2 with
-#: the NRLMSIS drag of the probe scenario (refused: the drag reads a circular orbit).
+#: inclination and at a sun-synchronous one (the out-of-plane forcing ~ sin 2i); the NRLMSIS
+#: drag of the probe scenario on the e = 0.01 orbit (perigee at the paper's radius, as the
+#: comparison's eccentric runs) and in the J2 frame at 51.6 deg; and the J2 frame on the
+#: planar kernels (refused: the frame turns the tether out of the plane).
 EXTRA_RUNS: tuple[CompareRun, ...] = (
     CompareRun("J2, i = 0", ('environment.atmosphere="none"', 'orbit.gravity="j2"')),
     CompareRun(
@@ -105,7 +108,18 @@ EXTRA_RUNS: tuple[CompareRun, ...] = (
         "J2, i = 97 deg",
         ('environment.atmosphere="none"', 'orbit.gravity="j2"', "orbit.inclination_deg=97.0"),
     ),
-    CompareRun("J2, drag, NRLMSIS", ('orbit.gravity="j2"',)),
+    CompareRun(
+        "eccentric, e = 0.01, drag, NRLMSIS",
+        (
+            "orbit.semi_major_axis=6686868.7",
+            "system.orbit_rate=0.00116234432",
+            "orbit.eccentricity=0.01",
+        ),
+    ),
+    CompareRun(
+        "J2, i = 51.6 deg, drag, NRLMSIS", ('orbit.gravity="j2"', "orbit.inclination_deg=51.6")
+    ),
+    CompareRun("J2, planar", ('orbit.gravity="j2"', 'numerics.dimensions="2"')),
 )
 SETTLE_TOLERANCE = 0.002
 
