@@ -7,8 +7,8 @@
 * the energy balance H(t) - H(0) = drag_work + frame_work (stationkeeping) and
   H_hat(t) - H_hat(0) + reel_work - energy_inflow = drag_work + frame_work (deploying) on
   an e = 0.05 orbit with a 177 km perigee, within 1e-5 of the energy scale, its residual
-  falling as dt^2 (the order is measured); the same with the Lorentz force; drag on the J2
-  orbit;
+  falling as dt^2 (the order is measured; explicit, and IMEX among the slow tests); the same
+  with the Lorentz force; drag on the J2 orbit;
 * analytic limits: the drag on a straight radial tether at perigee against the integral of
   1/2 rho C_D d |v_perp|^2 with the Kepler perigee rate; the total Lorentz force in the
   aligned dipole at perigee and apogee against I B_0 R_E^3 int dr / r^3.
@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -161,6 +162,24 @@ def test_drag_energy_balance_on_the_eccentric_orbit_at_order_two():
     # 177 km air, 4 times the 242 km circle's
     alt = runs[1]["altitude_subsatellite"]
     assert alt.min() == pytest.approx(6900e3 * 0.95 - EARTH_RADIUS + 10e3, abs=2e3)
+
+
+@pytest.mark.slow
+def test_drag_energy_balance_on_the_eccentric_orbit_imex():
+    """The same balance with the IMEX scheme (its kernel variant compiles for about 2 min
+    cold: slow): within 1e-5 of the libration energy at dt = 1 s, the residual falling at
+    least as dt^2.  Measured: 0.080, 6.1e-3 and 5.5e-4 J at dt = 2, 1 and 0.5 s (orders
+    3.7, 3.5; drag work 1409 J, frame work 4049 J, E = 713 J)."""
+    runs = [
+        simulate(load_scenario("stationkeep", [*STATION, 'numerics.scheme="imex"', f"numerics.dt={dt}"]))
+        for dt in (2.0, 1.0, 0.5)
+    ]  # fmt: skip
+    energy = _libration_energy(runs[0].scenario)
+    errors = [_residual(r) for r in runs]
+    assert all(r.status == "completed" for r in runs)
+    assert errors[1] <= 1e-5 * energy, (errors, energy)
+    orders = [math.log2(a / b) for a, b in itertools.pairwise(errors)]
+    assert min(orders) >= 1.8, (errors, orders)
 
 
 def test_drag_energy_balance_while_deploying_on_the_eccentric_orbit():

@@ -6,33 +6,42 @@ term.  Dimensionless inside (the paper's scaling, through :class:`~tetherdyn.par
 only).  docs/model.md (section 4.14) has the equations, docs/environment.md how the models
 reach the kernel.
 
-Frame.  The kernels' frame is the orbital (Hill) frame of a circular reference orbit of
-radius a = ``orbit.semi_major_axis`` turning at Omega = ``system.orbit_rate`` about Z, with X
-along the deployment direction: ``system.deployment_direction = "up"`` (the paper's runs, X
+Frame.  The kernels' frame is the orbital (Hill) frame of the reference orbit: the circle of
+radius a = ``orbit.semi_major_axis`` turning at Omega = ``system.orbit_rate`` about Z, or the
+Kepler ellipse, or the J2-propagated orbit (docs/model.md 4.16-4.17), with X along the
+deployment direction: ``system.deployment_direction = "up"`` (the paper's runs, X
 radially out, Y along the orbital velocity) or ``"down"``, the same frame turned by pi
 about Z (X toward the Earth, Y against the orbital velocity).  The unperturbed dynamics do
 not see the difference; this term maps the node states to the physical orbital frame with
 S = diag(s, s, 1), s = +1 (up) or -1 (down), and its force and Jacobians back.
 
 Relative wind.  A node at R = d + r (d = (d cos alpha, d sin alpha, 0) the reel-out point's
-offset from the centre of mass, r the node's position relative to O, physical components)
-moving at r' relative to the frame has the inertial velocity
-``V = (0, Omega a, 0) + Omega e_Z x R + r'`` (the reference point on the circle moves at
-Omega a: the orbit is the kernels' circle, so that the frame's kinematics are consistent).
-The atmosphere co-rotates with the Earth: its velocity is ``omega_E x (a e_X + R)`` with
-``omega_E = w_E (sin i sin u, sin i cos u, cos i)`` in orbital components, u = u_0 + Omega t
-the argument of latitude (u_0 = argument of perigee + true anomaly at t = 0).
-``v_rel = V - omega_E x (a e_X + R)``.  For an inclined orbit v_rel has a Z component
-(-w_E a sin i cos u, up to 465 sin i m/s): the term is out of the plane (a 3-D run).
+offset from the centre of mass C, r the node's position relative to O, physical components)
+moving at r' relative to the frame has the inertial velocity V_C + omega x R + r', with C at
+R_C e_X from the Earth's centre, V_C = (R_C', h / R_C, 0) and omega = (omega_X, 0, h / R_C^2)
+(the orbital frame of C's own orbit), so V_C - omega x R_C e_X = R_C' e_X.  The atmosphere
+co-rotates with the Earth, omega_E x R_abs with R_abs = R_C e_X + R, and
+``v_rel = r' + R_C' e_X + (omega - omega_E) x R_abs``, omega_E = w_E k with k the Earth's
+axis in orbital components.  On the circle (``P_ORBIT_N = 0``): R_C = a, R_C' = 0,
+omega = Omega e_Z and ``k = (sin i sin u, sin i cos u, cos i)``, u = u_0 + Omega t the
+argument of latitude (u_0 = argument of perigee + true anomaly at t = 0); the reference
+point on the circle moves at Omega a, so that the frame's kinematics are consistent.  On an
+eccentric or J2 orbit the term reads R_C, R_C', omega_X, omega_Z, k and h_ref from its
+orbit-state table (:func:`orbit_state_table`: cubic splines through the orbit's samples every
+TABLE_TIME_STEP, evaluated once per call by :func:`_frame`, not per node); the circle's
+arithmetic is unchanged (its series are bit-identical).  For an inclined orbit v_rel has a
+Z component (-w_E R_C sin i cos u, up to 465 sin i m/s): the term is out of the plane (a
+3-D run).
 
 Density.  ``exponential``: rho_0 exp(-(h - h_0)/H) at the geocentric altitude
-h = |a e_X + R| - R_E (a spherical Earth of the equatorial radius).  ``nrlmsis``: the table
+h = |R_abs| - R_E (a spherical Earth of the equatorial radius).  ``nrlmsis``: the table
 of :func:`tetherdyn.environment.atmosphere.msis_density_table` along the reference orbit
-(sampled every 30 s over the run, 2 km in geodetic altitude over the range the tether can
-reach; the exponential model is tabulated the same way), read linearly in time and by a
+(sampled every 30 s over the run along the reference orbit's true path, 2 km in geodetic
+altitude over the range the tether can reach; the exponential model is tabulated the same
+way, over perigee to apogee on an eccentric orbit), read linearly in time and by a
 4-point cubic in altitude (the row by index arithmetic on the uniform grid, no search;
 clamped beyond it) at the node's geodetic altitude
-h = h_ref(t) + (|a e_X + R| - a) + R_E f (sin^2 psi_node - sin^2 psi_ref)
+h = h_ref(t) + (|R_abs| - R_C) + R_E f (sin^2 psi_node - sin^2 psi_ref)
 (:func:`tetherdyn.environment.atmosphere.node_altitude`); the table holds the sub-satellite
 point's latitude and longitude, so the node's horizontal offset from it is neglected.
 
@@ -123,8 +132,9 @@ ORBIT_QUANTITIES = 8
 
 
 class OrbitalTermSettings(ForceSettings):
-    """What a term of the environment needs of the orbit: the reference circle, the side of
-    the deployment, the run's duration and the tether's reach (for its tables)."""
+    """What a term of the environment needs of the orbit: the reference orbit's elements at
+    t = 0 and its gravity (the circle, the Kepler ellipse or the J2 orbit), the side of the
+    deployment, the run's duration and the tether's reach (for its tables)."""
 
     direction: Literal["up", "down"] = Field("up", description="Deployment direction")
     semi_major_axis: Real = Field(description="Orbit radius a", json_schema_extra={"unit": "m"})

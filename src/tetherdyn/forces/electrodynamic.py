@@ -16,8 +16,9 @@ left out); B is read at each end node.  For an upward tether in a prograde equat
 velocity (a drag; the tether's electromotive force drives such a current).
 
 Field: a table in orbital components on (time along the run every 30 s, radial offset from
-the reference every 5 km over the tether's reach), built before the run from the reference
-orbit (the kernels' circle, as for the drag: :meth:`tetherdyn.forces.drag.DragSettings.elements`),
+the reference every 5 km over the tether's reach), built before the run along the reference
+orbit's true path (the circle, the Kepler ellipse or the J2 propagation, as for the drag:
+:meth:`tetherdyn.forces.drag.OrbitalTermSettings.orbit_samples`),
 read bilinearly at the node's radial offset (its horizontal offset is neglected: about 1e-3
 of B per 10 km along track).  Frame: as the drag, S = diag(s, s, 1) maps the kernel frame to
 the physical one (``system.deployment_direction``).
