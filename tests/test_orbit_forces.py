@@ -30,7 +30,7 @@ from tetherdyn.environment.magnetic import DIPOLE_B0
 from tetherdyn.environment.orbit import j2_orbit, kepler_orbit
 from tetherdyn.forces.drag import drag, drag_state
 from tetherdyn.forces.electrodynamic import lorentz_total
-from tetherdyn.physics.force_terms import F_FORCE
+from tetherdyn.physics.force_terms import F_FORCE, F_JACOBIAN
 from tetherdyn.simulate import Problem, reference_elements, simulate
 
 #: an e = 0.05 orbit of a = 6900 km (perigee 177 km, apogee 867 km altitude) at its Kepler
@@ -127,6 +127,94 @@ def test_wind_and_altitude_follow_the_reference_orbit(over):
         altitude = float(np.linalg.norm(r_ref + rho)) - EARTH_RADIUS
         assert out[8] * L == pytest.approx(altitude, abs=1.0)
         assert out[3] > 0.0
+
+
+@pytest.mark.parametrize("over", [[], ['orbit.gravity="j2"', 'system.deployment_direction="down"']])
+def test_position_jacobian_of_the_wind_on_the_moving_frame(over):
+    """d f_0 / d r_0 of the subsatellite's body drag (the tether's drag made negligible, so
+    that the tangents the Jacobian leaves out do not enter) against central differences:
+    J_v [omega - omega_E]_x + f (grad ln rho)^T with the frame's omega_X of the J2 orbit
+    (51.6 deg, e = 0.05), within 1e-6 of the block."""
+    sc = load_scenario(
+        "stationkeep",
+        [
+            *ECCENTRIC,
+            "orbit.inclination_deg=51.6",
+            'environment.atmosphere="exponential"',
+            "environment.subsatellite_area=100",
+            "environment.drag_coefficient_tether=1e-9",
+            "run.duration=900",
+            *over,
+        ],
+    )
+    pb = Problem.from_scenario(sc)
+    scaling = sc.system.scaling
+    n, m = 6, 3
+    pos = np.zeros((n, 3))
+    pos[: m + 1] = np.array(
+        [[9e3, 700.0, -400.0], [6e3, 400.0, 0.0], [3e3, 200.0, 0.0], [0.0, 0.0, 0.0]]
+    )
+    pos[m] = [1.0, 0.0, 0.0]
+    pos /= scaling.length
+    vel = np.zeros((n, 3))
+    vel[0] = np.array([4.0, -3.0, 2.0]) / scaling.unit("velocity")
+    t = scaling.to_dimensionless(437.0, "time")
+
+    def force(p):
+        f = np.zeros((n, 3))
+        jr, jv = np.zeros((n, 9)), np.zeros((n, 9))
+        drag(t, pb.drag, p, vel, np.ones(n), m, f, jr, jv, F_FORCE | F_JACOBIAN)
+        return f, jr
+
+    _, jr = force(pos)
+    block = jr[0].reshape(3, 3)
+    step = 1e-7 * float(np.max(np.abs(pos[0])))
+    for c in range(3):
+        pp, pm = pos.copy(), pos.copy()
+        pp[0, c] += step
+        pm[0, c] -= step
+        col = (force(pp)[0][0] - force(pm)[0][0]) / (2.0 * step)
+        np.testing.assert_allclose(block[:, c], col, rtol=0, atol=1e-6 * np.max(np.abs(block)))
+    assert np.max(np.abs(block[:, 2])) > 0.0
+
+
+def test_field_table_follows_the_eccentric_and_j2_orbit():
+    """The electrodynamic term's field table at the reference point (zero radial offset)
+    against the aligned dipole evaluated at the Kepler and J2 orbit's own positions, in that
+    time's orbital frame, at the table's samples: to round-off (the table is built along the
+    true path, not along the circle)."""
+    from tetherdyn.environment.magnetic import aligned_dipole_moment, dipole_field
+    from tetherdyn.forces.electrodynamic import field_table
+
+    for gravity in ("central", "j2"):
+        sc = load_scenario(
+            "stationkeep",
+            [
+                *ECCENTRIC,
+                "orbit.inclination_deg=51.6",
+                "orbit.argument_of_perigee_deg=40",
+                f'orbit.gravity="{gravity}"',
+                'environment.magnetic_field="dipole"',
+                "environment.current=1",
+                "run.duration=600",
+            ],
+        )
+        (settings,) = sc.environment_terms
+        rate = sc.dimensionless_system().omega / sc.system.scaling.unit("time")
+        times, offsets, b = field_table(settings, rate)
+        el = reference_elements(sc)
+        ref = j2_orbit(el, times[-1], 30.0) if gravity == "j2" else kepler_orbit(el, times)
+        np.testing.assert_allclose(ref.time, times)
+        centre = int(np.argmin(np.abs(offsets)))
+        assert offsets[centre] == 0.0
+        expected = np.einsum(
+            "nij,nj->ni", ref.rotation, dipole_field(ref.position, aligned_dipole_moment())
+        )
+        np.testing.assert_allclose(
+            b[:, centre], expected, rtol=1e-9, atol=1e-9 * np.max(np.abs(expected))
+        )
+        # an eccentric orbit: |B| at the reference follows R^-3 along it
+        assert np.ptp(np.linalg.norm(b[:, centre], axis=1)) > 0.05 * np.max(np.abs(b))
 
 
 # --------------------------------------------------------------------------------------
