@@ -747,6 +747,12 @@ class Scenario(_Section):
                 "the local vertical (the orbit plane precesses), which pushes the tether out "
                 "of the plane (give auto or 3)",
             )
+        if env.magnetic_field == "none" and env.current != 0.0:
+            raise ConfigError(
+                "environment.current",
+                f'{env.current:g} A acts in no field: environment.magnetic_field is "none" '
+                '(give "dipole" or "igrf" for the electrodynamic force, or current = 0)',
+            )
         if env.atmosphere == "nrlmsis":
             import numpy as np
 
@@ -798,7 +804,10 @@ class Scenario(_Section):
     @property
     def longest_length(self) -> float:
         """The longest deployed length of the run, m: the initial or target length (the
-        tether length when the law has no target and pays out)."""
+        tether length when the law has no target and may pay out; the initial length when
+        the law holds the drum)."""
+        if LAWS[self.control.law].held:
+            return float(self.initial.length)
         goal = self.control.goal_length
         if goal is None:
             return float(self.system.tether_length)
