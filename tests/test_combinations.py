@@ -4,7 +4,7 @@ Every option of ``[orbit]`` (circular, eccentric, the J2 frame), ``[environment]
 the exponential and NRLMSIS atmospheres; no field, the aligned dipole and IGRF with a
 current), ``system.deployment_direction``, ``numerics.dimensions`` and ``numerics.scheme``
 on a pairwise-covering subset (every pair of options in at least one case), on a coarse
-grid for a few tens of steps (docs/perturbations.md, section "Which combinations run"):
+grid for a few hundred steps (docs/environment.md, section "Which combinations run"):
 
 * each case completes, every series is finite, and the energy balance of docs/model.md
   sections 4.14-4.17,
