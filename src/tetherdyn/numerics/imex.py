@@ -557,12 +557,12 @@ def _adj_times(adj, d, bm, proto_mat, n):
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out (the same arithmetic, every
-    carried block a tuple of nine named entries, so that they stay in registers)."""
+    carried block a tuple of nine named entries, so that they stay in registers), without
+    the two-node products ``gp``, ``hp``: the 3 x 3 substitutions (:func:`_solve3`) advance
+    one node per link."""
     z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     p_s = z
     c_p = z
-    g_p = z
-    h_p = z
     for j in range(m + 1):
         kq = (
             q4 * kc[j, 0],
@@ -623,14 +623,6 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             for i in range(9):
                 bw[j, i] = w_j[i]
                 fw[j, i] = f_j[i]
-            if j > 0:
-                gpj = _matmul3(f_j, g_p)
-                hpj = _matmul3(h_p, w_j)
-                for i in range(9):
-                    gp[j - 1, i] = gpj[i]
-                    hp[j - 1, i] = hpj[i]
-            g_p = f_j
-            h_p = w_j
             c_p = kq
 
 
@@ -644,7 +636,8 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (not for
+    n = 3, whose substitutions do not use them: :func:`_factorize3`), and in
     ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
     of the block inverse for n != 2.
 
@@ -730,6 +723,61 @@ def _refresh_last(
         dinv[m, i] = inv[i]
 
 
+@njit(cache=True, inline="always")
+def _border_step(m, q4, di, ym, fh, border, proto):
+    """The reel row of :func:`block_solve`: ``(zm, d_len)`` with ``zm = q4 dinv_m fh`` the
+    node-m column and d_len the reel's step (or the imposed one)."""
+    n = len(proto)
+    nn = n * n
+    active, qr, alpha, reel_rhs, f_q = border
+    zm = matvec_plain(di, nn * m, fh)
+    for a in range(n):
+        zm = tuple_setitem(zm, a, q4 * zm[a])
+    if active:
+        sy = qr[0] * ym[0]
+        sz = qr[0] * zm[0]
+        for a in range(1, n):
+            sy += qr[a] * ym[a]
+            sz += qr[a] * zm[a]
+        c_y = q4 * f_q * sy
+        c_z = q4 * f_q * sz
+        d_len = (reel_rhs + c_y) / (alpha - c_z)
+    else:
+        d_len = reel_rhs
+    return zm, d_len
+
+
+@njit(cache=True)
+def _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto):
+    """:func:`block_solve` for 3 x 3 blocks: one node per link (``b_j+1 = r_j+1 + fw_j b_j``,
+    ``x_j = dinv_j b_j + bw_j x_j+1``).  A 3 x 3 link is three fused multiply-adds deep, as
+    long as the twelve of the two-node link's extra product take to issue, so the two-node
+    form would add a quarter to the work without shortening the pass."""
+    n = len(proto)
+    nn = n * n
+    r = flat(rhs)
+    y = flat(bp)
+    x = flat(dr)
+    f = flat(fw)
+    w = flat(bw)
+    di = flat(dinv)
+    b = load(r, 0, proto)
+    for j in range(m):
+        i = nn * j
+        store(y, n * j, matvec(di, i, b))
+        b = matvec_acc(f, i, b, load(r, n * j + n, proto))
+    ym = matvec(di, nn * m, b)
+    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
+    xv = proto
+    for a in range(n):
+        xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
+    store(x, n * m, xv)
+    for k in range(m - 1, -1, -1):
+        xv = matvec_acc(w, nn * k, xv, load(y, n * k, proto))
+        store(x, n * k, xv)
+    return d_len
+
+
 @njit(cache=True)
 def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     """Solve A dr = rhs with the stored factorization (:func:`block_factorize`, blocks of
@@ -743,9 +791,12 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     Both substitutions are recurrences through one block product per node; they advance
     two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
     ``hp`` going back), computing the node in between off the chain, which halves the
-    latency-bound chain.  The carried vectors are tuples (in registers).
+    latency-bound chain (for n = 3, :func:`_solve3`: one node per link).  The carried
+    vectors are tuples (in registers).
     """
     n = len(proto)
+    if n == 3:
+        return _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto)
     nn = n * n
     r = flat(rhs)
     y = flat(bp)
@@ -776,21 +827,7 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
         store(y, n * j, matvec(di, i, b))
         b = matvec_acc(f, i, b, load(r, n * j + n, proto))
     ym = matvec(di, nn * m, b)
-    active, qr, alpha, reel_rhs, f_q = border
-    zm = matvec_plain(di, nn * m, fh)
-    for a in range(n):
-        zm = tuple_setitem(zm, a, q4 * zm[a])
-    if active:
-        sy = qr[0] * ym[0]
-        sz = qr[0] * zm[0]
-        for a in range(1, n):
-            sy += qr[a] * ym[a]
-            sz += qr[a] * zm[a]
-        c_y = q4 * f_q * sy
-        c_z = q4 * f_q * sz
-        d_len = (reel_rhs + c_y) / (alpha - c_z)
-    else:
-        d_len = reel_rhs
+    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
     xv = proto
     for a in range(n):
         xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
