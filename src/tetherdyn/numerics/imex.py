@@ -38,6 +38,7 @@ from numba.extending import overload
 from ..physics import environment, force_terms, reel
 from ..physics.layout import unpack
 from ..physics.strain import (
+    LARGE_DEFLECTION,
     half_square_sum,
     reel_force,
     reel_force_gradient,
@@ -45,6 +46,7 @@ from ..physics.strain import (
     segment_tangent_numerators,
     strain,
     tension,
+    tension_slope,
 )
 from ..physics.tether import (
     axis_frame_as,
@@ -122,6 +124,55 @@ def _to_cartesian(frame, k):
                 t += a[c * NDIM + b] * frame[b * NDIM + d]
             out = tuple_setitem(out, c * NDIM + d, t)
     return out
+
+
+def _cartesian_tangent3(frame, eps, t, inv_delta, model, compression):  # pragma: no cover
+    """The Cartesian tangent ``Q k Q^T`` of :func:`_to_cartesian` for a 3-D segment (``frame``
+    a flat 3 x 3 tuple) of reference length ``1 / inv_delta``, in closed form: with
+    ``k = dN/deps s sl^T + N diag(0, 1, 1)`` (:func:`tetherdyn.physics.strain.segment_tangent_numerators`),
+    ``K = (dN/deps g gl^T + N (e_y e_y^T + e_z e_z^T)) / delta``, ``g = Q s``, ``gl = Q sl``.
+    Equal to the rotated numerators to round-off, in a third of the operations."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+def _cartesian_tangent3_impl(frame, eps, t, inv_delta, model, compression):
+    n = tension(eps, compression) * inv_delta
+    w2 = tension_slope(eps, compression) * inv_delta
+    t1 = t[0]
+    t2 = t[len(t) - 1]
+    l1 = 0.0  # the linear strain does not see the transverse coordinates
+    l2 = 0.0
+    if model == LARGE_DEFLECTION:
+        l1 = t1
+        l2 = t2
+    ex0, ex1, ex2, ey0, ey1, ey2, ez0, ez1, ez2 = frame
+    g0 = ex0 + t1 * ey0 + t2 * ez0
+    g1 = ex1 + t1 * ey1 + t2 * ez1
+    g2 = ex2 + t1 * ey2 + t2 * ez2
+    h0 = w2 * (ex0 + l1 * ey0 + l2 * ez0)
+    h1 = w2 * (ex1 + l1 * ey1 + l2 * ez1)
+    h2 = w2 * (ex2 + l1 * ey2 + l2 * ez2)
+    return (
+        g0 * h0 + n * (ey0 * ey0 + ez0 * ez0),
+        g0 * h1 + n * (ey0 * ey1 + ez0 * ez1),
+        g0 * h2 + n * (ey0 * ey2 + ez0 * ez2),
+        g1 * h0 + n * (ey1 * ey0 + ez1 * ez0),
+        g1 * h1 + n * (ey1 * ey1 + ez1 * ez1),
+        g1 * h2 + n * (ey1 * ey2 + ez1 * ez2),
+        g2 * h0 + n * (ey2 * ey0 + ez2 * ez0),
+        g2 * h1 + n * (ey2 * ey1 + ez2 * ez1),
+        g2 * h2 + n * (ey2 * ey2 + ez2 * ez2),
+    )
+
+
+def _cartesian_tangent3_unused(frame, eps, t, inv_delta, model, compression):
+    return frame  # the planar specialization never takes the 3-D branch
+
+
+@overload(_cartesian_tangent3, inline="always")
+def _cartesian_tangent3_overload(frame, eps, t, inv_delta, model, compression):
+    count = frame.count if isinstance(frame, types.UniTuple) else len(frame.types)
+    return _cartesian_tangent3_impl if count == 9 else _cartesian_tangent3_unused
 
 
 @njit(cache=True, inline="always")
@@ -380,11 +431,14 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
                 vk += p[NDIM * (j + 1) + c] * frame[kk * NDIM + c]
             v_n = tuple_setitem(v_n, kk - 1, vk)
             t = tuple_setitem(t, kk - 1, (v_j[kk - 1] - vk) * inv_dx)
-        num = segment_tangent_numerators(eps[j], t, model, compression)
-        kl = num
-        for i in range(nn):
-            kl = tuple_setitem(kl, i, num[i] * inv_dx)
-        kj = _to_cartesian(frame, kl)
+        if NDIM == 3:
+            kj = _cartesian_tangent3(frame, eps[j], t, inv_dx, model, compression)
+        else:
+            num = segment_tangent_numerators(eps[j], t, model, compression)
+            kl = num
+            for i in range(nn):
+                kl = tuple_setitem(kl, i, num[i] * inv_dx)
+            kj = _to_cartesian(frame, kl)
         loc = _local_block(env, load(p, NDIM * j, ZERO), load(w, NDIM * j, ZERO), j, q4, half_dt)
         mj = masses[j]
         for i in range(nn):
@@ -394,7 +448,10 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
     t = ZERO_T
     for kk in range(1, NDIM):
         t = tuple_setitem(t, kk - 1, v_j[kk - 1] / h)
-    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    if NDIM == 3:
+        km = _cartesian_tangent3(frame, eps[m], t, 1.0 / h, model, compression)
+    else:
+        km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
     loc = _local_block(env, row_as(pos, m, proto), row_as(vel, m, proto), m, q4, half_dt)
     for i in range(nn):
         kc[m, i] = km[i]
@@ -711,7 +768,10 @@ def _refresh_last(
     t = ZERO_T
     for kk in range(1, NDIM):
         t = tuple_setitem(t, kk - 1, project(pos, m, frame, kk) / h)
-    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    if NDIM == 3:
+        km = _cartesian_tangent3(frame, eps[m], t, 1.0 / h, model, compression)
+    else:
+        km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
     for i in range(nn):
         kc[m, i] = km[i]
     d = ZERO_MAT
