@@ -3,8 +3,8 @@
 What docs/model_3d.md, section 3D.9, says an implementation must satisfy, on coarse grids:
 
 * planar identity: a planar state run through the 3-D specialization keeps Z = 0 exactly and
-  records every series of the planar code bit for bit (locked reel and the mission-function
-  deployment with its moving boundary);
+  records every series of the planar code bit for bit with the explicit scheme, to round-off
+  with IMEX (locked reel and the mission-function deployment with its moving boundary);
 * the kernel's 3-D forces are the closed form (3D.32)-(3D.34) (``_forces_3d`` of
   ``tests/test_derivation_3d.py``) to round-off, with zero net elastic moment;
 * the 3-D Hamiltonian (3D.40) is conserved at fixed length to 1e-5 of the perturbation
@@ -26,7 +26,7 @@ import scipy.linalg
 from conftest import exact_timing, fitted_order, run_scenario, scenario
 from test_derivation_3d import _forces_3d, _random_state
 from tetherdyn.numerics import explicit
-from tetherdyn.numerics.mesh import initial_state
+from tetherdyn.numerics.mesh import INTEGERS, initial_state
 from tetherdyn.physics import strain as strain_mod
 from tetherdyn.physics.layout import parameter_vector
 from tetherdyn.physics.modes import linear_model
@@ -50,34 +50,88 @@ def _crossing_frequency(t, y):
 
 # --- planar identity ------------------------------------------------------------------------
 
+PLANAR_CASES = [
+    ("stationkeep", {**COARSE, "run.duration": 3600.0}),
+    ("deploy", {**COARSE, "run.duration": 3600.0, "output.snapshot_interval": 600.0}),
+]
 
-#: The 3-D IMEX kernel takes about 75 s to compile cold: its cases run with the slow tests
-#: (``make test-slow``), the explicit ones by default.
-@pytest.mark.parametrize("scheme", ["explicit", pytest.param("imex", marks=pytest.mark.slow)])
-@pytest.mark.parametrize(
-    ("source", "overrides"),
-    [
-        ("stationkeep", {**COARSE, "run.duration": 3600.0}),
-        ("deploy", {**COARSE, "run.duration": 3600.0, "output.snapshot_interval": 600.0}),
-    ],
-)
-def test_planar_state_through_the_3d_kernels_is_the_planar_run(source, overrides, scheme):
-    overrides = {**overrides, "numerics.scheme": scheme}
+
+def _assert_out_of_plane_zero(run, three):
+    """Z = 0 exactly in the state, the snapshots of w and every out-of-plane series."""
+    assert run.state.ndim == 3
+    assert np.all(run.state.pos[:, 2] == 0.0) and np.all(run.state.vel[:, 2] == 0.0)
+    assert three.snapshot_w is not None
+    assert np.all(np.nan_to_num(three.snapshot_w) == 0.0)
+    for name in ("libration_out_of_plane", "libration_out_of_plane_rate", "w_probe"):
+        assert np.all(three.series[name] == 0.0), name
+
+
+@pytest.mark.parametrize(("source", "overrides"), PLANAR_CASES)
+def test_planar_state_through_the_3d_kernels_is_the_planar_run(source, overrides):
+    """Explicit: the 3-D kernels on a planar state record the planar run bit for bit."""
+    overrides = {**overrides, "numerics.scheme": "explicit"}
     planar = run_scenario(overrides, source)
     run = Run(scenario({**overrides, "numerics.dimensions": 3}, source))
     three = run.run()
     assert three.status == "completed", three.message
-    assert run.state.ndim == 3
-    assert np.all(run.state.pos[:, 2] == 0.0) and np.all(run.state.vel[:, 2] == 0.0)
+    _assert_out_of_plane_zero(run, three)
     assert set(planar.series) < set(three.series)
     for name, values in planar.series.items():
         assert np.array_equal(values, three.series[name], equal_nan=True), name
     assert np.array_equal(planar.snapshot_u, three.snapshot_u, equal_nan=True)
     assert np.array_equal(planar.snapshot_v, three.snapshot_v, equal_nan=True)
-    assert three.snapshot_w is not None
-    assert np.all(np.nan_to_num(three.snapshot_w) == 0.0)
-    for name in ("libration_out_of_plane", "libration_out_of_plane_rate", "w_probe"):
-        assert np.all(three.series[name] == 0.0), name
+    if source == "deploy":  # the moving boundary really moved
+        assert three.attrs["node_activations"] > 0
+
+
+#: Series that are the state itself or sums over it (not differences of nearly equal
+#: positions such as the strains, tensions, torque and u, which carry the positions'
+#: round-off amplified by 1 / strain, ~1e5: docs/model_3d.md, planar identity).
+STATE_SERIES = (
+    "length",
+    "length_rate",
+    "libration",
+    "libration_rate",
+    "v_probe",
+    "hamiltonian",
+    "modified_hamiltonian",
+    "equilibrium_hamiltonian",
+)
+
+
+@pytest.mark.slow  # the 3-D imex kernel takes ~75 s to compile cold
+@pytest.mark.parametrize(("source", "overrides"), PLANAR_CASES)
+def test_planar_state_through_the_3d_imex_kernels_is_the_planar_run_to_round_off(source, overrides):
+    """IMEX: the 3-D kernels on a planar state keep Z = 0 exactly for the hour (the
+    deployment through its node events) and, after 30 steps, give the planar state to
+    round-off: positions within 1e-12 of the largest, velocities within 1e-12 of the largest
+    position over the step (the trapezoidal velocity is 2 dr / dt - v), the state series
+    within 1e-12 of their largest value (measured: positions 6e-16, velocities 2.9e-14 and
+    4.5e-15, the series at most 2.1e-13, v_probe of the stationkeeping run).  Not bit for
+    bit: the 3 x 3 blocks are eliminated and multiplied in another order than the 2 x 2
+    ones, and over the hour the strains and tensions, differences of nearly equal
+    positions, drift apart by up to 7.2e-10 (tension) and 5.2e-9 (torque) of their largest
+    value (docs/model_3d.md).  A planar scenario runs the planar kernels."""
+    overrides = {**overrides, "numerics.scheme": "imex"}
+    planar_run = Run(scenario(overrides, source))
+    run = Run(scenario({**overrides, "numerics.dimensions": 3}, source))
+    while planar_run.done < 30:
+        planar_run.advance_output()
+        run.advance_output()
+    p, t = planar_run.state, run.state
+    assert t.integers[INTEGERS.m] == p.integers[INTEGERS.m] and run.done == planar_run.done
+    scale = np.max(np.abs(p.pos))
+    np.testing.assert_allclose(t.pos[:, :2], p.pos, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(t.vel[:, :2], p.vel, rtol=0, atol=1e-12 * scale / planar_run.pb.dt)
+    short_p, short_t = planar_run.result(), run.result()
+    for name in STATE_SERIES:
+        if name in short_p.series:
+            values = short_p.series[name]
+            bound = 1e-12 * np.max(np.abs(values))
+            assert np.max(np.abs(short_t.series[name] - values)) <= bound, name
+    three = run.run()
+    assert three.status == "completed", three.message
+    _assert_out_of_plane_zero(run, three)
     if source == "deploy":  # the moving boundary really moved
         assert three.attrs["node_activations"] > 0
 
