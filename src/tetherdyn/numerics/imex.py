@@ -320,8 +320,9 @@ def _fused_forces(
             for k in range(1, NDIM):
                 t += pt[k - 1] * frame[k * NDIM + c]
             fj = tuple_setitem(fj, c, -t)
-        for k in range(1, NDIM):
-            sc[2 * NDIM + k - 1, j] = g * sc[k, j] - pt[k - 1] * q[j]
+        if NDIM == 2:  # (3-D: the moment terms are summed in :func:`_moment_sums`)
+            for k in range(1, NDIM):
+                sc[2 * NDIM + k - 1, j] = g * sc[k, j] - pt[k - 1] * q[j]
         if commit:
             for c in range(NDIM):
                 f[NDIM * j + c] = fj[c]
@@ -333,21 +334,24 @@ def _fused_forces(
             _trial_rhs(env, p, w, j, q4, half_dt, masses[j], d, fj, f, r0, r)
     # dE/dTheta at fixed node positions: four interleaved partial sums (independent
     # add chains; a single running sum is the longest chain of the pass)
-    torque = ZERO_T
-    for k in range(1, NDIM):
-        tq = sc[2 * NDIM + k - 1]
-        t0 = t1 = t2 = t3 = 0.0
-        j = 1
-        while j + 3 <= m:
-            t0 += tq[j]
-            t1 += tq[j + 1]
-            t2 += tq[j + 2]
-            t3 += tq[j + 3]
-            j += 4
-        while j <= m:
-            t0 += tq[j]
-            j += 1
-        torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
+    if NDIM == 2:
+        torque = ZERO_T
+        for k in range(1, NDIM):
+            tq = sc[2 * NDIM + k - 1]
+            t0 = t1 = t2 = t3 = 0.0
+            j = 1
+            while j + 3 <= m:
+                t0 += tq[j]
+                t1 += tq[j + 1]
+                t2 += tq[j + 2]
+                t3 += tq[j + 3]
+                j += 4
+            while j <= m:
+                t0 += tq[j]
+                j += 1
+            torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
+    else:
+        torque = _moment_sums(sc, m, ZERO_T)
     # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
     g0 = n_seg[0]
     f0 = ZERO
@@ -365,6 +369,69 @@ def _fused_forces(
 
 
 @njit(cache=True, inline="always")
+def _moment_sums(sc, m, proto_t):
+    """dE/dTheta (and dE/dphi) at fixed node positions from the rows of ``sc`` that
+    :func:`_fused_forces` fills (q, the transverse coordinates, N and N t): the moment terms
+    ``(N_j - N_j-1) v_j - (N_j t_j - N_j-1 t_j-1) q_j`` of nodes 1..m, each summed in four
+    interleaved partial sums (independent add chains), computed here rather than stored by
+    the node pass, so that the node pass writes only its node arrays."""
+    NT = len(proto_t)
+    nd = NT + 1
+    q = sc[0]
+    n_seg = sc[nd]
+    torque = proto_t
+    for k in range(1, nd):
+        v = sc[k]
+        nt = sc[nd + k]
+        t0 = t1 = t2 = t3 = 0.0
+        j = 1
+        while j + 3 <= m:
+            t0 += (n_seg[j] - n_seg[j - 1]) * v[j] - (nt[j] - nt[j - 1]) * q[j]
+            t1 += (n_seg[j + 1] - n_seg[j]) * v[j + 1] - (nt[j + 1] - nt[j]) * q[j + 1]
+            t2 += (n_seg[j + 2] - n_seg[j + 1]) * v[j + 2] - (nt[j + 2] - nt[j + 1]) * q[j + 2]
+            t3 += (n_seg[j + 3] - n_seg[j + 2]) * v[j + 3] - (nt[j + 3] - nt[j + 2]) * q[j + 3]
+            j += 4
+        while j <= m:
+            t0 += (n_seg[j] - n_seg[j - 1]) * v[j] - (nt[j] - nt[j - 1]) * q[j]
+            j += 1
+        torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
+    return torque
+
+
+def _local_times3(env, loc, x):  # pragma: no cover - compiled only (the overload below)
+    """``loc x`` for a 3 x 3 local block (:func:`_local_block`) as ``loc[c,0] x_0 + loc[c,1]
+    x_1 + loc[c,2] x_2``; outside the general frame the block's Z row and column are exact
+    zeros but for Z Z, and the products with them are left out (the same numbers, up to the
+    sign of a zero)."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+def _local_times3_decoupled(env, loc, x):
+    return (loc[0] * x[0] + loc[1] * x[1], loc[3] * x[0] + loc[4] * x[1], loc[8] * x[2])
+
+
+def _local_times3_full(env, loc, x):
+    return (
+        loc[0] * x[0] + loc[1] * x[1] + loc[2] * x[2],
+        loc[3] * x[0] + loc[4] * x[1] + loc[5] * x[2],
+        loc[6] * x[0] + loc[7] * x[1] + loc[8] * x[2],
+    )
+
+
+def _local_times3_unused(env, loc, x):
+    return x  # the planar specialization never takes the 3-D branch
+
+
+@overload(_local_times3, inline="always")
+def _local_times3_overload(env, loc, x):
+    count = x.count if isinstance(x, types.UniTuple) else len(x.types)
+    if count != 3:
+        return _local_times3_unused
+    kind = env.types[env.fields.index("kind")] if hasattr(env, "fields") else None
+    return _local_times3_full if isinstance(kind, types.Float) else _local_times3_decoupled
+
+
+@njit(cache=True, inline="always")
 def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
     """Node j's corrected right-hand side ``2 rhs0 - M_loc dr + q4 (F(pos + dr) - F(pos))``
     (all arrays flat views; ``p``, ``w`` the positions and velocities at the step's start)."""
@@ -374,12 +441,17 @@ def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
     dj = load(d, NDIM * j, ZERO)
     f_old = load(f, NDIM * j, ZERO)
     r0j = load(r0, NDIM * j, ZERO)
-    for c in range(NDIM):
-        t = loc[c * NDIM] * dj[0]
-        for e in range(1, NDIM):
-            t += loc[c * NDIM + e] * dj[e]
-        ml = mj * t
-        r[NDIM * j + c] = 2.0 * r0j[c] - ml + q4 * (fj[c] - f_old[c])
+    if NDIM == 3:
+        lt = _local_times3(env, loc, dj)
+        for c in range(NDIM):
+            r[NDIM * j + c] = 2.0 * r0j[c] - mj * lt[c] + q4 * (fj[c] - f_old[c])
+    else:
+        for c in range(NDIM):
+            t = loc[c * NDIM] * dj[0]
+            for e in range(1, NDIM):
+                t += loc[c * NDIM + e] * dj[e]
+            ml = mj * t
+            r[NDIM * j + c] = 2.0 * r0j[c] - ml + q4 * (fj[c] - f_old[c])
 
 
 @njit(cache=True)
