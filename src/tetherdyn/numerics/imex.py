@@ -722,10 +722,12 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
         for i in range(9):
             dinv[j, i] = inv[i]
         if j < m:
-            bm = (-kq[0], -kq[1], -kq[2], -kq[3], -kq[4], -kq[5], -kq[6], -kq[7], -kq[8])
-            a = _adj_times3(adj, bm)
-            bma = _matmul3(bm, a)
-            bmi = _matmul3(bm, inv)
+            # with B = -kq: a = adj(D) kq = -adj(D) B, P = B a' / det = kq a / det,
+            # bw = -a' / det = a / det, fw = -B dinv = kq dinv (negations are exact: the
+            # numbers of the products with B itself)
+            a = _adj_times3(adj, kq)
+            bma = _matmul3(kq, a)
+            f_j = _matmul3(kq, inv)
             p_s = (
                 bma[0] * rdet,
                 bma[1] * rdet,
@@ -738,17 +740,16 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 bma[8] * rdet,
             )
             w_j = (
-                -a[0] * rdet,
-                -a[1] * rdet,
-                -a[2] * rdet,
-                -a[3] * rdet,
-                -a[4] * rdet,
-                -a[5] * rdet,
-                -a[6] * rdet,
-                -a[7] * rdet,
-                -a[8] * rdet,
+                a[0] * rdet,
+                a[1] * rdet,
+                a[2] * rdet,
+                a[3] * rdet,
+                a[4] * rdet,
+                a[5] * rdet,
+                a[6] * rdet,
+                a[7] * rdet,
+                a[8] * rdet,
             )
-            f_j = (-bmi[0], -bmi[1], -bmi[2], -bmi[3], -bmi[4], -bmi[5], -bmi[6], -bmi[7], -bmi[8])
             for i in range(9):
                 bw[j, i] = w_j[i]
                 fw[j, i] = f_j[i]
