@@ -442,6 +442,8 @@ def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
     f_old = load(f, NDIM * j, ZERO)
     r0j = load(r0, NDIM * j, ZERO)
     if NDIM == 3:
+        # (chosen by type in an overload: a branch on environment.general(env) here, in
+        # this function inlined twice into the pass, gave node 0 wrong numbers)
         lt = _local_times3(env, loc, dj)
         for c in range(NDIM):
             r[NDIM * j + c] = 2.0 * r0j[c] - mj * lt[c] + q4 * (fj[c] - f_old[c])
