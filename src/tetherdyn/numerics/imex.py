@@ -38,6 +38,7 @@ from numba.extending import overload
 from ..physics import environment, force_terms, reel
 from ..physics.layout import unpack
 from ..physics.strain import (
+    LARGE_DEFLECTION,
     half_square_sum,
     reel_force,
     reel_force_gradient,
@@ -45,6 +46,7 @@ from ..physics.strain import (
     segment_tangent_numerators,
     strain,
     tension,
+    tension_slope,
 )
 from ..physics.tether import (
     axis_frame_as,
@@ -122,6 +124,55 @@ def _to_cartesian(frame, k):
                 t += a[c * NDIM + b] * frame[b * NDIM + d]
             out = tuple_setitem(out, c * NDIM + d, t)
     return out
+
+
+def _cartesian_tangent3(frame, eps, t, inv_delta, model, compression):  # pragma: no cover
+    """The Cartesian tangent ``Q k Q^T`` of :func:`_to_cartesian` for a 3-D segment (``frame``
+    a flat 3 x 3 tuple) of reference length ``1 / inv_delta``, in closed form: with
+    ``k = dN/deps s sl^T + N diag(0, 1, 1)`` (:func:`tetherdyn.physics.strain.segment_tangent_numerators`),
+    ``K = (dN/deps g gl^T + N (e_y e_y^T + e_z e_z^T)) / delta``, ``g = Q s``, ``gl = Q sl``.
+    Equal to the rotated numerators to round-off, in a third of the operations."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+def _cartesian_tangent3_impl(frame, eps, t, inv_delta, model, compression):
+    n = tension(eps, compression) * inv_delta
+    w2 = tension_slope(eps, compression) * inv_delta
+    t1 = t[0]
+    t2 = t[len(t) - 1]
+    l1 = 0.0  # the linear strain does not see the transverse coordinates
+    l2 = 0.0
+    if model == LARGE_DEFLECTION:
+        l1 = t1
+        l2 = t2
+    ex0, ex1, ex2, ey0, ey1, ey2, ez0, ez1, ez2 = frame
+    g0 = ex0 + t1 * ey0 + t2 * ez0
+    g1 = ex1 + t1 * ey1 + t2 * ez1
+    g2 = ex2 + t1 * ey2 + t2 * ez2
+    h0 = w2 * (ex0 + l1 * ey0 + l2 * ez0)
+    h1 = w2 * (ex1 + l1 * ey1 + l2 * ez1)
+    h2 = w2 * (ex2 + l1 * ey2 + l2 * ez2)
+    return (
+        g0 * h0 + n * (ey0 * ey0 + ez0 * ez0),
+        g0 * h1 + n * (ey0 * ey1 + ez0 * ez1),
+        g0 * h2 + n * (ey0 * ey2 + ez0 * ez2),
+        g1 * h0 + n * (ey1 * ey0 + ez1 * ez0),
+        g1 * h1 + n * (ey1 * ey1 + ez1 * ez1),
+        g1 * h2 + n * (ey1 * ey2 + ez1 * ez2),
+        g2 * h0 + n * (ey2 * ey0 + ez2 * ez0),
+        g2 * h1 + n * (ey2 * ey1 + ez2 * ez1),
+        g2 * h2 + n * (ey2 * ey2 + ez2 * ez2),
+    )
+
+
+def _cartesian_tangent3_unused(frame, eps, t, inv_delta, model, compression):
+    return frame  # the planar specialization never takes the 3-D branch
+
+
+@overload(_cartesian_tangent3, inline="always")
+def _cartesian_tangent3_overload(frame, eps, t, inv_delta, model, compression):
+    count = frame.count if isinstance(frame, types.UniTuple) else len(frame.types)
+    return _cartesian_tangent3_impl if count == 9 else _cartesian_tangent3_unused
 
 
 @njit(cache=True, inline="always")
@@ -269,8 +320,9 @@ def _fused_forces(
             for k in range(1, NDIM):
                 t += pt[k - 1] * frame[k * NDIM + c]
             fj = tuple_setitem(fj, c, -t)
-        for k in range(1, NDIM):
-            sc[2 * NDIM + k - 1, j] = g * sc[k, j] - pt[k - 1] * q[j]
+        if NDIM == 2:  # (3-D: the moment terms are summed in :func:`_moment_sums`)
+            for k in range(1, NDIM):
+                sc[2 * NDIM + k - 1, j] = g * sc[k, j] - pt[k - 1] * q[j]
         if commit:
             for c in range(NDIM):
                 f[NDIM * j + c] = fj[c]
@@ -282,21 +334,24 @@ def _fused_forces(
             _trial_rhs(env, p, w, j, q4, half_dt, masses[j], d, fj, f, r0, r)
     # dE/dTheta at fixed node positions: four interleaved partial sums (independent
     # add chains; a single running sum is the longest chain of the pass)
-    torque = ZERO_T
-    for k in range(1, NDIM):
-        tq = sc[2 * NDIM + k - 1]
-        t0 = t1 = t2 = t3 = 0.0
-        j = 1
-        while j + 3 <= m:
-            t0 += tq[j]
-            t1 += tq[j + 1]
-            t2 += tq[j + 2]
-            t3 += tq[j + 3]
-            j += 4
-        while j <= m:
-            t0 += tq[j]
-            j += 1
-        torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
+    if NDIM == 2:
+        torque = ZERO_T
+        for k in range(1, NDIM):
+            tq = sc[2 * NDIM + k - 1]
+            t0 = t1 = t2 = t3 = 0.0
+            j = 1
+            while j + 3 <= m:
+                t0 += tq[j]
+                t1 += tq[j + 1]
+                t2 += tq[j + 2]
+                t3 += tq[j + 3]
+                j += 4
+            while j <= m:
+                t0 += tq[j]
+                j += 1
+            torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
+    else:
+        torque = _moment_sums(sc, m, ZERO_T)
     # Theta depends on the subsatellite position: dTheta/dpos_0 = e_y / rho.
     g0 = n_seg[0]
     f0 = ZERO
@@ -314,6 +369,69 @@ def _fused_forces(
 
 
 @njit(cache=True, inline="always")
+def _moment_sums(sc, m, proto_t):
+    """dE/dTheta (and dE/dphi) at fixed node positions from the rows of ``sc`` that
+    :func:`_fused_forces` fills (q, the transverse coordinates, N and N t): the moment terms
+    ``(N_j - N_j-1) v_j - (N_j t_j - N_j-1 t_j-1) q_j`` of nodes 1..m, each summed in four
+    interleaved partial sums (independent add chains), computed here rather than stored by
+    the node pass, so that the node pass writes only its node arrays."""
+    NT = len(proto_t)
+    nd = NT + 1
+    q = sc[0]
+    n_seg = sc[nd]
+    torque = proto_t
+    for k in range(1, nd):
+        v = sc[k]
+        nt = sc[nd + k]
+        t0 = t1 = t2 = t3 = 0.0
+        j = 1
+        while j + 3 <= m:
+            t0 += (n_seg[j] - n_seg[j - 1]) * v[j] - (nt[j] - nt[j - 1]) * q[j]
+            t1 += (n_seg[j + 1] - n_seg[j]) * v[j + 1] - (nt[j + 1] - nt[j]) * q[j + 1]
+            t2 += (n_seg[j + 2] - n_seg[j + 1]) * v[j + 2] - (nt[j + 2] - nt[j + 1]) * q[j + 2]
+            t3 += (n_seg[j + 3] - n_seg[j + 2]) * v[j + 3] - (nt[j + 3] - nt[j + 2]) * q[j + 3]
+            j += 4
+        while j <= m:
+            t0 += (n_seg[j] - n_seg[j - 1]) * v[j] - (nt[j] - nt[j - 1]) * q[j]
+            j += 1
+        torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
+    return torque
+
+
+def _local_times3(env, loc, x):  # pragma: no cover - compiled only (the overload below)
+    """``loc x`` for a 3 x 3 local block (:func:`_local_block`) as ``loc[c,0] x_0 + loc[c,1]
+    x_1 + loc[c,2] x_2``; outside the general frame the block's Z row and column are exact
+    zeros but for Z Z, and the products with them are left out (the same numbers, up to the
+    sign of a zero)."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+def _local_times3_decoupled(env, loc, x):
+    return (loc[0] * x[0] + loc[1] * x[1], loc[3] * x[0] + loc[4] * x[1], loc[8] * x[2])
+
+
+def _local_times3_full(env, loc, x):
+    return (
+        loc[0] * x[0] + loc[1] * x[1] + loc[2] * x[2],
+        loc[3] * x[0] + loc[4] * x[1] + loc[5] * x[2],
+        loc[6] * x[0] + loc[7] * x[1] + loc[8] * x[2],
+    )
+
+
+def _local_times3_unused(env, loc, x):
+    return x  # the planar specialization never takes the 3-D branch
+
+
+@overload(_local_times3, inline="always")
+def _local_times3_overload(env, loc, x):
+    count = x.count if isinstance(x, types.UniTuple) else len(x.types)
+    if count != 3:
+        return _local_times3_unused
+    kind = env.types[env.fields.index("kind")] if hasattr(env, "fields") else None
+    return _local_times3_full if isinstance(kind, types.Float) else _local_times3_decoupled
+
+
+@njit(cache=True, inline="always")
 def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
     """Node j's corrected right-hand side ``2 rhs0 - M_loc dr + q4 (F(pos + dr) - F(pos))``
     (all arrays flat views; ``p``, ``w`` the positions and velocities at the step's start)."""
@@ -323,12 +441,19 @@ def _trial_rhs(env, p, w, j, q4, half_dt, mj, d, fj, f, r0, r):
     dj = load(d, NDIM * j, ZERO)
     f_old = load(f, NDIM * j, ZERO)
     r0j = load(r0, NDIM * j, ZERO)
-    for c in range(NDIM):
-        t = loc[c * NDIM] * dj[0]
-        for e in range(1, NDIM):
-            t += loc[c * NDIM + e] * dj[e]
-        ml = mj * t
-        r[NDIM * j + c] = 2.0 * r0j[c] - ml + q4 * (fj[c] - f_old[c])
+    if NDIM == 3:
+        # (chosen by type in an overload: a branch on environment.general(env) here, in
+        # this function inlined twice into the pass, gave node 0 wrong numbers)
+        lt = _local_times3(env, loc, dj)
+        for c in range(NDIM):
+            r[NDIM * j + c] = 2.0 * r0j[c] - mj * lt[c] + q4 * (fj[c] - f_old[c])
+    else:
+        for c in range(NDIM):
+            t = loc[c * NDIM] * dj[0]
+            for e in range(1, NDIM):
+                t += loc[c * NDIM + e] * dj[e]
+            ml = mj * t
+            r[NDIM * j + c] = 2.0 * r0j[c] - ml + q4 * (fj[c] - f_old[c])
 
 
 @njit(cache=True)
@@ -380,11 +505,14 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
                 vk += p[NDIM * (j + 1) + c] * frame[kk * NDIM + c]
             v_n = tuple_setitem(v_n, kk - 1, vk)
             t = tuple_setitem(t, kk - 1, (v_j[kk - 1] - vk) * inv_dx)
-        num = segment_tangent_numerators(eps[j], t, model, compression)
-        kl = num
-        for i in range(nn):
-            kl = tuple_setitem(kl, i, num[i] * inv_dx)
-        kj = _to_cartesian(frame, kl)
+        if NDIM == 3:
+            kj = _cartesian_tangent3(frame, eps[j], t, inv_dx, model, compression)
+        else:
+            num = segment_tangent_numerators(eps[j], t, model, compression)
+            kl = num
+            for i in range(nn):
+                kl = tuple_setitem(kl, i, num[i] * inv_dx)
+            kj = _to_cartesian(frame, kl)
         loc = _local_block(env, load(p, NDIM * j, ZERO), load(w, NDIM * j, ZERO), j, q4, half_dt)
         mj = masses[j]
         for i in range(nn):
@@ -394,7 +522,10 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
     t = ZERO_T
     for kk in range(1, NDIM):
         t = tuple_setitem(t, kk - 1, v_j[kk - 1] / h)
-    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    if NDIM == 3:
+        km = _cartesian_tangent3(frame, eps[m], t, 1.0 / h, model, compression)
+    else:
+        km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
     loc = _local_block(env, row_as(pos, m, proto), row_as(vel, m, proto), m, q4, half_dt)
     for i in range(nn):
         kc[m, i] = km[i]
@@ -557,12 +688,12 @@ def _adj_times(adj, d, bm, proto_mat, n):
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out (the same arithmetic, every
-    carried block a tuple of nine named entries, so that they stay in registers)."""
+    carried block a tuple of nine named entries, so that they stay in registers), without
+    the two-node products ``gp``, ``hp``: the 3 x 3 substitutions (:func:`_solve3`) advance
+    one node per link."""
     z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     p_s = z
     c_p = z
-    g_p = z
-    h_p = z
     for j in range(m + 1):
         kq = (
             q4 * kc[j, 0],
@@ -593,10 +724,12 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
         for i in range(9):
             dinv[j, i] = inv[i]
         if j < m:
-            bm = (-kq[0], -kq[1], -kq[2], -kq[3], -kq[4], -kq[5], -kq[6], -kq[7], -kq[8])
-            a = _adj_times3(adj, bm)
-            bma = _matmul3(bm, a)
-            bmi = _matmul3(bm, inv)
+            # with B = -kq: a = adj(D) kq = -adj(D) B, P = B a' / det = kq a / det,
+            # bw = -a' / det = a / det, fw = -B dinv = kq dinv (negations are exact: the
+            # numbers of the products with B itself)
+            a = _adj_times3(adj, kq)
+            bma = _matmul3(kq, a)
+            f_j = _matmul3(kq, inv)
             p_s = (
                 bma[0] * rdet,
                 bma[1] * rdet,
@@ -609,28 +742,19 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 bma[8] * rdet,
             )
             w_j = (
-                -a[0] * rdet,
-                -a[1] * rdet,
-                -a[2] * rdet,
-                -a[3] * rdet,
-                -a[4] * rdet,
-                -a[5] * rdet,
-                -a[6] * rdet,
-                -a[7] * rdet,
-                -a[8] * rdet,
+                a[0] * rdet,
+                a[1] * rdet,
+                a[2] * rdet,
+                a[3] * rdet,
+                a[4] * rdet,
+                a[5] * rdet,
+                a[6] * rdet,
+                a[7] * rdet,
+                a[8] * rdet,
             )
-            f_j = (-bmi[0], -bmi[1], -bmi[2], -bmi[3], -bmi[4], -bmi[5], -bmi[6], -bmi[7], -bmi[8])
             for i in range(9):
                 bw[j, i] = w_j[i]
                 fw[j, i] = f_j[i]
-            if j > 0:
-                gpj = _matmul3(f_j, g_p)
-                hpj = _matmul3(h_p, w_j)
-                for i in range(9):
-                    gp[j - 1, i] = gpj[i]
-                    hp[j - 1, i] = hpj[i]
-            g_p = f_j
-            h_p = w_j
             c_p = kq
 
 
@@ -644,7 +768,8 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (not for
+    n = 3, whose substitutions do not use them: :func:`_factorize3`), and in
     ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
     of the block inverse for n != 2.
 
@@ -718,7 +843,10 @@ def _refresh_last(
     t = ZERO_T
     for kk in range(1, NDIM):
         t = tuple_setitem(t, kk - 1, project(pos, m, frame, kk) / h)
-    km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
+    if NDIM == 3:
+        km = _cartesian_tangent3(frame, eps[m], t, 1.0 / h, model, compression)
+    else:
+        km = _to_cartesian(frame, segment_tangent(eps[m], t, h, model, compression))
     for i in range(nn):
         kc[m, i] = km[i]
     d = ZERO_MAT
@@ -728,6 +856,61 @@ def _refresh_last(
     _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, work)
     for i in range(nn):
         dinv[m, i] = inv[i]
+
+
+@njit(cache=True, inline="always")
+def _border_step(m, q4, di, ym, fh, border, proto):
+    """The reel row of :func:`block_solve`: ``(zm, d_len)`` with ``zm = q4 dinv_m fh`` the
+    node-m column and d_len the reel's step (or the imposed one)."""
+    n = len(proto)
+    nn = n * n
+    active, qr, alpha, reel_rhs, f_q = border
+    zm = matvec_plain(di, nn * m, fh)
+    for a in range(n):
+        zm = tuple_setitem(zm, a, q4 * zm[a])
+    if active:
+        sy = qr[0] * ym[0]
+        sz = qr[0] * zm[0]
+        for a in range(1, n):
+            sy += qr[a] * ym[a]
+            sz += qr[a] * zm[a]
+        c_y = q4 * f_q * sy
+        c_z = q4 * f_q * sz
+        d_len = (reel_rhs + c_y) / (alpha - c_z)
+    else:
+        d_len = reel_rhs
+    return zm, d_len
+
+
+@njit(cache=True)
+def _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto):
+    """:func:`block_solve` for 3 x 3 blocks: one node per link (``b_j+1 = r_j+1 + fw_j b_j``,
+    ``x_j = dinv_j b_j + bw_j x_j+1``).  A 3 x 3 link is three fused multiply-adds deep, as
+    long as the twelve of the two-node link's extra product take to issue, so the two-node
+    form would add a quarter to the work without shortening the pass."""
+    n = len(proto)
+    nn = n * n
+    r = flat(rhs)
+    y = flat(bp)
+    x = flat(dr)
+    f = flat(fw)
+    w = flat(bw)
+    di = flat(dinv)
+    b = load(r, 0, proto)
+    for j in range(m):
+        i = nn * j
+        store(y, n * j, matvec(di, i, b))
+        b = matvec_acc(f, i, b, load(r, n * j + n, proto))
+    ym = matvec(di, nn * m, b)
+    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
+    xv = proto
+    for a in range(n):
+        xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
+    store(x, n * m, xv)
+    for k in range(m - 1, -1, -1):
+        xv = matvec_acc(w, nn * k, xv, load(y, n * k, proto))
+        store(x, n * k, xv)
+    return d_len
 
 
 @njit(cache=True)
@@ -743,9 +926,12 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     Both substitutions are recurrences through one block product per node; they advance
     two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
     ``hp`` going back), computing the node in between off the chain, which halves the
-    latency-bound chain.  The carried vectors are tuples (in registers).
+    latency-bound chain (for n = 3, :func:`_solve3`: one node per link).  The carried
+    vectors are tuples (in registers).
     """
     n = len(proto)
+    if n == 3:
+        return _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto)
     nn = n * n
     r = flat(rhs)
     y = flat(bp)
@@ -776,21 +962,7 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
         store(y, n * j, matvec(di, i, b))
         b = matvec_acc(f, i, b, load(r, n * j + n, proto))
     ym = matvec(di, nn * m, b)
-    active, qr, alpha, reel_rhs, f_q = border
-    zm = matvec_plain(di, nn * m, fh)
-    for a in range(n):
-        zm = tuple_setitem(zm, a, q4 * zm[a])
-    if active:
-        sy = qr[0] * ym[0]
-        sz = qr[0] * zm[0]
-        for a in range(1, n):
-            sy += qr[a] * ym[a]
-            sz += qr[a] * zm[a]
-        c_y = q4 * f_q * sy
-        c_z = q4 * f_q * sz
-        d_len = (reel_rhs + c_y) / (alpha - c_z)
-    else:
-        d_len = reel_rhs
+    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
     xv = proto
     for a in range(n):
         xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
