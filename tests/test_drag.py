@@ -168,7 +168,17 @@ def test_multirate_kick_converges_as_its_interval_squared():
         assert min(orders) >= 1.8, (name, errors, orders)
     # the default k at the paper's step: 10 (10 acoustic crossings of a segment)
     assert load_scenario("probe").slow_force_steps == 10
-    assert load_scenario("probe", ['numerics.scheme="imex"']).slow_force_steps == 1
+    # IMEX: k dt <= 0.02 of the fundamental transverse period of the 10-km tether (293.4 s),
+    # the 21 steps of an output interval cut into equal windows: 11 (5.2 s)
+    imex = load_scenario("probe", ['numerics.scheme="imex"'])
+    assert imex.fundamental_period == pytest.approx(293.4, abs=0.1)
+    assert imex.slow_force_steps == 11
+    assert (
+        load_scenario(
+            "probe", ['numerics.scheme="imex"', "numerics.implicit_forces=true"]
+        ).slow_force_steps
+        == 0
+    )
 
 
 # --------------------------------------------------------------------------------------
@@ -452,7 +462,7 @@ def test_inclined_orbit_with_drag_is_three_dimensional():
 def test_drag_problem_holds_the_parameters_once():
     """The recorder reads the drag term's parameters from the force set (no second table)."""
     pb = Problem.from_scenario(load_scenario("stationkeep", STATION))
-    assert pb.drag is not None and pb.drag_only_nonconservative
+    assert pb.drag is not None and pb.drag_slot == 0
     assert np.shares_memory(pb.drag, pb.forces.data)
 
 

@@ -45,6 +45,9 @@ PAPER_DX = 250.0
 SLOW_FORCE_COURANT = 10.0
 #: ... and at most this fraction of the shortest transverse period 2 dx / c_t on the grid.
 SLOW_FORCE_PERIOD_FRACTION = 0.2
+#: The IMEX scheme's multirate kick: k dt at most this fraction of the fundamental transverse
+#: period 2 l / c_t(l) of the shortest tether of the run (docs/model.md section 4.14).
+SLOW_FORCE_IMEX_FRACTION = 0.02
 #: Most mesh segments tether_length / dx a scenario may ask for (10^6: dx >= 0.13 m for the
 #: paper's 130-km tether; the paper's grid has 520).  A finer mesh would not fit in memory.
 MAX_SEGMENTS = 10**6
@@ -556,12 +559,22 @@ class NumericsSettings(_Section):
         ge=1,
         le=1000,
         description=(
-            "Explicit scheme: steps k between two evaluations of the non-conservative "
-            "environment forces (drag, Lorentz), each applied as a kick of k dt (multirate, "
-            "docs/model.md 4.14). Unset: the largest k with k dt <= 10 dx / c and <= 0.2 of "
-            "the shortest transverse period 2 dx / c_t (10 at the paper's step); 1: every step"
+            "Steps k between two evaluations of the non-conservative environment forces "
+            "(drag, Lorentz), each applied as a kick of k dt (multirate, docs/model.md 4.14). "
+            "Unset: explicit, the largest k with k dt <= 10 dx / c and <= 0.2 of the shortest "
+            "transverse period 2 dx / c_t (10 at the paper's step); imex, k dt <= 0.02 of the "
+            "fundamental transverse period 2 l / c_t of the shortest tether, the output "
+            "interval cut into equal windows (11 for the paper's runs at 0.476 s); 1: every step"
         ),
         json_schema_extra={"unit": "1"},
+    )
+    implicit_forces: bool = Field(
+        False,
+        description=(
+            "IMEX scheme: take the non-conservative force terms implicitly at every step, "
+            "with their Jacobian blocks (a stiff velocity-dependent force), instead of the "
+            "multirate kick"
+        ),
     )
     strain_limit: Real = Field(
         0.05,
@@ -596,6 +609,17 @@ class NumericsSettings(_Section):
         if self.dt is not None and self.courant is not None:
             raise ConfigError(
                 "numerics.courant", "give either numerics.dt or numerics.courant, not both"
+            )
+        if self.implicit_forces and self.scheme != "imex":
+            raise ConfigError(
+                "numerics.implicit_forces",
+                f'true needs numerics.scheme = "imex" (the {self.scheme} scheme has no implicit '
+                "force path)",
+            )
+        if self.implicit_forces and self.slow_force_steps is not None:
+            raise ConfigError(
+                "numerics.slow_force_steps",
+                "contradicts numerics.implicit_forces = true (no multirate kick then)",
             )
         return self
 
@@ -925,15 +949,27 @@ class Scenario(_Section):
 
     @property
     def slow_force_steps(self) -> int:
-        """Steps k between two evaluations of the non-conservative force terms in the
-        explicit scheme (``numerics.slow_force_steps``, else the largest k with
-        k dt <= min(10 dx / c, 0.2 x 2 dx / c_t): a kick interval well inside the shortest
-        elastic periods the grid carries; 1 for the IMEX scheme, which evaluates them
-        every step)."""
-        if self.numerics.scheme != "explicit":
-            return 1
+        """Steps k between two evaluations of the non-conservative force terms, the
+        multirate kick (``numerics.slow_force_steps``; 0: the IMEX scheme takes them
+        implicitly at every step, ``numerics.implicit_forces``).
+
+        Unset, explicit: the largest k with k dt <= min(10 dx / c, 0.2 x 2 dx / c_t), a
+        kick interval well inside the shortest elastic periods the grid carries.  IMEX
+        (whose step is already a quarter of the grid's shortest transverse period): the
+        slow forces load the tether smoothly along its length, so the interval is set by
+        the slowest-resolved motion they drive, the fundamental transverse mode of the
+        shortest tether of the run, k dt <= 0.02 x 2 l / c_t(l) (:attr:`fundamental_period`),
+        and then the output interval's steps are cut into equal windows (the windows end at
+        output times)."""
+        if self.numerics.implicit_forces:
+            return 0
         if self.numerics.slow_force_steps is not None:
             return self.numerics.slow_force_steps
+        if self.numerics.scheme == "imex":
+            n = self.steps_per_output
+            span = SLOW_FORCE_IMEX_FRACTION * self.fundamental_period
+            longest = n if span >= n * self.dt else max(1, math.floor(span / self.dt))
+            return max(1, math.ceil(n / math.ceil(n / min(longest, n))))
         dx = self.numerics.dx
         span = SLOW_FORCE_COURANT * dx / self.system.wave_speed
         c_t = self.transverse_wave_speed
@@ -961,6 +997,21 @@ class Scenario(_Section):
         longest = max(lengths) / self.system.tether_length
         eps = float(equilibrium_strain(longest, 0.0, sysd))
         return math.sqrt(max(eps, 0.0) * self.system.axial_stiffness / self.system.linear_density)
+
+    @property
+    def fundamental_period(self) -> float:
+        """2 l / c_t(l), s: the period of the fundamental transverse mode of the shortest
+        tether of the run (the initial or target length, whichever is shorter; c_t from its
+        equilibrium tension at the reel-out point, Eqs. (6)-(7), as
+        :attr:`transverse_wave_speed`)."""
+        from .physics.equilibrium import equilibrium_strain
+
+        sysd = self.system.dimensionless()
+        goal = self.control.goal_length
+        shortest = min(self.initial.length, math.inf if goal is None else goal)
+        eps = float(equilibrium_strain(shortest / self.system.tether_length, 0.0, sysd))
+        c_t = math.sqrt(max(eps, 0.0) * self.system.axial_stiffness / self.system.linear_density)
+        return 2.0 * shortest / c_t if c_t > 0.0 else math.inf
 
     @property
     def transverse_courant(self) -> float:

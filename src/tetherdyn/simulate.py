@@ -33,10 +33,11 @@ from .environment.orbit import (
 from .errors import ConfigError
 from .forces.drag import subsatellite_drag
 from .forces.electrodynamic import lorentz_total
-from .forces.terms import FORCES, build_forces
+from .forces.terms import build_forces
 from .numerics import record as R
 from .numerics.mesh import (
     INTEGERS,
+    SCALARS,
     STATUS_MESSAGES,
     STATUS_NONFINITE,
     State,
@@ -63,9 +64,9 @@ SERIES: dict[str, tuple[str, str]] = {d.name: (d.unit, d.long_name) for d in R.S
 
 #: Series of a run with atmospheric drag (``environment.atmosphere`` not "none"), evaluated
 #: at output times from the recorded state (not per step): name -> (unit, long name, the
-#: scaling quantity of the dimensionless value).  ``drag_work`` is ``force_work`` when the
-#: drag is the only non-conservative term (the kernels integrate the work of the
-#: non-conservative terms together); otherwise it is not recorded.
+#: scaling quantity of the dimensionless value).  ``drag_work`` is the drag's own work (the
+#: kernels integrate each non-conservative term's work in a slot of its own,
+#: ``SCALARS.term_work``; ``force_work`` is the sum over the terms).
 DRAG_SERIES: dict[str, tuple[str, str, str]] = {
     "drag_work": (
         "J",
@@ -85,10 +86,9 @@ DRAG_SERIES: dict[str, tuple[str, str, str]] = {
     ),
 }
 #: Series of a run with the electrodynamic force (``environment.magnetic_field`` and
-#: ``current``), as :data:`DRAG_SERIES`.  ``lorentz_work`` is ``force_work`` when the Lorentz
-#: force is the only non-conservative term (so that H(t) - H(0) = lorentz_work, plus
-#: frame_work and the reel's terms); with drag too the kernels integrate the two together
-#: (``force_work``) and neither work series is recorded.
+#: ``current``), as :data:`DRAG_SERIES`.  ``lorentz_work`` is the Lorentz force's own work,
+#: so that H(t) - H(0) = drag_work + lorentz_work (= force_work, plus frame_work and the
+#: reel's terms).
 LORENTZ_SERIES: dict[str, tuple[str, str, str]] = {
     "lorentz_work": (
         "J",
@@ -168,12 +168,12 @@ class Problem:
     outputs_per_snapshot: int
     #: the drag term's parameter vector (a view into ``forces.data``), None without drag
     drag: np.ndarray | None = None
-    #: whether the drag is the only non-conservative term (``force_work`` is its work)
-    drag_only_nonconservative: bool = False
+    #: the drag's work slot (``SCALARS.term_work`` + slot holds its work), None without it
+    drag_slot: int | None = None
     #: the electrodynamic term's parameter vector (a view into ``forces.data``), or None
     lorentz: np.ndarray | None = None
-    #: whether the Lorentz force is the only non-conservative term
-    lorentz_only_nonconservative: bool = False
+    #: the Lorentz force's work slot, None without it
+    lorentz_slot: int | None = None
     #: the eccentric reference orbit (``physics.environment.kepler_vector``), None: circular
     orbit: np.ndarray | None = None
 
@@ -215,7 +215,6 @@ class Problem:
         per_snap = sc.outputs_per_snapshot
         terms = sc.force_terms
         kinds = [t.kind for t in terms]
-        n_nc = sum(not FORCES[t.kind].conservative for t in terms)
 
         def term_vector(kind: str) -> np.ndarray | None:
             if kind not in kinds:
@@ -223,6 +222,9 @@ class Problem:
             k = kinds.index(kind)
             off, size = forces.rows[k, X_OFFSET], forces.rows[k, X_SIZE]
             return forces.data[off : off + size]
+
+        def term_slot(kind: str) -> int | None:
+            return forces.slot_of(kinds.index(kind)) if kind in kinds else None
 
         drag = term_vector("drag")
         lorentz = term_vector("electrodynamic")
@@ -242,9 +244,9 @@ class Problem:
             n_outputs,
             per_snap,
             drag,
-            drag is not None and n_nc == 1,
+            term_slot("drag"),
             lorentz,
-            lorentz is not None and n_nc == 1,
+            term_slot("electrodynamic"),
             reference_orbit(sc, sys),
         )
 
@@ -409,11 +411,11 @@ class _Recorder:
         self.extra: dict[str, np.ndarray] = {}
         self._drag_out = np.zeros(4)
         if pb.drag is not None:
-            names = [n for n in DRAG_SERIES if n != "drag_work" or pb.drag_only_nonconservative]
+            names = [n for n in DRAG_SERIES if n != "drag_work" or pb.drag_slot is not None]
             self.extra.update({name: np.full(n_out, np.nan) for name in names})
         if pb.lorentz is not None:
             names = [
-                n for n in LORENTZ_SERIES if n != "lorentz_work" or pb.lorentz_only_nonconservative
+                n for n in LORENTZ_SERIES if n != "lorentz_work" or pb.lorentz_slot is not None
             ]
             self.extra.update({name: np.full(n_out, np.nan) for name in names})
 
@@ -526,27 +528,27 @@ class _Recorder:
 
     def _record_drag(self, state: State, k: int) -> None:
         """The drag series at output k (one compiled call: the subsatellite's body drag and
-        altitude; the drag work is the integrated ``force_work``)."""
+        altitude; the drag work is its work slot's integral)."""
         out = self._drag_out
         subsatellite_drag(state.time, self.pb.drag, state.pos, state.vel, out)
         self.extra["altitude_subsatellite"][k] = out[3]
         self.extra["drag_force_subsatellite"][k] = math.sqrt(
             out[0] * out[0] + out[1] * out[1] + out[2] * out[2]
         )
-        if "drag_work" in self.extra:
-            self.extra["drag_work"][k] = self.table[R.ROW.force_work, k]
+        if self.pb.drag_slot is not None:
+            self.extra["drag_work"][k] = state.scalars[SCALARS.term_work + self.pb.drag_slot]
 
     def _record_lorentz(self, state: State, k: int) -> None:
         """The electrodynamic series at output k (the total Lorentz force on the tether by
-        one compiled call; the work is the integrated ``force_work``)."""
+        one compiled call; the work is its work slot's integral)."""
         out = self._drag_out
         assert self.pb.lorentz is not None
         lorentz_total(state.time, self.pb.lorentz, state.pos, state.m, out)
         self.extra["lorentz_force"][k] = math.sqrt(
             out[0] * out[0] + out[1] * out[1] + out[2] * out[2]
         )
-        if "lorentz_work" in self.extra:
-            self.extra["lorentz_work"][k] = self.table[R.ROW.force_work, k]
+        if self.pb.lorentz_slot is not None:
+            self.extra["lorentz_work"][k] = state.scalars[SCALARS.term_work + self.pb.lorentz_slot]
 
     def si_extra(self) -> dict[str, np.ndarray]:
         """The drag and electrodynamic series recorded so far, in SI."""
@@ -563,8 +565,8 @@ CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
 # terms' work in the state's scalars; 5: the eccentric frame's work in the scalars; 6: the
 # motor's energy in the scalars, the motor_power and motor_energy series; 7: the
-# true_anomaly series
-CHECKPOINT_VERSION = 7
+# true_anomaly series; 8: the non-conservative terms' work per term in the scalars
+CHECKPOINT_VERSION = 8
 
 
 class Run:

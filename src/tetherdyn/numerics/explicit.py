@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from ..physics import environment, force_terms, reel
+from ..physics.force_terms import WORK_SLOTS
 from ..physics.layout import unpack
 from ..physics.tether import elastic_forces_nd, frame_power_nd, node_mass
 from ..physics.vector import ZERO2, ZERO3, row_as, tuple_setitem
@@ -49,6 +50,7 @@ from .mesh import (
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
+    add_term_work,
 )
 
 ORDER_TIME = 2
@@ -92,11 +94,13 @@ def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
 
 
 @njit(cache=True)
-def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy):
+def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, f_slot, scale, dummy):
     """The force terms' share of ``force`` on nodes 0..m: the conservative terms at every
     step; the non-conservative ones into ``f_nc`` (rows 0..m) times ``scale`` and added,
     or, with ``scale`` = 0 (a step between two multirate kicks), not evaluated at all.
-    With ``scale`` = 1 the arithmetic of :func:`tetherdyn.physics.force_terms.add_forces`."""
+    With ``scale`` = 1 the arithmetic of :func:`tetherdyn.physics.force_terms.add_forces`.
+    With several work slots (``f_slot.shape[0]`` > 1) each slot's share, times ``scale``,
+    is also kept in ``f_slot[s]`` (``f_nc`` their sum: the per-term work)."""
     ndim = pos.shape[1]
     if not force_terms.has_nonconservative(findex):
         force_terms.call_terms(t, fdata, findex, pos, vel, mass, m, force, dummy, dummy, 1, -1)
@@ -104,6 +108,21 @@ def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy)
     if force_terms.has_conservative(findex):
         force_terms.call_terms(t, fdata, findex, pos, vel, mass, m, force, dummy, dummy, 1, 1)
     if scale == 0.0:
+        return
+    if f_slot.shape[0] > 1:  # several work slots: each slot's force apart, then the sum
+        for s in range(f_slot.shape[0]):
+            for j in range(m + 1):
+                for c in range(ndim):
+                    f_slot[s, j, c] = 0.0
+        force_terms.slot_forces(t, fdata, findex, pos, vel, mass, m, f_slot, dummy, 0)
+        for j in range(m + 1):
+            for c in range(ndim):
+                total = 0.0
+                for s in range(f_slot.shape[0]):
+                    f_slot[s, j, c] *= scale
+                    total += f_slot[s, j, c]
+                f_nc[j, c] = total
+                force[j, c] += total
         return
     for j in range(m + 1):
         for c in range(ndim):
@@ -119,19 +138,51 @@ def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy)
 
 
 @njit(cache=True)
-def _reopen(f_nc, acc, inv_mass, m, ratio):
+def _reopen(f_nc, f_slot, acc, inv_mass, m, ratio):
     """The multirate kick's second half for a window of another length: ``f_nc`` and its
-    share of ``acc`` (nodes 0..m) times ``ratio`` (the new over the old window length)."""
+    share of ``acc`` (nodes 0..m) times ``ratio`` (the new over the old window length);
+    with several work slots their shares ``f_slot`` too."""
     for j in range(m + 1):
         for c in range(f_nc.shape[1]):
             extra = (ratio - 1.0) * f_nc[j, c]
             acc[j, c] += extra * inv_mass[j]
             f_nc[j, c] += extra
+    if f_slot.shape[0] > 1:
+        for s in range(f_slot.shape[0]):
+            for j in range(m + 1):
+                for c in range(f_nc.shape[1]):
+                    f_slot[s, j, c] *= ratio
+
+
+@njit(cache=True)
+def _slot_powers(f_nc, f_slot, vel, m, out):
+    """``out[s]`` = the power of work slot s's share of the non-conservative forces at
+    ``vel`` (one slot: ``f_nc``'s)."""
+    if f_slot.shape[0] > 1:
+        for s in range(f_slot.shape[0]):
+            out[s] = force_terms.power_of(f_slot[s], vel, m)
+    else:
+        out[0] = force_terms.power_of(f_nc, vel, m)
 
 
 @njit(cache=True)
 def _node_forces(
-    proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc, scale
+    proto,
+    pos,
+    vel,
+    m,
+    length,
+    prm,
+    env,
+    force,
+    eps,
+    scratch,
+    mass,
+    fdata,
+    findex,
+    f_nc,
+    f_slot,
+    scale,
 ):
     """Elastic forces and the force terms ``fdata``/``findex`` on nodes 0..m into ``force``
     (:class:`tetherdyn.physics.force_terms.ForceSet`; None for both without terms, and
@@ -146,7 +197,7 @@ def _node_forces(
     if findex is not None and scale >= 0.0:  # (scale < 0: no term acts at this step)
         # the Jacobian arguments are never touched without F_JACOBIAN (the interface)
         dummy = force
-        _term_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc, scale, dummy)
+        _term_forces(env.time, fdata, findex, pos, vel, mass, m, force, f_nc, f_slot, scale, dummy)
     return out[3]
 
 
@@ -168,6 +219,7 @@ def accelerations(
     fdata,
     findex,
     f_nc,
+    f_slot,
     scale,
 ):
     """Non-Coriolis accelerations (elastic + environment + force terms) of nodes 0..m,
@@ -178,7 +230,22 @@ def accelerations(
     Returns ``-dE/dl``, the work-conjugate tension at the reel-out point.
     """
     q_l = _node_forces(
-        proto, pos, vel, m, length, prm, env, force, eps, scratch, mass, fdata, findex, f_nc, scale
+        proto,
+        pos,
+        vel,
+        m,
+        length,
+        prm,
+        env,
+        force,
+        eps,
+        scratch,
+        mass,
+        fdata,
+        findex,
+        f_nc,
+        f_slot,
+        scale,
     )
     _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc)
     return q_l
@@ -220,6 +287,7 @@ def _event(
     fdata,
     findex,
     f_nc,
+    f_slot,
     scale,
 ):
     """Deploy (kind +1) or wind (-1) a node at the end of a step (positions and velocities
@@ -262,6 +330,7 @@ def _event(
         fdata,
         findex,
         f_nc,
+        f_slot,
         scale,
     )
     correct_event(kind, tau, vel, acc, m, env, old)
@@ -417,6 +486,14 @@ def advance_nd(
     if findex is not None:
         force_work = force_terms.has_nonconservative(findex)
     f_nc = np.zeros((n_nodes if force_work else 1, NDIM))
+    # with several work slots, each slot's share of f_nc (the per-term work)
+    slots = 1
+    if findex is not None and force_work:
+        slots = force_terms.slot_count(findex)
+    f_slot = np.zeros((slots, n_nodes, NDIM) if slots > 1 else (1, 1, NDIM))
+    pa = np.zeros(WORK_SLOTS)  # per slot: f_nc . v before a half kick, after it, and at
+    pb = np.zeros(WORK_SLOTS)  # the step's start
+    ps = np.zeros(WORK_SLOTS)
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
     # multirate (docs/model.md section 4.14): the call's steps are cut into windows of
     # `slow` steps (the last one shorter); the non-conservative terms are evaluated at the
@@ -457,6 +534,7 @@ def advance_nd(
         fdata,
         findex,
         f_nc,
+        f_slot,
         scale,
     )
     l_acc = 0.0
@@ -468,16 +546,15 @@ def advance_nd(
         scalars[SCALARS.torque] = torque
     else:
         scalars[SCALARS.torque] = holding_torque(env, length, q_l, prm)
-    power_a = power_b = power_start = 0.0
     if findex is not None:
         if force_work and kicked:
-            power_start = force_terms.power_of(f_nc, vel, m)
+            _slot_powers(f_nc, f_slot, vel, m, ps)
     frame_p0 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
     for i in range(n_steps):
         h_start = length - m * dx
         if findex is not None:  # (pruned without force terms)
             # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
-            power_a = power_start  # f_nc . v at the step's start (the last step's end)
+            pa[:] = ps  # f_nc . v at the step's start (the last step's end)
         # kick (half) with the Coriolis term at the current velocity, and drift
         for j in range(m + 1):
             v = row_as(vel, j, proto)
@@ -490,8 +567,8 @@ def advance_nd(
                 pos[j, c] += dt * v_h[c]
         if findex is not None:
             if force_work and kicked:
-                power_b = force_terms.power_of(f_nc, vel, m)
-                scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
+                _slot_powers(f_nc, f_slot, vel, m, pb)
+                add_term_work(scalars, 0.25 * dt, pa, pb, slots)
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[SCALARS.torque]
@@ -535,11 +612,12 @@ def advance_nd(
             fdata,
             findex,
             f_nc,
+            f_slot,
             scale,
         )
         if findex is not None:
             if force_work and kicked:
-                power_a = force_terms.power_of(f_nc, vel, m)
+                _slot_powers(f_nc, f_slot, vel, m, pa)
         # accelerations, and the second half kick with the Coriolis term at the central
         # velocity (the environment's implicit solve), in one pass
         _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
@@ -568,18 +646,19 @@ def advance_nd(
                 integers[INTEGERS.saturated] += 1
         inflow_pot = environment.inflow_potential(env)
         if findex is not None:
-            power_start = 0.0
+            ps[:] = 0.0
             if force_work and kicked:
-                power_b = force_terms.power_of(f_nc, vel, m)
-                scalars[SCALARS.force_work] += 0.25 * dt * (power_a + power_b)
-                power_start = power_b
+                _slot_powers(f_nc, f_slot, vel, m, pb)
+                add_term_work(scalars, 0.25 * dt, pa, pb, slots)
+                ps[:] = pb
             if kicked:  # a window end: the next window opens with its own length
                 last_b = i + 1
                 opening = min(slow, n_steps - last_b)
                 if opening > 0 and opening != close:
                     ratio = opening / close
-                    _reopen(f_nc, acc, inv_mass, m, ratio)
-                    power_start *= ratio
+                    _reopen(f_nc, f_slot, acc, inv_mass, m, ratio)
+                    for s in range(slots):
+                        ps[s] *= ratio
                 scale = float(opening)
         if env.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
             frame_p1 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
@@ -631,13 +710,14 @@ def advance_nd(
                 fdata,
                 findex,
                 f_nc,
+                f_slot,
                 scale,
             )
             if integers[INTEGERS.status] != 0:
                 break
             if findex is not None:
                 if force_work and kicked:  # the forces on the new mesh
-                    power_start = force_terms.power_of(f_nc, vel, m)
+                    _slot_powers(f_nc, f_slot, vel, m, ps)
         finite = np.isfinite(rate)
         for c in range(NDIM):
             finite = finite and np.isfinite(pos[0, c])

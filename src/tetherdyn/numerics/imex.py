@@ -36,6 +36,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from ..physics import environment, force_terms, reel
+from ..physics.force_terms import WORK_SLOTS
 from ..physics.layout import unpack
 from ..physics.strain import (
     half_square_sum,
@@ -52,6 +53,7 @@ from ..physics.tether import (
     frame_of,
     frame_power_nd,
     node_mass,
+    node_masses,
     project,
 )
 from ..physics.vector import (
@@ -88,6 +90,7 @@ from .mesh import (
     STATUS_NONFINITE,
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
+    add_term_work,
 )
 
 __all__ = ["advance_imex", "advance_imex_3d", "block_factorize", "block_solve", "fma"]
@@ -824,10 +827,13 @@ def _subtract_force_blocks(lb, fblk, m):
 
 @njit(cache=True)
 def _force_pass(t, fdata, findex, pos, vel, masses, m, q4, half_dt, ext, fjr, fjv, fblk):
-    """The force terms at ``pos``, ``vel`` and time t: force ``ext``, Jacobian blocks and
-    their share ``fblk = q4 J_r + dt/2 J_v`` (force units) of the trapezoidal step's matrix
-    (ndim x ndim blocks, ndim = ``pos.shape[1]``)."""
-    force_terms.forces_and_jacobians(t, fdata, findex, pos, vel, masses, m, ext, fjr, fjv)
+    """The step's own force terms (the conservative ones and the implicit non-conservative
+    ones, ``force_terms.IN_STEP``) at ``pos``, ``vel`` and time t: force ``ext``, Jacobian
+    blocks and their share ``fblk = q4 J_r + dt/2 J_v`` (force units) of the trapezoidal
+    step's matrix (ndim x ndim blocks, ndim = ``pos.shape[1]``)."""
+    force_terms.selected_forces_and_jacobians(
+        t, fdata, findex, pos, vel, masses, m, ext, fjr, fjv, force_terms.IN_STEP
+    )
     for j in range(m + 1):
         for i in range(fblk.shape[1]):
             fblk[j, i] = q4 * fjr[j, i] + half_dt * fjv[j, i]
@@ -868,6 +874,51 @@ def _edge_accelerations(proto, pos, vel, force, m, h, dx, ms, env, out, ext, has
         a = environment.add_acceleration(env, row_as(pos, j, proto), row_as(vel, j, proto), j, a)
         for c in range(len(proto)):
             out[j, c] = a[c]
+
+
+@njit(cache=True)
+def _slow_forces(t, fdata, findex, pos, vel, m, h, dx, ms, f_kick, kmass, dummy):
+    """The multirate kick's forces: the kicked non-conservative terms
+    (``force_terms.KICKED``) at ``pos``, ``vel`` and time t, each work slot's share into
+    ``f_kick[s]`` (rows 0..m), with the node masses of the current mesh in ``kmass``."""
+    node_masses(m, h, dx, ms, kmass)
+    for s in range(f_kick.shape[0]):
+        for j in range(m + 1):
+            for c in range(f_kick.shape[2]):
+                f_kick[s, j, c] = 0.0
+    force_terms.slot_forces(t, fdata, findex, pos, vel, kmass, m, f_kick, dummy, force_terms.KICKED)
+
+
+@njit(cache=True)
+def _half_kick(f_kick, kmass, vel, m, tau, scalars, pa, pb):
+    """One half of the multirate kick (docs/model.md section 4.14): ``vel[j] += tau
+    f_j / m_j`` (f the sum of the slots of ``f_kick``) and its work, per work slot
+    ``tau f_s . (v + v')/2`` (the kinetic energy the kick adds, slot by slot), into
+    ``scalars`` (``mesh.add_term_work``)."""
+    slots = f_kick.shape[0]
+    ndim = f_kick.shape[2]
+    for s in range(slots):
+        pa[s] = 0.0
+        pb[s] = 0.0
+    for j in range(m + 1):
+        g = tau / kmass[j]
+        for c in range(ndim):
+            v0 = vel[j, c]
+            if slots == 1:
+                f = f_kick[0, j, c]
+                v1 = v0 + g * f
+                pa[0] += f * v0
+                pb[0] += f * v1
+            else:
+                f = 0.0
+                for s in range(slots):
+                    f += f_kick[s, j, c]
+                v1 = v0 + g * f
+                for s in range(slots):
+                    pa[s] += f_kick[s, j, c] * v0
+                    pb[s] += f_kick[s, j, c] * v1
+            vel[j, c] = v1
+    add_term_work(scalars, 0.5 * tau, pa, pb, slots)
 
 
 @njit(cache=True)
@@ -979,9 +1030,18 @@ def advance_imex_nd(
 ):
     """Advance the state ``n_steps`` IMEX steps of ``dt`` in place (same contract as explicit).
 
-    The force terms (``fdata``/``findex``, :class:`tetherdyn.physics.force_terms.ForceSet`)
-    are evaluated once per step at its start and midpoint time, with their Jacobian blocks
-    in the local blocks, linearized as the environment is.
+    The force terms (``fdata``/``findex``, :class:`tetherdyn.physics.force_terms.ForceSet`):
+    the conservative ones, and the non-conservative ones of ``X_EVERY`` = 0 (a stiff force,
+    ``numerics.implicit_forces``), are evaluated once per step at its start and midpoint
+    time, with their Jacobian blocks in the local blocks, linearized as the environment is
+    (their work trapezoidal in their power at the step ends).  The other non-conservative
+    terms (drag, the Lorentz force: slow) act as the multirate kick of docs/model.md
+    section 4.14: the call's steps are cut into windows of k = ``X_EVERY`` steps (the last
+    one shorter), the terms are evaluated at the windows' ends only, at the step-end state,
+    and act there as an impulse, half of each adjacent window's length (``_half_kick``, the
+    closing half before the reel law reads the state, the opening half after the step's
+    accounting); between two windows the steps are the unperturbed scheme's.  The work is
+    the kinetic energy the half kicks add.
 
     ``jac`` (``mesh.JAC_ROWS`` = 6, n, NDIM^2): segment tangents, block inverses, the two substitution products
     and their two-node products of the last factorization; ``jstate``: [node count it was
@@ -1035,17 +1095,35 @@ def advance_imex_nd(
     # unstable (the retrieval diverged at dt >= 1.25 s), so there the event stays at the
     # step's end (first order in time at fixed dx, below the step's other errors there).
     event_correction = dt <= dx
-    # force terms ([[forces]]): their force, Jacobian blocks and share of the local blocks
-    # (None without force terms: numba compiles the kernel without the findex branches)
-    has_forces = findex is not None
-    force_work = False
+    # force terms ([[forces]]; None without force terms: numba compiles the kernel without
+    # the findex branches).  The step's own terms (conservative, implicit): their force,
+    # Jacobian blocks and share of the local blocks; the kicked ones: their force per work
+    # slot at the windows' ends
+    has_forces = False  # the step has force terms of its own (ext, fblk)
+    implicit_work = False  # ... among them non-conservative ones (their power integrated)
+    kick = False  # kicked non-conservative terms
+    slots = 1
+    slow = 1
     if findex is not None:
-        force_work = force_terms.has_nonconservative(findex)
+        has_forces = force_terms.has_selected(findex, force_terms.IN_STEP)
+        implicit_work = force_terms.has_selected(findex, force_terms.IMPLICIT)
+        kick = force_terms.has_selected(findex, force_terms.KICKED)
+        slots = max(1, force_terms.slot_count(findex))
+        slow = force_terms.slow_steps(findex)
     n_f = n_nodes if has_forces else 1
     ext = np.zeros((n_f, NDIM))
     fjr = np.zeros((n_f, nn))
     fjv = np.zeros((n_f, nn))
     fblk = np.zeros((n_f, nn))
+    n_k = n_nodes if (kick or has_forces) else 1
+    f_kick = np.zeros((slots if kick else 1, n_k, NDIM))
+    kmass = np.zeros(n_k)  # node masses of the current mesh (the kicks, the implicit power)
+    dummy = np.zeros((1, nn))
+    pa = np.zeros(WORK_SLOTS)
+    pb = np.zeros(WORK_SLOTS)
+    pw0 = np.zeros(WORK_SLOTS)  # the implicit terms' power at the step's start, per slot
+    pw1 = np.zeros(WORK_SLOTS)
+    last_b = 0  # the step (counted from the call's start) of the last window end
 
     m = integers[INTEGERS.m]
     length = scalars[SCALARS.length]
@@ -1065,19 +1143,28 @@ def advance_imex_nd(
     else:
         scalars[SCALARS.torque] = holding_torque(env1, length, q_l, prm)
 
-    power0 = 0.0
-    if findex is not None and force_work:
-        power0 = force_terms.nonconservative_power(
-            scalars[SCALARS.time],
-            fdata,
-            findex,
-            pos,
-            vel,
-            force_terms.node_masses_of(m, length, dx, ms),
-            m,
-        )
+    if findex is not None:
+        if kick:  # the call starts on a closed window: the first one opens
+            t0 = scalars[SCALARS.time]
+            _slow_forces(t0, fdata, findex, pos, vel, m, h, dx, ms, f_kick, kmass, dummy)
+            tau = 0.5 * dt * min(slow, n_steps)
+            _half_kick(f_kick, kmass, vel, m, tau, scalars, pa, pb)
+        if implicit_work:
+            node_masses(m, h, dx, ms, kmass)
+            force_terms.slot_power(
+                scalars[SCALARS.time],
+                fdata,
+                findex,
+                pos,
+                vel,
+                kmass,
+                m,
+                dummy,
+                force_terms.IMPLICIT,
+                pw0,
+            )
     frame_p0 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
-    for _ in range(n_steps):
+    for i_step in range(n_steps):
         t_start = scalars[SCALARS.time]
         env0 = env1
         env = environment.at(t_start + half_dt, prm)  # the step's midpoint
@@ -1103,7 +1190,7 @@ def advance_imex_nd(
         mass_start = node_mass(m, m, h, dx, ms)
         masses[m] = node_mass(m, m, h + d_len, dx, ms)
         mass_ratio = masses[m] / mass_start
-        if findex is not None:  # force terms at the step's start, midpoint time
+        if findex is not None and has_forces:  # force terms at the step's start, midpoint time
             _force_pass(
                 t_start + half_dt,
                 fdata,
@@ -1123,7 +1210,7 @@ def advance_imex_nd(
             frame = _tangents(
                 proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q4, half_dt, kc, lb
             )
-            if findex is not None:
+            if findex is not None and has_forces:
                 _subtract_force_blocks(lb, fblk, m)
             block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, ZERO, ZERO_MAT, work)
             fact_m = m
@@ -1134,7 +1221,7 @@ def advance_imex_nd(
             lb_m = ZERO_MAT
             for i in range(nn):
                 lb_m = tuple_setitem(lb_m, i, masses[m] * loc[i])
-                if findex is not None:
+                if findex is not None and has_forces:
                     lb_m = tuple_setitem(lb_m, i, lb_m[i] - fblk[m, i])
             _refresh_last(
                 proto, pos, m, h, frame, eps, model, compression, lb_m, q4, kc, dinv, plast, work
@@ -1168,7 +1255,7 @@ def advance_imex_nd(
             )
             for c in range(NDIM):
                 r0[NDIM * j + c] = dt * mj * vj[c] + 0.5 * dt * dt * fj[c]
-        if findex is not None:
+        if findex is not None and has_forces:
             _add_force_rhs(proto, rhs0, ext, fjv, vel, m, dt)
         # node m: dt^2/4 (m1/m0 + 1) F0 in place of dt^2/2 F0 (elastic and force terms)
         f_weight = 0.25 * dt * dt * (mass_ratio - 1.0)
@@ -1213,7 +1300,7 @@ def advance_imex_nd(
                     half_dt,
                     sc,
                 )
-                if findex is not None:
+                if findex is not None and has_forces:
                     _add_force_residual(proto, rhs, fblk, dr, m)
                 src = rhs
                 if not kinematic:
@@ -1289,7 +1376,7 @@ def advance_imex_nd(
             if kind != 0:
                 if event_correction:  # the event corrected to its crossing time (as explicit)
                     elastic_forces_nd(proto, pos, m, h, dx, model, compression, force, eps, scratch)
-                    if findex is not None:
+                    if findex is not None and has_forces:
                         _force_pass(
                             t_end,
                             fdata,
@@ -1320,14 +1407,15 @@ def advance_imex_nd(
                 proto, pos, m, h, dx, model, compression, force, eps, scratch
             )
             if kind != 0 and event_correction:
-                if findex is not None:
+                if findex is not None and has_forces:
+                    node_masses(m, h, dx, ms, kmass)
                     _force_pass(
                         t_end,
                         fdata,
                         findex,
                         pos,
                         vel,
-                        force_terms.node_masses_of(m, length, dx, ms),
+                        kmass,
                         m,
                         q4,
                         half_dt,
@@ -1340,6 +1428,26 @@ def advance_imex_nd(
                     proto, pos, vel, force, m, h, dx, ms, env1, acc_ev, ext, has_forces
                 )
                 correct_event(kind, tau, vel, acc_ev, m, env1, old)
+        h = length - m * dx
+        # the step's end state (before a kick): the trapezoids of the frame's power and of the
+        # implicit terms' power end here
+        if env1.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
+            frame_p1 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
+            scalars[SCALARS.frame_work] += half_dt * (frame_p0 + frame_p1)
+            frame_p0 = frame_p1
+        close = 0  # the length of the window the step's end closes (0: inside a window)
+        if findex is not None:
+            if implicit_work:  # trapezoidal in the implicit terms' power at the step ends
+                node_masses(m, h, dx, ms, kmass)
+                force_terms.slot_power(
+                    t_end, fdata, findex, pos, vel, kmass, m, dummy, force_terms.IMPLICIT, pw1
+                )
+                add_term_work(scalars, half_dt, pw0, pw1, slots)
+                pw0[:] = pw1
+            if kick and (i_step + 1 - last_b == slow or i_step + 1 == n_steps):
+                close = i_step + 1 - last_b
+                _slow_forces(t_end, fdata, findex, pos, vel, m, h, dx, ms, f_kick, kmass, dummy)
+                _half_kick(f_kick, kmass, vel, m, 0.5 * dt * close, scalars, pa, pb)
         reel.observe(ctrl, pos, vel)
         if kinematic:
             scalars[SCALARS.torque] = holding_torque(env1, length, q_l, prm)
@@ -1351,17 +1459,6 @@ def advance_imex_nd(
             scalars[SCALARS.torque] = torque
             if sat:
                 integers[INTEGERS.saturated] += 1
-        if findex is not None and force_work:  # work of the non-conservative terms,
-            # trapezoidal in their power at the step ends
-            power1 = force_terms.nonconservative_power(
-                t_end, fdata, findex, pos, vel, force_terms.node_masses_of(m, length, dx, ms), m
-            )
-            scalars[SCALARS.force_work] += half_dt * (power0 + power1)
-            power0 = power1
-        if env1.kind is not None:  # an eccentric orbit's frame: trapezoidal in dH_hat/dt
-            frame_p1 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
-            scalars[SCALARS.frame_work] += half_dt * (frame_p0 + frame_p1)
-            frame_p0 = frame_p1
         end_of_step(
             scalars,
             integers,
@@ -1378,6 +1475,28 @@ def advance_imex_nd(
             ctrl,
             prm.drum_radius,
         )
+        if findex is not None:
+            if close > 0:  # a window end: the next window opens with its own length
+                last_b = i_step + 1
+                opening = min(slow, n_steps - last_b)
+                if opening > 0:
+                    _half_kick(f_kick, kmass, vel, m, 0.5 * dt * opening, scalars, pa, pb)
+                    # the next step starts from the kicked state
+                    if env1.kind is not None:
+                        frame_p0 = frame_power_nd(proto, env1, pos, vel, m, length, rate, prm)
+                    if implicit_work:
+                        force_terms.slot_power(
+                            t_end,
+                            fdata,
+                            findex,
+                            pos,
+                            vel,
+                            kmass,
+                            m,
+                            dummy,
+                            force_terms.IMPLICIT,
+                            pw0,
+                        )
         finite = np.isfinite(rate)
         for c in range(NDIM):
             finite = finite and np.isfinite(pos[0, c])

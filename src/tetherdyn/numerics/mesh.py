@@ -15,10 +15,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from ..parameters import DimensionlessSystem
 from ..physics.equilibrium import discrete_equilibrium
-from ..physics.force_terms import ForceSet
+from ..physics.force_terms import WORK_SLOTS, ForceSet
 from ..physics.layout import slots
 from ..physics.tether import last_deployed_node, node_count
 
@@ -36,7 +37,26 @@ SCALARS = slots(
     force_work="integral of the power of the non-conservative force terms ([[forces]])",
     frame_work="integral of dH_hat/dt from an eccentric orbit's time-dependent frame",
     motor_energy="integral of the motor's electrical power (physics.reel.electrical_power)",
+    term_work="work of the non-conservative terms of work slot 0 (physics.force_terms.X_SLOT)",
+    term_work_1="work of the non-conservative terms of work slot 1",
+    term_work_2="work of the non-conservative terms of work slot 2",
+    term_work_3="work of the non-conservative terms of work slot 3 (and any further terms)",
 )
+assert SCALARS.term_work_3 - SCALARS.term_work + 1 == WORK_SLOTS
+
+
+@njit(cache=True)
+def add_term_work(scalars, factor, pa, pb, slots):
+    """The work of one step's (or half kick's) non-conservative terms, per work slot:
+    ``factor (pa[s] + pb[s])`` into ``scalars[SCALARS.term_work + s]``, their sum into
+    ``scalars[SCALARS.force_work]`` (with one slot the same increment, bit for bit)."""
+    total = 0.0
+    for s in range(slots):
+        dw = factor * (pa[s] + pb[s])
+        scalars[SCALARS.term_work + s] += dw
+        total += dw
+    scalars[SCALARS.force_work] += total
+
 
 # layout of State.integers
 INTEGERS = slots(

@@ -29,7 +29,8 @@ lumped node masses, ``m`` the last deployed node (nodes 0 = subsatellite .. m mo
 * :data:`F_POTENTIAL`: return the potential energy ``V(r, t)`` of a conservative term
   (the Hamiltonian H of Eq. 8 gets it: ``f = -grad V``);
 * :data:`F_POWER`: return the power ``sum_j f_j . v_j`` of a non-conservative term (the
-  steppers integrate it into the work ``SCALARS.force_work`` so that H(t) - H(0) = work).
+  IMEX scheme's implicit path integrates it into the work, so that H(t) - H(0) = work; the
+  multirate kick accounts the work of its impulses instead).
 
 It returns 0.0 for the flags it does not serve, and must not touch ``out``, ``jac_r``,
 ``jac_v`` unless asked.  Forces are in force units (not per unit mass).
@@ -38,12 +39,18 @@ A :class:`ForceSet` holds every configured term: ``data``, the terms' parameter 
 one after the other (tables of data are arrays of any length there), and ``rows``, one
 int64 row per term: the three function addresses, the offset and length of its
 parameters in ``data``, its conservative flag and, for a non-conservative term, the
-number of steps k between two of its evaluations in the explicit scheme (1: every step;
-k > 1: the multirate kick of docs/model.md section 4.14, the force applied as an impulse
-of k dt every k-th step; :meth:`ForceSet.with_slow_steps`).  With no term configured the steppers
-receive None for both (:meth:`tetherdyn.numerics.schemes.Scheme.advance`), and numba
-compiles a variant of them with every force branch removed: the paper's runs execute the
-code they ran before this interface existed (bit-identical, and as fast).
+number of steps k between two of its evaluations (``X_EVERY``; k >= 1: the multirate kick of
+docs/model.md section 4.14, the force applied as an impulse of k dt every k-th step, in
+both schemes; 0: the IMEX scheme takes it implicitly at every step, with its Jacobian
+blocks, for a stiff force; the explicit scheme evaluates it at every step;
+:meth:`ForceSet.with_slow_steps`) and its work slot (``X_SLOT``): the non-conservative
+terms in order get the slots 0 .. :data:`WORK_SLOTS` - 1 (the last one shared by any
+further terms), each stepper integrates each slot's work separately
+(``SCALARS.term_work`` + slot) besides their sum (``SCALARS.force_work``).  With no term
+configured the steppers receive None for both
+(:meth:`tetherdyn.numerics.schemes.Scheme.advance`), and numba compiles a variant of them
+with every force branch removed: the paper's runs execute the code they ran before this
+interface existed (bit-identical, and as fast).
 """
 
 from __future__ import annotations
@@ -76,8 +83,24 @@ X_JIT_ADDR = 2
 X_OFFSET = 3
 X_SIZE = 4
 X_CONSERVATIVE = 5
-X_EVERY = 6  # explicit scheme: steps between two evaluations of a non-conservative term
-X_COLUMNS = 7
+X_EVERY = 6  # steps between two evaluations of a non-conservative term (0: implicit, IMEX)
+X_SLOT = 7  # the work slot of a non-conservative term (-1: conservative)
+X_COLUMNS = 8
+
+#: Work slots: the non-conservative terms' works are integrated one per slot, in the order
+#: of the terms (the last slot shared by a fifth and further terms).
+WORK_SLOTS = 4
+
+# the terms a call selects (``which`` of :func:`call_terms`)
+ALL_TERMS = -1
+NONCONSERVATIVE = 0
+CONSERVATIVE = 1
+#: the IMEX step's own terms: the conservative ones and the implicit non-conservative ones
+IN_STEP = 2
+#: the non-conservative terms of the multirate kick (``X_EVERY`` >= 1)
+KICKED = 3
+#: the non-conservative terms the IMEX step takes implicitly (``X_EVERY`` = 0)
+IMPLICIT = 4
 
 _ARR1 = types.float64[::1]
 _ARR2 = types.float64[:, ::1]
@@ -104,6 +127,7 @@ class ForceSet(NamedTuple):
         index = np.zeros((len(terms), X_COLUMNS), dtype=np.int64)
         chunks = []
         offset = 0
+        slot = 0
         for k, (function, params, conservative) in enumerate(terms):
             p = np.ascontiguousarray(params, dtype=np.float64).reshape(-1)
             index[k, :3] = function_address(function)
@@ -111,6 +135,8 @@ class ForceSet(NamedTuple):
             index[k, X_SIZE] = p.size
             index[k, X_CONSERVATIVE] = 1 if conservative else 0
             index[k, X_EVERY] = 1
+            index[k, X_SLOT] = -1 if conservative else min(slot, WORK_SLOTS - 1)
+            slot += 0 if conservative else 1
             chunks.append(p)
             offset += p.size
         data = np.concatenate(chunks) if chunks else np.zeros(1)
@@ -118,11 +144,25 @@ class ForceSet(NamedTuple):
 
     def with_slow_steps(self, every: int) -> ForceSet:
         """The same terms with the non-conservative ones evaluated every ``every`` steps
-        of the explicit scheme (the multirate kick; the IMEX scheme evaluates every term
-        every step)."""
+        (the multirate kick); ``every`` = 0: taken implicitly at every IMEX step, with
+        their Jacobian blocks (the explicit scheme evaluates them at every step then)."""
         rows = self.rows.copy()
-        rows[rows[:, X_CONSERVATIVE] == 0, X_EVERY] = max(1, int(every))
+        rows[rows[:, X_CONSERVATIVE] == 0, X_EVERY] = max(0, int(every))
         return ForceSet(self.data, rows)
+
+    @property
+    def slots_used(self) -> int:
+        """Number of work slots in use (0 without a non-conservative term)."""
+        nc = self.rows[:, X_SLOT]
+        return int(nc.max()) + 1 if nc.size and nc.max() >= 0 else 0
+
+    def slot_of(self, k: int) -> int | None:
+        """Work slot of term k when the term has it alone (its work is separable), else
+        None (a conservative term, or a slot shared past :data:`WORK_SLOTS` terms)."""
+        s = int(self.rows[k, X_SLOT])
+        if s < 0 or int(np.count_nonzero(self.rows[:, X_SLOT] == s)) != 1:
+            return None
+        return s
 
 
 def no_forces() -> ForceSet:
@@ -157,19 +197,91 @@ def _force_function(typingctx, c_addr, py_addr, jit_addr):
     return FORCE_FUNCTION(types.int64, types.int64, types.int64), codegen
 
 
+@njit(cache=True, inline="always")
+def selected(index, k, which):
+    """Whether term k is among ``which``: :data:`ALL_TERMS`, :data:`CONSERVATIVE`,
+    :data:`NONCONSERVATIVE`, :data:`IN_STEP` (conservative, or non-conservative with
+    ``X_EVERY`` = 0), :data:`IMPLICIT` (non-conservative with ``X_EVERY`` = 0) or
+    :data:`KICKED` (non-conservative with ``X_EVERY`` >= 1)."""
+    if which == ALL_TERMS:
+        return True
+    conservative = index[k, X_CONSERVATIVE] != 0
+    if which == CONSERVATIVE:
+        return conservative
+    if which == NONCONSERVATIVE:
+        return not conservative
+    if which == IN_STEP:
+        return conservative or index[k, X_EVERY] == 0
+    if which == IMPLICIT:
+        return not conservative and index[k, X_EVERY] == 0
+    return not conservative and index[k, X_EVERY] >= 1
+
+
+@njit(cache=True, inline="always")
+def _call_one(k, t, data, index, pos, vel, mass, m, out, jac_r, jac_v, flags):
+    f = _force_function(index[k, X_C_ADDR], index[k, X_PY_ADDR], index[k, X_JIT_ADDR])
+    off = index[k, X_OFFSET]
+    p = data[off : off + index[k, X_SIZE]]
+    return f(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags)
+
+
 @njit(cache=True)
 def call_terms(t, data, index, pos, vel, mass, m, out, jac_r, jac_v, flags, which):
-    """Call every term (``which`` = -1), only the conservative ones (1) or only the
-    non-conservative ones (0) with ``flags``; returns the sum of what they return."""
+    """Call the terms ``which`` selects (:func:`selected`; -1: every term, 1: the
+    conservative ones, 0: the non-conservative ones) with ``flags``; returns the sum of
+    what they return."""
     total = 0.0
     for k in range(index.shape[0]):
-        if which >= 0 and index[k, X_CONSERVATIVE] != which:
+        if not selected(index, k, which):
             continue
-        f = _force_function(index[k, X_C_ADDR], index[k, X_PY_ADDR], index[k, X_JIT_ADDR])
-        off = index[k, X_OFFSET]
-        p = data[off : off + index[k, X_SIZE]]
-        total += f(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags)
+        total += _call_one(k, t, data, index, pos, vel, mass, m, out, jac_r, jac_v, flags)
     return total
+
+
+@njit(cache=True)
+def slot_forces(t, data, index, pos, vel, mass, m, out, dummy, which):
+    """The force of each term ``which`` selects added into ``out[slot]`` (rows 0..m; ``out``
+    (slots, n, ndim)), slot = the term's ``X_SLOT``: the non-conservative terms' forces one
+    work slot apart."""
+    for k in range(index.shape[0]):
+        if not selected(index, k, which):
+            continue
+        _call_one(
+            k, t, data, index, pos, vel, mass, m, out[index[k, X_SLOT]], dummy, dummy, F_FORCE
+        )
+
+
+@njit(cache=True)
+def slot_power(t, data, index, pos, vel, mass, m, dummy, which, out):
+    """``out[slot]`` = the power ``sum_j f_j . v_j`` of the terms ``which`` selects, per
+    work slot (slots without such a term: 0)."""
+    for s in range(out.shape[0]):
+        out[s] = 0.0
+    for k in range(index.shape[0]):
+        if not selected(index, k, which):
+            continue
+        out[index[k, X_SLOT]] += _call_one(
+            k, t, data, index, pos, vel, mass, m, dummy, dummy, dummy, F_POWER
+        )
+
+
+@njit(cache=True)
+def has_selected(index, which):
+    """True when a term ``which`` selects is configured."""
+    for k in range(index.shape[0]):
+        if selected(index, k, which):
+            return True
+    return False
+
+
+@njit(cache=True)
+def slot_count(index):
+    """Work slots in use: the largest ``X_SLOT`` + 1 (0 without a non-conservative term)."""
+    n = 0
+    for k in range(index.shape[0]):
+        if index[k, X_SLOT] + 1 > n:
+            n = index[k, X_SLOT] + 1
+    return n
 
 
 @njit(cache=True)
@@ -206,6 +318,12 @@ def power_of(f, vel, m):
 def forces_and_jacobians(t, data, index, pos, vel, mass, m, out, jac_r, jac_v):
     """``out``, ``jac_r``, ``jac_v`` (rows 0..m) set to the sum of every term's force and
     Jacobian blocks (the implicit force pass; ndim x ndim blocks, row-major)."""
+    selected_forces_and_jacobians(t, data, index, pos, vel, mass, m, out, jac_r, jac_v, -1)
+
+
+@njit(cache=True)
+def selected_forces_and_jacobians(t, data, index, pos, vel, mass, m, out, jac_r, jac_v, which):
+    """:func:`forces_and_jacobians` of the terms ``which`` selects (:func:`selected`)."""
     ndim = pos.shape[1]
     for j in range(m + 1):
         for c in range(ndim):
@@ -213,7 +331,7 @@ def forces_and_jacobians(t, data, index, pos, vel, mass, m, out, jac_r, jac_v):
         for i in range(ndim * ndim):
             jac_r[j, i] = 0.0
             jac_v[j, i] = 0.0
-    call_terms(t, data, index, pos, vel, mass, m, out, jac_r, jac_v, F_FORCE | F_JACOBIAN, -1)
+    call_terms(t, data, index, pos, vel, mass, m, out, jac_r, jac_v, F_FORCE | F_JACOBIAN, which)
 
 
 @njit(cache=True)
@@ -225,8 +343,8 @@ def nonconservative_power(t, data, index, pos, vel, mass, m):
 
 @njit(cache=True)
 def slow_steps(index):
-    """Steps between two evaluations of the non-conservative terms in the explicit scheme
-    (the largest ``X_EVERY`` of them; 1 without such terms)."""
+    """Steps k between two multirate kicks of the non-conservative terms (the largest
+    ``X_EVERY`` of them; 1 without such terms or when all are implicit, ``X_EVERY`` = 0)."""
     k = 1
     for i in range(index.shape[0]):
         if index[i, X_CONSERVATIVE] == 0 and index[i, X_EVERY] > k:
