@@ -181,6 +181,76 @@ def test_multirate_kick_converges_as_its_interval_squared():
     )
 
 
+@pytest.mark.slow
+def test_imex_multirate_kick_converges_as_its_interval_squared():
+    """The IMEX scheme's multirate kick: the drag evaluated at every k-th step's end and
+    applied there as an impulse, half of each adjacent window (no Jacobian, the step
+    itself the unperturbed trapezoidal one): the series differ from k = 1 by
+    O((k dt)^2), from the implicit every-step path by the schemes' own O(dt^2), and the
+    energy balance closes at every k.  Measured (1200 s, dx = 1000 m, dt = 1 s, windows
+    that divide the 10-s output interval): max |v_probe(k) - v_probe(1)| = 1.08e-3,
+    8.67e-3, 3.59e-2 m at k = 2, 5, 10 (orders 2.27, 2.05), force_work 1.16e-3, 9.10e-3,
+    4.03e-2 J, libration 3.4e-8, 2.9e-7, 1.2e-6 rad; k = 1 against the implicit path
+    1.2e-4 m, 1.6e-4 J, 1.7e-8 rad; the balance's residual 1.63e-3 to
+    1.67e-3 J (1.48e-3 J implicit; the scheme's own, E = 818 J)."""
+    runs = {
+        k: simulate(_station("imex", "numerics.dt=1", f"numerics.slow_force_steps={k}"))
+        for k in (1, 2, 5, 10)
+    }
+    implicit = simulate(_station("imex", "numerics.dt=1", "numerics.implicit_forces=true"))
+    energy = _libration_energy(implicit.scenario)
+    for r in (*runs.values(), implicit):
+        assert r.status == "completed"
+        h, work = r["hamiltonian"], r["force_work"]
+        assert np.array_equal(r["drag_work"], work)
+        assert np.max(np.abs(h - h[0] - work)) <= 3e-6 * energy
+    for name in ("v_probe", "libration", "force_work"):
+        errors = [np.max(np.abs(runs[k][name] - runs[1][name])) for k in (2, 5, 10)]
+        orders = [
+            math.log(b / a) / math.log(kb / ka)
+            for (a, ka), (b, kb) in itertools.pairwise(zip(errors, (2, 5, 10), strict=True))
+        ]
+        assert min(orders) >= 1.8, (name, errors, orders)
+        # the kick every step and the implicit path, both second order in dt, differ by
+        # less than the kick at k = 2 from k = 1
+        assert np.max(np.abs(runs[1][name] - implicit[name])) <= errors[0], name
+
+
+@pytest.mark.slow
+def test_imex_probe_matches_explicit_on_a_coarse_grid():
+    """The probe scenario (the deployment downward through NRLMSIS, 20 h) on dx = 1000 m:
+    IMEX at its default step (1.67 s) and multirate interval (k = 3, 5 s) against explicit
+    (0.146 s, k = 10): the headline numbers within the project's bands (2 %, or 0.2 deg,
+    0.05 m, 0.5 N m), the drag's work and the lowest altitude within 0.1 %.  Measured:
+    relative differences below 3e-3 (u late 2.4e-3, the 60-s mean torque minimum 0.24 N m),
+    the drag's work 19922.6 J against 19924.1 J (7e-5), the same as with the drag taken
+    implicitly at every step."""
+    bands = [
+        ("settle_time_0.5pct_s", "rel", 0.02),
+        ("peak_libration_deg", "abs", 0.2),
+        ("peak_abs_u_subsatellite_m", "abs", 0.05),
+        ("late_abs_u_subsatellite_m", "abs", 0.05),
+        ("peak_abs_v_probe_m", "rel", 0.02),
+        ("late_abs_v_probe_m", "rel", 0.02),
+        ("torque_steady_Nm", "abs", 0.5),
+        ("torque_min_60s_mean_Nm", "abs", 0.5),
+    ]
+    runs = {}
+    for scheme in ("explicit", "imex"):
+        r = simulate(load_scenario("probe", ["numerics.dx=1000", f'numerics.scheme="{scheme}"']))
+        assert r.status == "completed", r.message
+        runs[scheme] = r
+    assert runs["imex"].scenario.slow_force_steps == 3
+    ref, imx = runs["explicit"].summary(), runs["imex"].summary()
+    for metric, kind, tol in bands:
+        a, b = imx[metric], ref[metric]
+        bound = max(tol if kind == "abs" else 0.0, 0.02 * abs(b))
+        assert abs(a - b) <= bound, f"{metric}: imex {a:.6g} vs explicit {b:.6g}"
+    for name, reduce in (("drag_work", lambda x: x[-1]), ("altitude_subsatellite", np.min)):
+        a, b = reduce(runs["imex"][name]), reduce(runs["explicit"][name])
+        assert a == pytest.approx(b, rel=1e-3), name
+
+
 # --------------------------------------------------------------------------------------
 # the compiled term: force paths, Jacobians, power
 # --------------------------------------------------------------------------------------
@@ -719,10 +789,9 @@ def test_lorentz_work_closes_the_energy_balance_at_order_two():
     order = math.log2(residuals[0] / residuals[1])
     assert order >= 1.75, (residuals, order)
     assert residuals[1] <= 1e-6 * abs(work[-1])
-    # with drag too, the kernels integrate both works together: neither series is recorded
+    # with drag too, each work has a series of its own (test below)
     both = simulate(_dipole_station("run.duration=60", 'environment.atmosphere="exponential"'))
-    assert "lorentz_work" not in both.series and "drag_work" not in both.series
-    assert "lorentz_force" in both.series and "force_work" in both.series
+    assert {"lorentz_work", "drag_work", "lorentz_force", "force_work"} <= both.series.keys()
 
 
 def test_lorentz_force_of_a_straight_tether_is_i_l_b():
@@ -771,3 +840,67 @@ def test_lorentz_force_of_a_straight_tether_is_i_l_b():
     seen = math.hypot(*out) * scaling.unit("force")
     assert seen == pytest.approx(exact, rel=2e-6)
     assert r["lorentz_force"][0] == pytest.approx(seen, rel=1e-15)
+
+
+def _term_powers(run) -> tuple[float, float]:
+    """The drag's and the Lorentz force's power sum_j f_j . v_j (W) at the run's state,
+    each from its own compiled term (the kernels' work accounting left aside)."""
+    from tetherdyn.forces.electrodynamic import Electrodynamic
+    from tetherdyn.physics.tether import node_masses
+
+    pb, st = run.pb, run.state
+    n, ndim = st.pos.shape
+    mass = np.zeros(n)
+    node_masses(st.m, st.length - st.m * pb.dx, pb.dx, pb.system.subsatellite_mass, mass)
+    out, jac = np.zeros((n, ndim)), np.zeros((n, ndim * ndim))
+    unit = pb.scaling.unit("energy") / pb.scaling.unit("time")
+    args = (st.pos, st.vel, mass, st.m, out, jac, jac, F_POWER)
+    p_drag = Drag.function(st.time, pb.drag, *args)
+    p_lorentz = Electrodynamic.function(st.time, pb.lorentz, *args)
+    return p_drag * unit, p_lorentz * unit
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_drag_and_lorentz_works_are_recorded_apart(scheme):
+    """Drag and the Lorentz force together (stationkeeping from 5 deg, aligned dipole,
+    I = 3 A, the exponential atmosphere on a 100 m^2 subsatellite): the kernels integrate
+    each term's work in its own slot, ``drag_work`` + ``lorentz_work`` = ``force_work``,
+    H(t) - H(0) = force_work closes as with one term, and each work equals the time
+    integral of that term's own power sum_j f_j . v_j, evaluated in the test from the
+    state at every output (1 s apart, trapezoidal) with the term's compiled function.
+    Measured (600 s): the works 382 J (drag) and 358 J (Lorentz); the integrals of the
+    powers agree within 3.5e-7 and 1.7e-6 of the larger work (explicit, k = 10), 1.7e-7 and
+    4e-9 (IMEX at dt = 0.5 s, k = 2: the windows end at the 1-s outputs)."""
+    from tetherdyn.simulate import Run
+
+    over = [
+        'environment.atmosphere="exponential"',
+        "environment.subsatellite_area=100",
+        "output.interval=1",
+        "run.duration=600",
+        f'numerics.scheme="{scheme}"',
+        *(["numerics.dt=0.5"] if scheme == "imex" else []),
+    ]
+    run = Run(_dipole_station(*over))
+    assert {run.pb.drag_slot, run.pb.lorentz_slot} == {0, 1}
+    times, powers = [run.state.time], [_term_powers(run)]
+    while not run.finished:
+        run.advance_output()
+        times.append(run.state.time)
+        powers.append(_term_powers(run))
+    r = run.result()
+    assert r.status == "completed"
+    drag_w, lorentz_w, total = r["drag_work"], r["lorentz_work"], r["force_work"]
+    scale = max(np.max(np.abs(drag_w)), np.max(np.abs(lorentz_w)))
+    assert np.max(np.abs(drag_w + lorentz_w - total)) <= 1e-12 * scale
+    h = r["hamiltonian"]
+    assert np.max(np.abs(h - h[0] - total)) <= 1e-5 * scale
+    t = np.asarray(times) * run.pb.scaling.unit("time")
+    p = np.asarray(powers)
+    integral = np.concatenate(
+        [[[0.0, 0.0]], np.cumsum(0.5 * np.diff(t)[:, None] * (p[1:] + p[:-1]), axis=0)]
+    )
+    for k, work in enumerate((drag_w, lorentz_w)):
+        assert np.max(np.abs(work)) > 10.0  # each does work the test can see
+        err = np.max(np.abs(work - integral[:, k]))
+        assert err <= 1e-5 * scale, (k, err / scale)
