@@ -9,9 +9,10 @@ probe scenario (the paper's deployment downward, NRLMSIS drag) and the same scen
 paper's deployment mirrored: its series equal those of ``deploy``).  Reports per scheme
 the median wall time of each, the median of the pair ratios, and the time spent building
 the NRLMSIS table (``Problem.from_scenario`` with and without drag), as one JSON line per
-scheme, with the explicit scheme's multirate interval of the drag (``slow_force_steps``,
-``--set numerics.slow_force_steps=1`` for the drag at every step).  ``--set`` overrides go
-to both runs of a pair.  On a shared machine the pair ratio is the robust number (both
+scheme, with the scheme's multirate interval of the drag (``slow_force_steps``; ``--set
+numerics.slow_force_steps=1`` for the drag kicked at every step, and for the IMEX scheme
+``--set numerics.implicit_forces=true`` for the drag taken implicitly at every step, with
+its Jacobian: ``slow_force_steps`` 0).  ``--set`` overrides go to both runs of a pair.  On a shared machine the pair ratio is the robust number (both
 runs of a pair see about the same load).
 """
 
