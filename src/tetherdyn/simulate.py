@@ -37,9 +37,9 @@ from .forces.terms import build_forces
 from .numerics import record as R
 from .numerics.mesh import (
     INTEGERS,
-    SCALARS,
     STATUS_MESSAGES,
     STATUS_NONFINITE,
+    TERM_WORK,
     State,
     initial_state,
     node_count,
@@ -536,7 +536,7 @@ class _Recorder:
             out[0] * out[0] + out[1] * out[1] + out[2] * out[2]
         )
         if self.pb.drag_slot is not None:
-            self.extra["drag_work"][k] = state.scalars[SCALARS.term_work + self.pb.drag_slot]
+            self.extra["drag_work"][k] = state.scalars[TERM_WORK[self.pb.drag_slot]]
 
     def _record_lorentz(self, state: State, k: int) -> None:
         """The electrodynamic series at output k (the total Lorentz force on the tether by
@@ -548,7 +548,7 @@ class _Recorder:
             out[0] * out[0] + out[1] * out[1] + out[2] * out[2]
         )
         if self.pb.lorentz_slot is not None:
-            self.extra["lorentz_work"][k] = state.scalars[SCALARS.term_work + self.pb.lorentz_slot]
+            self.extra["lorentz_work"][k] = state.scalars[TERM_WORK[self.pb.lorentz_slot]]
 
     def si_extra(self) -> dict[str, np.ndarray]:
         """The drag and electrodynamic series recorded so far, in SI."""

@@ -42,7 +42,10 @@ SCALARS = slots(
     term_work_2="work of the non-conservative terms of work slot 2",
     term_work_3="work of the non-conservative terms of work slot 3 (and any further terms)",
 )
-assert SCALARS.term_work_3 - SCALARS.term_work + 1 == WORK_SLOTS
+#: The scalars of the work slots, slot by slot (consecutive: the kernels index
+#: ``SCALARS.term_work + slot``).
+TERM_WORK = (SCALARS.term_work, SCALARS.term_work_1, SCALARS.term_work_2, SCALARS.term_work_3)
+assert TERM_WORK == tuple(range(SCALARS.term_work, SCALARS.term_work + WORK_SLOTS))
 
 
 @njit(cache=True)
