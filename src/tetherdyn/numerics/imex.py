@@ -1104,25 +1104,27 @@ def advance_imex_nd(
     kick = False  # kicked non-conservative terms
     slots = 1
     slow = 1
-    if findex is not None:
+    n_f = 1
+    if findex is not None:  # (the arrays below only exist in the variant with terms)
         has_forces = force_terms.has_selected(findex, force_terms.IN_STEP)
         implicit_work = force_terms.has_selected(findex, force_terms.IMPLICIT)
         kick = force_terms.has_selected(findex, force_terms.KICKED)
         slots = max(1, force_terms.slot_count(findex))
         slow = force_terms.slow_steps(findex)
-    n_f = n_nodes if has_forces else 1
+        n_f = n_nodes if has_forces else 1
+        n_k = n_nodes if (kick or has_forces) else 1
+        f_kick = np.zeros((slots if kick else 1, n_k, NDIM))
+        kmass = np.zeros(n_k)  # node masses of the current mesh (kicks, implicit power)
+        dummy = np.zeros((1, nn))
+        pw = np.zeros((4, WORK_SLOTS))
+        pa = pw[0]  # per slot: f . v before and after a half kick
+        pb = pw[1]
+        pw0 = pw[2]  # the implicit terms' power at the step's start and end, per slot
+        pw1 = pw[3]
     ext = np.zeros((n_f, NDIM))
     fjr = np.zeros((n_f, nn))
     fjv = np.zeros((n_f, nn))
     fblk = np.zeros((n_f, nn))
-    n_k = n_nodes if (kick or has_forces) else 1
-    f_kick = np.zeros((slots if kick else 1, n_k, NDIM))
-    kmass = np.zeros(n_k)  # node masses of the current mesh (the kicks, the implicit power)
-    dummy = np.zeros((1, nn))
-    pa = np.zeros(WORK_SLOTS)
-    pb = np.zeros(WORK_SLOTS)
-    pw0 = np.zeros(WORK_SLOTS)  # the implicit terms' power at the step's start, per slot
-    pw1 = np.zeros(WORK_SLOTS)
     last_b = 0  # the step (counted from the call's start) of the last window end
 
     m = integers[INTEGERS.m]
