@@ -501,12 +501,16 @@ def test_downward_without_drag_is_the_upward_run():
         assert np.array_equal(down.series[name], values, equal_nan=True), name
 
 
-def test_checkpoint_resume_reproduces_the_drag_series(tmp_path):
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_checkpoint_resume_reproduces_the_drag_series(tmp_path, scheme):
     """A run with drag checkpointed halfway and resumed gives the uninterrupted run's
-    series, the drag series included, float for float."""
+    series, the drag series included, float for float (both schemes: the multirate kick's
+    windows close at every output time, so the state holds all of it)."""
     from tetherdyn.simulate import Run, resume
 
-    sc = load_scenario("probe", ["numerics.dx=1000", "run.duration=200"])
+    sc = load_scenario(
+        "probe", ["numerics.dx=1000", "run.duration=200", f'numerics.scheme="{scheme}"']
+    )
     whole = simulate(sc)
     run = Run(sc)
     for _ in range(run.pb.n_outputs // 2):
