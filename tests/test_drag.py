@@ -3,6 +3,11 @@
 * energy balance: H(t) - H(0) = force_work (the drag work) at stationkeeping, and
   H_hat(t) - H_hat(0) + reel_work - energy_inflow = force_work while deploying, both
   schemes; the residual falls at least as dt^2 (the order is measured);
+* the multirate kick of the non-conservative terms in both schemes: the series converge as
+  the square of its interval, the balance closes at every interval; the IMEX probe run
+  against the explicit one;
+* drag and the Lorentz force together: each term's work recorded apart (``drag_work``,
+  ``lorentz_work``, their sum ``force_work``), each the integral of its own power;
 * the static libration angle of a stationkept tether in a uniform atmosphere against the
   rigid balance of the gravity-gradient and drag torques (derived below), both deployment
   directions;
