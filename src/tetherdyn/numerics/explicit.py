@@ -488,12 +488,14 @@ def advance_nd(
     f_nc = np.zeros((n_nodes if force_work else 1, NDIM))
     # with several work slots, each slot's share of f_nc (the per-term work)
     slots = 1
-    if findex is not None and force_work:
-        slots = force_terms.slot_count(findex)
+    if findex is not None:  # (the power arrays only exist in the variant with terms)
+        if force_work:
+            slots = force_terms.slot_count(findex)
+        pw = np.zeros((3, WORK_SLOTS))
+        pa = pw[0]  # per slot: f_nc . v before a half kick, after it, and at the step's start
+        pb = pw[1]
+        ps = pw[2]
     f_slot = np.zeros((slots, n_nodes, NDIM) if slots > 1 else (1, 1, NDIM))
-    pa = np.zeros(WORK_SLOTS)  # per slot: f_nc . v before a half kick, after it, and at
-    pb = np.zeros(WORK_SLOTS)  # the step's start
-    ps = np.zeros(WORK_SLOTS)
     scratch = np.empty((n_nodes + 1, 2 * NDIM))
     # multirate (docs/model.md section 4.14): the call's steps are cut into windows of
     # `slow` steps (the last one shorter); the non-conservative terms are evaluated at the
@@ -552,9 +554,6 @@ def advance_nd(
     frame_p0 = frame_power_nd(proto, env, pos, vel, m, length, rate, prm)
     for i in range(n_steps):
         h_start = length - m * dx
-        if findex is not None:  # (pruned without force terms)
-            # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
-            pa[:] = ps  # f_nc . v at the step's start (the last step's end)
         # kick (half) with the Coriolis term at the current velocity, and drift
         for j in range(m + 1):
             v = row_as(vel, j, proto)
@@ -566,9 +565,11 @@ def advance_nd(
                 vel[j, c] = v_h[c]
                 pos[j, c] += dt * v_h[c]
         if findex is not None:
+            # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
+            # (ps: f_nc . v at the step's start, the last step's end; read only if kicked)
             if force_work and kicked:
                 _slot_powers(f_nc, f_slot, vel, m, pb)
-                add_term_work(scalars, 0.25 * dt, pa, pb, slots)
+                add_term_work(scalars, 0.25 * dt, ps, pb, slots)
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[SCALARS.torque]
@@ -646,11 +647,11 @@ def advance_nd(
                 integers[INTEGERS.saturated] += 1
         inflow_pot = environment.inflow_potential(env)
         if findex is not None:
-            ps[:] = 0.0
             if force_work and kicked:
                 _slot_powers(f_nc, f_slot, vel, m, pb)
                 add_term_work(scalars, 0.25 * dt, pa, pb, slots)
-                ps[:] = pb
+                for s in range(slots):
+                    ps[s] = pb[s]
             if kicked:  # a window end: the next window opens with its own length
                 last_b = i + 1
                 opening = min(slow, n_steps - last_b)
