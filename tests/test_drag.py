@@ -75,8 +75,8 @@ def test_energy_balance_at_stationkeeping(scheme):
     """H(t) - H(0) = force_work (= drag_work) within 1e-5 of the libration energy.
 
     Measured (1200 s, dx = 1000 m): the drag's work reaches 867 J (E = 818 J); the residual is
-    3.8e-4 J explicit (its own energy error: 3.7e-4 J without drag) and 1.5e-3 J IMEX at
-    dt = 1 s (5.5e-4 J without drag).
+    3.8e-4 J explicit (its own energy error: 3.7e-4 J without drag) and 1.6e-3 J IMEX at
+    dt = 1 s (k = 5; 1.5e-3 J with the drag implicit at every step, 5.5e-4 J without drag).
     """
     over = ["numerics.dt=1"] if scheme == "imex" else []
     sc = _station(scheme, *over)
@@ -138,8 +138,10 @@ def test_energy_balance_while_deploying(scheme):
 
 @pytest.mark.slow
 def test_energy_residual_falls_at_least_as_dt_squared():
-    """The IMEX residual of the balance against the step: measured 0.22, 0.019, 1.5e-3 J at
-    dt = 4, 2, 1 s (orders 3.5 and 3.7; the rounding floor of H is about 6e-5 J); the
+    """The IMEX residual of the balance against the step: measured 0.22, 0.019, 1.6e-3 J at
+    dt = 4, 2, 1 s (the multirate kick's default k = 1, 2, 5; orders 3.5 and 3.6; with the
+    drag implicit at every step 0.22, 0.019, 1.5e-3 J; the rounding floor of H is about
+    6e-5 J); the
     explicit residual 3.8e-4 and 1.1e-4 J at dt = 0.146, 0.073 s (order 1.7: its own
     energy error, near the floor)."""
     errors = []
