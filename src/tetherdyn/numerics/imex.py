@@ -31,8 +31,11 @@ they agree to round-off.  The block-tridiagonal elimination and substitutions
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from numba import njit, types
+from numba.core.errors import NumbaIRAssumptionWarning
 from numba.extending import overload
 
 from ..physics import environment, force_terms, reel
@@ -93,6 +96,13 @@ from .mesh import (
     STATUS_REELED_IN,
     STATUS_REELED_OUT,
     add_term_work,
+)
+
+# numba's SSA pass warns that the frame variables of the inlined 3-D helpers are "not in
+# scope" (NumbaIRAssumptionWarning) on the first compile of the 3-D kernels; the inlining is
+# intended and the kernels are tested (tests/test_3d.py), so the notice is not shown to users
+warnings.filterwarnings(
+    "ignore", message=r"(?s).*is not in scope", category=NumbaIRAssumptionWarning
 )
 
 __all__ = ["advance_imex", "advance_imex_3d", "block_factorize", "block_solve", "fma"]
