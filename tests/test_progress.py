@@ -75,3 +75,16 @@ def test_no_progress_lines_with_quiet_in_a_pipe(tmp_path):
         check=True,
     )
     assert "simulated" not in proc.stderr and "real time" not in proc.stderr
+
+
+def test_progress_line_at_the_end_never_says_minus_zero_seconds_left(capsys):
+    """The last line (t a hair past the total by round-off) reports 0 s left, not -0 s."""
+    from tetherdyn import cli
+
+    lines = cli._Lines(total=7200.0)
+    clock = iter([5.0])
+    lines._time = lambda: next(clock)
+    lines.t0 = 0.0
+    lines.update(7200.0 * (1.0 + 1e-15), 7200.0)
+    err = capsys.readouterr().err
+    assert "about 0 s left" in err and "-0" not in err

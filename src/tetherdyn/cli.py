@@ -518,7 +518,7 @@ class _Lines:
             self.next += self.step
         wall = self._time() - self.t0
         speed = f", {t / wall:,.0f}x real time" if wall > 0 else ""
-        left = wall * (1.0 - done) / done if done > 0 else 0.0
+        left = wall * max(1.0 - done, 0.0) / done if done > 0 else 0.0
         sys.stderr.write(
             f"simulated {t / 3600:.2f}/{total / 3600:.2f} h ({100 * done:.0f} %){speed}, "
             f"{wall:.0f} s elapsed, about {left:.0f} s left\n"
