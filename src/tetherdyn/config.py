@@ -789,7 +789,8 @@ class Scenario(_Section):
                     "orbit.semi_major_axis",
                     f'{orbit.semi_major_axis:g} m: with environment.atmosphere = "nrlmsis" '
                     f"the tether must come below 1000 km (the NRLMSIS range), but its lowest "
-                    f"altitude is {lowest:g} m",
+                    f"altitude is {lowest:g} m (give a lower orbit, or atmosphere = "
+                    '"exponential" or "none")',
                 )
             start = np.datetime64(orbit.epoch.rstrip("Z"), "ns")
             end = start + np.timedelta64(math.ceil(self.run.duration + 60.0), "s")
