@@ -109,7 +109,6 @@ def electrodynamic(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
     ndim = pos.shape[1]
     sg = p[Q_SIGN]
     nt = int(p[Q_NT])
-    nx = int(p[Q_NX])
     s = (t - p[Q_T0]) / p[Q_DT]
     s = min(max(s, 0.0), nt - 1.0)
     i = min(int(s), nt - 2)
@@ -131,21 +130,7 @@ def electrodynamic(t, p, pos, vel, mass, m, out, jac_r, jac_v, flags):
         ly = py - qy
         lz = pz - qz
         # B at the node: bilinear in (time, radial offset)
-        q = (p[Q_OFFSET_X] * sg + px - p[Q_X0]) / p[Q_DX]
-        q = min(max(q, 0.0), nx - 1.0)
-        k = min(int(q), nx - 2)
-        u = q - k
-        r0 = Q_HEADER + (i * nx + k) * 3
-        r1 = r0 + nx * 3
-        b0 = (1.0 - w) * ((1.0 - u) * p[r0] + u * p[r0 + 3]) + w * (
-            (1.0 - u) * p[r1] + u * p[r1 + 3]
-        )
-        b1 = (1.0 - w) * ((1.0 - u) * p[r0 + 1] + u * p[r0 + 4]) + w * (
-            (1.0 - u) * p[r1 + 1] + u * p[r1 + 4]
-        )
-        b2 = (1.0 - w) * ((1.0 - u) * p[r0 + 2] + u * p[r0 + 5]) + w * (
-            (1.0 - u) * p[r1 + 2] + u * p[r1 + 5]
-        )
+        b0, b1, b2 = _field_at(p, i, w, px)
         sx = lx
         sy = ly
         sz = lz
