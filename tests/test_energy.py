@@ -86,3 +86,59 @@ def test_hamiltonian_error_shrinks_as_dt_squared(run, length):
     order = fitted_order(dts, deviations)
     # measured 1.96 (10 km) and 2.01 (100 km)
     assert 1.7 <= order <= 2.3, (order, deviations)
+
+
+def test_energy_balance_error_reports_the_step_error_and_a_missing_work():
+    """The summary's ``energy_balance_error`` (max |residual| / energy of the motion of the
+    balance H_hat(t) - H_hat(0) + reel_work - inflow = force_work + frame_work) is the time
+    integration's energy error: IMEX stationkeeping at 10 km closes to ~1e-4 at 3.3 s and
+    grows ~dt^3 (5e-4 at 5 s, 6e-3 at 10 s, measured), far below the warning threshold at
+    its default step; a work of 1 % of the motion's energy left out of the balance shows
+    as an error of 1e-2."""
+    from tetherdyn.config import load_scenario
+    from tetherdyn.metrics import BALANCE_WARNING, energy_balance, energy_balance_error
+    from tetherdyn.simulate import simulate
+
+    def error(dt):
+        sc = load_scenario(
+            "stationkeep", ['numerics.scheme="imex"', f"numerics.dt={dt}", "run.duration=3000"]
+        )
+        r = simulate(sc)
+        return r, r.summary()["energy_balance_error"]
+
+    r, small = error(2.5)
+    _, large = error(10.0)
+    assert small < BALANCE_WARNING / 10 < BALANCE_WARNING < large
+    assert large / small > 2.0**2 * 2.0  # faster than dt^2 with the lagged Jacobian
+    residual, scale = energy_balance(r.series)
+    assert np.max(np.abs(residual)) / scale == small
+    # a 1 %-of-scale work term missing from the balance (a ramp in force_work)
+    series = dict(r.series)
+    series["force_work"] = series["force_work"] + 0.01 * scale * r.time / r.time[-1]
+    assert energy_balance_error(series) == pytest.approx(0.01, rel=small / 0.01 + 1e-9)
+
+
+def test_cli_warns_when_the_energy_balance_does_not_close(tmp_path):
+    """A step far too long for the motion (IMEX at 10 s on a 10 km tether) is reported on
+    stderr as a one-line warning with the error; the default step is not."""
+    import contextlib
+
+    from typer.testing import CliRunner
+
+    from tetherdyn.cli import app
+
+    def run(*extra):
+        args = ["run", "stationkeep", "-q", "--out", str(tmp_path / "r.nc")]
+        for item in ['numerics.scheme="imex"', "run.duration=3000", *extra]:
+            args += ["--set", item]
+        with contextlib.chdir(tmp_path):
+            return CliRunner().invoke(app, args)
+
+    bad = run("numerics.dt=10")
+    assert bad.exit_code == 0, bad.output
+    warned = [line for line in bad.stderr.splitlines() if "energy balance" in line]
+    assert len(warned) == 1 and warned[0].startswith("warning: "), bad.stderr
+    assert "energy balance               closes to" in bad.stdout
+    good = run()
+    assert good.exit_code == 0, good.output
+    assert "energy balance" not in good.stderr

@@ -576,7 +576,19 @@ def _summary(result: Any, path: Path) -> None:
         f"{label:<29}{m['peak_abs_v_probe_m']:.3f} m (initial {m['initial_abs_v_probe_m']:.3f} m)"
     )
     typer.echo(f"slack                        {'yes' if m['slack'] else 'no'}")
+    from .metrics import BALANCE_WARNING
+
+    err = m["energy_balance_error"]
+    if math.isfinite(err):
+        typer.echo(f"energy balance               closes to {err:.2g} of the motion's energy")
     typer.echo(f"wall time                    {result.attrs['wall_time_s']:.2f} s")
+    if err > BALANCE_WARNING:
+        typer.echo(
+            f"warning: the energy balance closes only to {err:.2g} of the motion's energy "
+            f"(accepted runs: below {BALANCE_WARNING:g}): dt = {sc.dt:.4g} s may be too "
+            "large for this motion; compare a run with a smaller numerics.dt",
+            err=True,
+        )
 
 
 @app.command("sweep")

@@ -13,6 +13,58 @@ import numpy as np
 
 #: Tolerances (fractions of the target length) for "settled" times.
 SETTLE_TOLERANCES = (0.01, 0.005, 0.002, 0.001)
+#: The series of the energy balance of docs/model.md sections 4.14-4.17.
+BALANCE_SERIES = (
+    "modified_hamiltonian",
+    "equilibrium_hamiltonian",
+    "reel_work",
+    "energy_inflow",
+    "force_work",
+    "frame_work",
+)
+#: Round-off floor of the energy scale, as a fraction of max |H_hat_e|: a run that starts
+#: at rest in its equilibrium has no motion to measure the residual against.
+BALANCE_SCALE_FLOOR = 1e-10
+#: Above this error the CLI warns that the step may be too large for the motion: the
+#: accepted runs close far below it (paper deployment and retrieval 4.0e-6 and 1.1e-5,
+#: explicit and IMEX; stationkeeping at 10 km 1.3e-4 at IMEX's 1.67 s;
+#: docs/validation_equilibrium_energy.md).
+BALANCE_WARNING = 1e-3
+
+
+def energy_balance(series: Mapping[str, np.ndarray]) -> tuple[np.ndarray, float] | None:
+    """The energy balance's residual (J, per output) and the energy scale of the motion (J).
+
+    The residual is H_hat(t) - H_hat(0) + reel_work - energy_inflow - force_work -
+    frame_work (docs/model.md sections 4.14-4.17: the modified Hamiltonian, Eq. (9),
+    changes by the works of the reel, the non-conservative forces and the frame's time
+    dependence, and by the energy the reel lets in with the tether).  The scale is the
+    largest of max |H_hat - H_hat_e| (the motion's energy about the equilibrium, Eq. 9)
+    and the largest |work|, floored at :data:`BALANCE_SCALE_FLOOR` max |H_hat_e|.  None
+    for results without the balance's series (files of an older version).
+    """
+    if not all(k in series for k in BALANCE_SERIES):
+        return None
+    s = {k: np.asarray(series[k], dtype=float) for k in BALANCE_SERIES}
+    h = s["modified_hamiltonian"]
+    residual = (h - h[0]) + s["reel_work"] - s["energy_inflow"] - s["force_work"] - s["frame_work"]
+    scale = max(
+        float(np.nanmax(np.abs(h - s["equilibrium_hamiltonian"]))),
+        *(float(np.nanmax(np.abs(s[k]))) for k in ("reel_work", "force_work", "frame_work")),
+        BALANCE_SCALE_FLOOR * float(np.nanmax(np.abs(s["equilibrium_hamiltonian"]))),
+    )
+    return residual, scale
+
+
+def energy_balance_error(series: Mapping[str, np.ndarray]) -> float:
+    """max |residual| / scale of :func:`energy_balance` (NaN without its series): how well
+    the run closes its own energy balance, the time integration's energy error (O(dt^2))
+    plus the moving boundary's (O(dx)), relative to the energy of the motion."""
+    balance = energy_balance(series)
+    if balance is None:
+        return float("nan")
+    residual, scale = balance
+    return float(np.nanmax(np.abs(residual)) / scale) if scale > 0.0 else 0.0
 
 
 def settle_time(time: np.ndarray, length: np.ndarray, target: float, tolerance: float) -> float:
@@ -165,6 +217,7 @@ def _summarize(
         # mean libration while the reel moves (|l'| > 0.1 m/s): the Coriolis deflection
         "reeling_mean_libration_deg": _reeling_mean(lib, s["length_rate"]),
         "strain_ratio_probe_max": float(np.nanmax(s["strain_ratio_probe"])),
+        "energy_balance_error": energy_balance_error(s),
     }
     if "libration_out_of_plane" in s:  # a 3-D run
         phi = np.degrees(np.abs(s["libration_out_of_plane"]))

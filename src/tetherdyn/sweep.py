@@ -95,6 +95,7 @@ _METRIC_NAMES = {
     "peak_libration_out_of_plane_deg": "largest |phi| over the run, the start included (3-D runs)",
     "late_libration_out_of_plane_deg": "largest |phi| over the last quarter (3-D runs)",
     "eq16_max_relative_error": "largest relative error of the mission-function balance, Eq. (16)",
+    "energy_balance_error": "largest residual of the energy balance over the energy of the motion",
     "wall_time_s": "wall time of the run",
 }
 
