@@ -494,7 +494,8 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
     power): the interior nodes 1..m-1 in one loop without branches, each segment's
     normal and 1 / l_k^2 computed once and carried to the next node (one division per
     segment), the density read by index arithmetic on the uniform altitude table (no
-    search); the end nodes 0 and m (the body drag, the segment to O) by
+    search) from the time cell's column, blended in time once per call (one small array);
+    the end nodes 0 and m (the body drag, the segment to O) by
     :func:`_drag_planar` on their own.  The same forces to rounding (tests/test_drag.py)."""
     sg = p[P_SIGN]
     row, w, href, a, rd, om, _, _, _, cz = _frame(p, t)
@@ -507,6 +508,11 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
     h_off = href - a - p[P_HT0]
     idh = 1.0 / p[P_DH]
     w0 = 1.0 - w
+    # the density column of the time cell, linear in time, once per call (the same
+    # products as per node, so the same numbers): per node four reads of it
+    col = np.empty(nh)
+    for i in range(nh):
+        col[i] = w0 * p[row + i] + w * p[row + nh + i]
     power = 0.0
     # segment 0 (node 1 to node 0), carried as the segment "b" of node 1
     px = sg * pos[1, 0] if m >= 1 else 0.0
@@ -529,12 +535,7 @@ def _drag_planar_fast(t, p, pos, vel, m, out, jac_r, jac_v, want_force):
         q = (math.sqrt(ax * ax + ry * ry) + h_off) * idh
         q = min(max(q, 0.0), qmax)
         s0, c0, c1, c2, c3 = _cubic_weights(q, nh)
-        b = row + s0
-        r0 = w0 * p[b] + w * p[b + nh]
-        r1 = w0 * p[b + 1] + w * p[b + nh + 1]
-        r2 = w0 * p[b + 2] + w * p[b + nh + 2]
-        r3 = w0 * p[b + 3] + w * p[b + nh + 3]
-        c = half_ct * (c0 * r0 + c1 * r1 + c2 * r2 + c3 * r3)
+        c = half_ct * (c0 * col[s0] + c1 * col[s0 + 1] + c2 * col[s0 + 2] + c3 * col[s0 + 3])
         vna = wy * dxa - wx * dya
         vnb = wy * dxb - wx * dyb
         ga = -c * abs(vna) * vna * inva

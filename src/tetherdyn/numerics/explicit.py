@@ -93,6 +93,60 @@ def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
             vel[j, c] = v_new[c]
 
 
+@njit(cache=True, inline="always")
+def _kick_drift(proto, pos, vel, m, env, acc, half, dt):
+    """The step's first half kick (the Coriolis term at the current velocity) and the drift
+    of nodes 0..m."""
+    for j in range(m + 1):
+        v = row_as(vel, j, proto)
+        cor = environment.coriolis(env, v)
+        v_h = proto
+        for c in range(len(proto)):
+            v_h = tuple_setitem(v_h, c, v[c] + half * (acc[j, c] + cor[c]))
+        for c in range(len(proto)):
+            vel[j, c] = v_h[c]
+            pos[j, c] += dt * v_h[c]
+
+
+@njit(cache=True, inline="always")
+def _kick_drift_power(proto, pos, vel, m, env, acc, half, dt, f_nc):
+    """:func:`_kick_drift` that also returns ``f_nc . v`` at the kicked velocities, summed
+    in the order of :func:`tetherdyn.physics.force_terms.power_of` (the same number)."""
+    p = 0.0
+    for j in range(m + 1):
+        v = row_as(vel, j, proto)
+        cor = environment.coriolis(env, v)
+        v_h = proto
+        for c in range(len(proto)):
+            v_h = tuple_setitem(v_h, c, v[c] + half * (acc[j, c] + cor[c]))
+        for c in range(len(proto)):
+            vel[j, c] = v_h[c]
+            pos[j, c] += dt * v_h[c]
+            p += f_nc[j, c] * v_h[c]
+    return p
+
+
+@njit(cache=True, inline="always")
+def _accelerations_kick_power(proto, pos, vel, m, env, force, inv_mass, acc, half, f_nc):
+    """:func:`_accelerations_and_kick` that also returns ``(f_nc . v, f_nc . v')`` before
+    and after the kick, each summed in the order of
+    :func:`tetherdyn.physics.force_terms.power_of` (the same numbers as two passes)."""
+    pa = 0.0
+    pb = 0.0
+    for j in range(m + 1):
+        a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
+        b = proto
+        for c in range(len(proto)):
+            acc[j, c] = a[c]
+            pa += f_nc[j, c] * vel[j, c]
+            b = tuple_setitem(b, c, vel[j, c] + half * a[c])
+        v_new = environment.coriolis_solve(env, half, b)
+        for c in range(len(proto)):
+            vel[j, c] = v_new[c]
+            pb += f_nc[j, c] * v_new[c]
+    return pa, pb
+
+
 @njit(cache=True)
 def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, f_slot, scale, dummy):
     """The force terms' share of ``force`` on nodes 0..m: the conservative terms at every
@@ -124,17 +178,17 @@ def _term_forces(t, fdata, findex, pos, vel, mass, m, force, f_nc, f_slot, scale
                 f_nc[j, c] = total
                 force[j, c] += total
         return
-    for j in range(m + 1):
-        for c in range(ndim):
-            f_nc[j, c] = 0.0
+    f_nc[: m + 1] = 0.0  # rows 0..m are contiguous: one fill
     force_terms.call_terms(t, fdata, findex, pos, vel, mass, m, f_nc, dummy, dummy, 1, 0)
-    if scale != 1.0:
+    if scale != 1.0:  # scaled and added in one pass
         for j in range(m + 1):
             for c in range(ndim):
                 f_nc[j, c] *= scale
-    for j in range(m + 1):
-        for c in range(ndim):
-            force[j, c] += f_nc[j, c]
+                force[j, c] += f_nc[j, c]
+    else:
+        for j in range(m + 1):
+            for c in range(ndim):
+                force[j, c] += f_nc[j, c]
 
 
 @njit(cache=True)
@@ -555,21 +609,19 @@ def advance_nd(
     for i in range(n_steps):
         h_start = length - m * dx
         # kick (half) with the Coriolis term at the current velocity, and drift
-        for j in range(m + 1):
-            v = row_as(vel, j, proto)
-            cor = environment.coriolis(env, v)
-            v_h = proto
-            for c in range(NDIM):
-                v_h = tuple_setitem(v_h, c, v[c] + half * (acc[j, c] + cor[c]))
-            for c in range(NDIM):
-                vel[j, c] = v_h[c]
-                pos[j, c] += dt * v_h[c]
-        if findex is not None:
+        if findex is None:
+            _kick_drift(proto, pos, vel, m, env, acc, half, dt)
+        elif force_work and kicked:
             # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
-            # (ps: f_nc . v at the step's start, the last step's end; read only if kicked)
-            if force_work and kicked:
+            # (ps: f_nc . v at the step's start, the last step's end)
+            if slots == 1:  # the power at the kicked velocities taken in the same pass
+                pb[0] = _kick_drift_power(proto, pos, vel, m, env, acc, half, dt, f_nc)
+            else:
+                _kick_drift(proto, pos, vel, m, env, acc, half, dt)
                 _slot_powers(f_nc, f_slot, vel, m, pb)
-                add_term_work(scalars, 0.25 * dt, ps, pb, slots)
+            add_term_work(scalars, 0.25 * dt, ps, pb, slots)
+        else:
+            _kick_drift(proto, pos, vel, m, env, acc, half, dt)
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[SCALARS.torque]
@@ -616,12 +668,23 @@ def advance_nd(
             f_slot,
             scale,
         )
-        if findex is not None:
-            if force_work and kicked:
-                _slot_powers(f_nc, f_slot, vel, m, pa)
         # accelerations, and the second half kick with the Coriolis term at the central
-        # velocity (the environment's implicit solve), in one pass
-        _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+        # velocity (the environment's implicit solve), in one pass (at a window end with
+        # one work slot, f_nc . v before and after the kick in the same pass)
+        fused = False
+        if findex is None:
+            _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+        elif force_work and kicked:
+            if slots == 1:
+                pa[0], pb[0] = _accelerations_kick_power(
+                    proto, pos, vel, m, env, force, inv_mass, acc, half, f_nc
+                )
+                fused = True
+            else:
+                _slot_powers(f_nc, f_slot, vel, m, pa)
+                _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+        else:
+            _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
         reel.observe(ctrl, pos, vel)
         if kinematic:
             rate = rate_half
@@ -648,7 +711,8 @@ def advance_nd(
         inflow_pot = environment.inflow_potential(env)
         if findex is not None:
             if force_work and kicked:
-                _slot_powers(f_nc, f_slot, vel, m, pb)
+                if not fused:
+                    _slot_powers(f_nc, f_slot, vel, m, pb)
                 add_term_work(scalars, 0.25 * dt, pa, pb, slots)
                 for s in range(slots):
                     ps[s] = pb[s]
