@@ -173,8 +173,8 @@ def test_multirate_kick_converges_as_its_interval_squared():
         errors = [np.max(np.abs(runs[k][name] - runs[1][name])) for k in (4, 8, 16)]
         orders = [math.log2(a / b) for a, b in itertools.pairwise(errors[::-1])]
         assert min(orders) >= 1.8, (name, errors, orders)
-    # the default k at the paper's step: 10 (10 acoustic crossings of a segment)
-    assert load_scenario("probe").slow_force_steps == 10
+    # the default k at the paper's step: 20 (20 acoustic crossings of a segment, 0.73 s)
+    assert load_scenario("probe").slow_force_steps == 20
     # IMEX: k dt <= 0.02 of the fundamental transverse period of the 10-km tether (293.4 s),
     # the 21 steps of an output interval cut into equal windows: 11 (5.2 s)
     imex = load_scenario("probe", ['numerics.scheme="imex"'])
@@ -186,6 +186,44 @@ def test_multirate_kick_converges_as_its_interval_squared():
         ).slow_force_steps
         == 0
     )
+
+
+def _late_roughness(r, name: str, span: float = 36000.0) -> float:
+    """rms of the second difference of the 10-s samples of series ``name`` over the last
+    ``span`` s: the elastic oscillations the outputs alias (the libration and the length
+    drift hardly change over 10 s)."""
+    late = r.time >= r.time[-1] - span
+    return float(np.sqrt(np.mean(np.diff(r[name][late], 2) ** 2)))
+
+
+@pytest.mark.slow
+def test_default_kick_interval_excites_no_elastic_modes():
+    """The explicit kick at its default interval (20 steps, 0.73 s) against the drag at
+    every step over the 20-h probe run (dx = 250 m): the impulses excite none of the
+    tether's elastic modes and move the drag's results by far less than the grid does.
+    Measured: the roughness of the tension at the subsatellite over the last 10 h 0.18293
+    against 0.18210 N (+0.5 %), drag work 19927.216 against 19927.133 J (4.2e-6; dx = 125 m
+    against 250 m: 5.0e-5), peak torque 309.062 against 308.965 N m, mean v at the probe
+    over the last 5 h 75.9794 against 75.9816 m.  A kick every 142 steps (5.2 s, the IMEX
+    scheme's interval) fails every one: roughness 3.10 N (17 x, growing along the run),
+    drag work +2.1 %, peak torque 471.6 N m; 60 steps (2.2 s): +6 %, 5.2e-5, 309.95 N m."""
+    default = load_scenario("probe")
+    assert default.slow_force_steps == 20
+    runs = {
+        "default": simulate(default),
+        "every": simulate(load_scenario("probe", ["numerics.slow_force_steps=1"])),
+    }
+    for r in runs.values():
+        assert r.status == "completed"
+    kick, every = runs["default"], runs["every"]
+    rough = _late_roughness(kick, "tension_subsatellite")
+    assert rough <= 1.02 * _late_roughness(every, "tension_subsatellite")
+    work = kick["drag_work"][-1]
+    assert abs(work - every["drag_work"][-1]) <= 1e-5 * abs(every["drag_work"][-1])
+    assert abs(np.max(kick["torque"]) - np.max(every["torque"])) <= 0.2
+    late = kick.time >= kick.time[-1] - 5 * 3600.0
+    bow = np.mean(kick["v_probe"][late]) - np.mean(every["v_probe"][late])
+    assert abs(bow) <= 5e-3
 
 
 @pytest.mark.slow

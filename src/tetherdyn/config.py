@@ -42,9 +42,11 @@ PAPER_DT = 0.0365
 PAPER_DX = 250.0
 #: Multirate kick of the slow forces in the explicit scheme (``numerics.slow_force_steps``
 #: unset): the kick interval k dt at most this many acoustic crossings dx / c of a segment ...
-SLOW_FORCE_COURANT = 10.0
-#: ... and at most this fraction of the shortest transverse period 2 dx / c_t on the grid.
-SLOW_FORCE_PERIOD_FRACTION = 0.2
+SLOW_FORCE_COURANT = 20.0
+#: ... and at most this fraction of the shortest transverse period 2 dx / c_t on the grid
+#: (20 steps, 0.73 s, at the paper's step; the impulses start to excite the tether's
+#: elastic modes beyond about 2 s: docs/model.md section 4.14).
+SLOW_FORCE_PERIOD_FRACTION = 0.4
 #: The IMEX scheme's multirate kick: k dt at most this fraction of the fundamental transverse
 #: period 2 l / c_t(l) of the shortest tether of the run (docs/model.md section 4.14).
 SLOW_FORCE_IMEX_FRACTION = 0.02
@@ -561,8 +563,8 @@ class NumericsSettings(_Section):
         description=(
             "Steps k between two evaluations of the non-conservative environment forces "
             "(drag, Lorentz), each applied as a kick of k dt (multirate, docs/model.md 4.14). "
-            "Unset: explicit, the largest k with k dt <= 10 dx / c and <= 0.2 of the shortest "
-            "transverse period 2 dx / c_t (10 at the paper's step); imex, k dt <= 0.02 of the "
+            "Unset: explicit, the largest k with k dt <= 20 dx / c and <= 0.4 of the shortest "
+            "transverse period 2 dx / c_t (20 at the paper's step); imex, k dt <= 0.02 of the "
             "fundamental transverse period 2 l / c_t of the shortest tether, the output "
             "interval cut into equal windows (11 for the paper's runs at 0.476 s); 1: every step"
         ),
@@ -957,8 +959,10 @@ class Scenario(_Section):
         multirate kick (``numerics.slow_force_steps``; 0: the IMEX scheme takes them
         implicitly at every step, ``numerics.implicit_forces``).
 
-        Unset, explicit: the largest k with k dt <= min(10 dx / c, 0.2 x 2 dx / c_t), a
-        kick interval well inside the shortest elastic periods the grid carries.  IMEX
+        Unset, explicit: the largest k with k dt <= min(20 dx / c, 0.4 x 2 dx / c_t) (20 at
+        the paper's step, 0.73 s): the explicit scheme carries the tether's elastic waves,
+        and impulses of much more than that excite them (the kicks resonate with the
+        longitudinal and transverse modes: measured from about 2 s on, docs/model.md 4.14).  IMEX
         (whose step is already a quarter of the grid's shortest transverse period): the
         slow forces load the tether smoothly along its length, so the interval is set by
         the slowest-resolved motion they drive, the fundamental transverse mode of the
