@@ -470,14 +470,19 @@ def test_static_libration_angle_in_a_uniform_atmosphere(direction):
 # --------------------------------------------------------------------------------------
 
 
-def test_nrlmsis_table_as_the_term_reads_it_matches_pymsis():
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_nrlmsis_table_as_the_term_reads_it_matches_pymsis(direction):
     """The density the compiled term reads (its parameter vector: the table along a 51.6 deg
     orbit over 3 h, the node's geodetic altitude from its position) against direct pymsis
     calls at the node's exact geodetic coordinates, 300 random (time, node) points with
-    radial offsets -100..100 km: within 0.1 % (measured 3e-4)."""
+    radial offsets 0..100 km on the deployment's side and up to 8 km into the table's margin
+    on the other (the table covers the deployment's side only): within 0.1 % (measured
+    3e-4)."""
+    sign = 1.0 if direction == "up" else -1.0
     sc = load_scenario(
         "deploy",
         [
+            f'system.deployment_direction="{direction}"',
             'environment.atmosphere="nrlmsis"',
             "orbit.inclination_deg=51.6",
             "orbit.raan_deg=40",
@@ -494,7 +499,7 @@ def test_nrlmsis_table_as_the_term_reads_it_matches_pymsis():
     p = Drag.parameters(settings, scaling, system)
     rng = np.random.default_rng(7)
     times = rng.uniform(0.0, sc.run.duration, 300)
-    offsets = rng.uniform(-100e3, 100e3, 300)
+    offsets = rng.uniform(-8e3, 100e3, 300)  # along X, the deployment's direction
     L = scaling.length
     seen = np.empty(300)
     out = np.empty(9)
@@ -507,7 +512,10 @@ def test_nrlmsis_table_as_the_term_reads_it_matches_pymsis():
     # the exact node: the reference orbit (the kernels' circle) plus the offset from O
     rate = sc.system.orbit_rate
     orbit = kepler_orbit(settings.elements(rate), times)
-    rel = np.stack([dc + offsets, np.full_like(offsets, ds), np.zeros_like(offsets)], axis=-1)
+    # (X, Y of the deployment's frame: turned by pi about Z from the orbital frame when down)
+    rel = np.stack(
+        [sign * (dc + offsets), np.full_like(offsets, sign * ds), np.zeros_like(offsets)], axis=-1
+    )
     node = orbit.position + np.einsum("nji,nj->ni", orbit.rotation, rel)
     lat, lon, alt = ecef_to_geodetic(eci_to_ecef(node, gmst(orbit.epoch, times)))
     direct = msis_density(orbit.epoch, times, lat, lon, alt, _weather(settings))

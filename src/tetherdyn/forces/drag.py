@@ -213,15 +213,19 @@ def density_table(settings: DragSettings, rate: float, orbit: ReferenceOrbit | N
     """The NRLMSIS table the term reads (:class:`~tetherdyn.environment.atmosphere.DensityTable`):
     every TABLE_TIME_STEP over the run along the reference orbit's true path (``orbit``, by
     default :meth:`DragSettings.orbit_samples`), the altitudes the tether can reach plus a
-    margin."""
+    margin: on the deployment's side of the orbit only (the tether hangs below the main body
+    when deployed down, above it when up; the margin covers its bows and the libration's
+    swing across the orbit's altitude), which halves the NRLMSIS calls."""
     s = settings
     if orbit is None:
         orbit = s.orbit_samples(rate, TABLE_TIME_STEP)
     from ..environment.atmosphere import subsatellite_points
 
     _, _, href = subsatellite_points(orbit)
-    lo = max(float(href.min()) - s.reach - TABLE_ALTITUDE_MARGIN, 0.0)
-    hi = min(float(href.max()) + s.reach + TABLE_ALTITUDE_MARGIN, 1000e3)
+    below = s.reach if s.direction == "down" else 0.0
+    above = s.reach if s.direction == "up" else 0.0
+    lo = max(float(href.min()) - below - TABLE_ALTITUDE_MARGIN, 0.0)
+    hi = min(float(href.max()) + above + TABLE_ALTITUDE_MARGIN, 1000e3)
     lo = TABLE_ALTITUDE_STEP * math.floor(lo / TABLE_ALTITUDE_STEP)
     hi = min(TABLE_ALTITUDE_STEP * math.ceil(hi / TABLE_ALTITUDE_STEP), 1000e3)
     weather = SpaceWeather(s.f107, s.f107a, s.ap)
