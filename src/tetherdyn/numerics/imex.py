@@ -701,12 +701,13 @@ def _adj_times(adj, d, bm, proto_mat, n):
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out (the same arithmetic, every
-    carried block a tuple of nine named entries, so that they stay in registers), without
-    the two-node products ``gp``, ``hp``: the 3 x 3 substitutions (:func:`_solve3`) advance
-    one node per link."""
+    carried block a tuple of nine named entries, so that they stay in registers), with the
+    two-node products ``gp``, ``hp`` of the substitutions formed off the chain."""
     z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     p_s = z
     c_p = z
+    g_p = z
+    h_p = z
     for j in range(m + 1):
         kq = (
             q4 * kc[j, 0],
@@ -768,6 +769,14 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             for i in range(9):
                 bw[j, i] = w_j[i]
                 fw[j, i] = f_j[i]
+            if j > 0:  # the two-node products with the previous segment (off the chain)
+                gpj = _matmul3(f_j, g_p)
+                hpj = _matmul3(h_p, w_j)
+                for i in range(9):
+                    gp[j - 1, i] = gpj[i]
+                    hp[j - 1, i] = hpj[i]
+            g_p = f_j
+            h_p = w_j
             c_p = kq
 
 
@@ -781,8 +790,7 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (not for
-    n = 3, whose substitutions do not use them: :func:`_factorize3`), and in
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
     ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
     of the block inverse for n != 2.
 
@@ -896,37 +904,6 @@ def _border_step(m, q4, di, ym, fh, border, proto):
 
 
 @njit(cache=True)
-def _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto):
-    """:func:`block_solve` for 3 x 3 blocks: one node per link (``b_j+1 = r_j+1 + fw_j b_j``,
-    ``x_j = dinv_j b_j + bw_j x_j+1``).  A 3 x 3 link is three fused multiply-adds deep, as
-    long as the twelve of the two-node link's extra product take to issue, so the two-node
-    form would add a quarter to the work without shortening the pass."""
-    n = len(proto)
-    nn = n * n
-    r = flat(rhs)
-    y = flat(bp)
-    x = flat(dr)
-    f = flat(fw)
-    w = flat(bw)
-    di = flat(dinv)
-    b = load(r, 0, proto)
-    for j in range(m):
-        i = nn * j
-        store(y, n * j, matvec(di, i, b))
-        b = matvec_acc(f, i, b, load(r, n * j + n, proto))
-    ym = matvec(di, nn * m, b)
-    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
-    xv = proto
-    for a in range(n):
-        xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
-    store(x, n * m, xv)
-    for k in range(m - 1, -1, -1):
-        xv = matvec_acc(w, nn * k, xv, load(y, n * k, proto))
-        store(x, n * k, xv)
-    return d_len
-
-
-@njit(cache=True)
 def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     """Solve A dr = rhs with the stored factorization (:func:`block_factorize`, blocks of
     n = len(proto)); the reel bordered at node m.
@@ -939,12 +916,9 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     Both substitutions are recurrences through one block product per node; they advance
     two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
     ``hp`` going back), computing the node in between off the chain, which halves the
-    latency-bound chain (for n = 3, :func:`_solve3`: one node per link).  The carried
-    vectors are tuples (in registers).
+    latency-bound chain.  The carried vectors are tuples (in registers).
     """
     n = len(proto)
-    if n == 3:
-        return _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto)
     nn = n * n
     r = flat(rhs)
     y = flat(bp)
