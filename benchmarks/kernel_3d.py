@@ -58,8 +58,9 @@ class Case:
         self.pb = pb = Problem.from_scenario(sc)
         self.state = pb.state.copy()
         self.work = Workspace.for_state(self.state)
-        n_warm = max(1, round(pb.scaling.to_dimensionless(warm_s, "time") / pb.dt))
-        self._advance(n_warm)
+        n_warm = round(pb.scaling.to_dimensionless(warm_s, "time") / pb.dt)
+        if n_warm > 0:
+            self._advance(n_warm)
         self.ndim = self.state.pos.shape[1]
         self.proto = ZERO2 if self.ndim == 2 else ZERO3
 

@@ -547,36 +547,29 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
 
 
 def _inverse3(d):  # pragma: no cover - compiled only (the overload below)
-    """``(adj, rdet, inv)`` of a 3 x 3 block (flat tuple of 9), ``inv = adj * rdet``."""
+    """``(adj, rdet, inv)`` of a 3 x 3 block (flat tuple of 9): its adjugate, the reciprocal
+    of its determinant and ``inv = adj * rdet``."""
     raise NotImplementedError("compiled only (numba)")
 
 
 def _inverse3_impl(d):
-    # The XY corner A by the 2 x 2 formulas of the planar blocks, Z by its Schur complement
-    # s = d_ZZ - c^T A^-1 b.  ``rdet`` is A's reciprocal determinant and ``adj`` the inverse
-    # over it.  Without Z coupling (b = c = 0: a planar state) u, w are exact zeros, and the
-    # XY entries are the planar adjugate and inverse to the last bit.
-    det = fma(d[0], d[4], -(d[1] * d[3]))
-    rdet = 1.0 / det
-    a00, a01, a10, a11 = d[4], -d[1], -d[3], d[0]  # adj(A)
-    u0 = a00 * d[2] + a01 * d[5]  # adj(A) b
-    u1 = a10 * d[2] + a11 * d[5]
-    w0 = d[6] * a00 + d[7] * a10  # c^T adj(A)
-    w1 = d[6] * a01 + d[7] * a11
-    s = d[8] - (d[6] * u0 + d[7] * u1) * rdet
-    inv_s = 1.0 / s
-    f = rdet * inv_s
+    # The nine cofactors (each a fused 2 x 2 determinant), the determinant by the first
+    # row's expansion and a single division: on the elimination's chain d -> 1/det is
+    # two products deep before the division.  Without Z coupling (d02 = d12 = d20 = d21 = 0:
+    # a planar state) the XZ, YZ, ZX, ZY entries are exact zeros.
+    d0, d1, d2, d3, d4, d5, d6, d7, d8 = d
     adj = (
-        a00 + u0 * w0 * f,
-        a01 + u0 * w1 * f,
-        -u0 * inv_s,
-        a10 + u1 * w0 * f,
-        a11 + u1 * w1 * f,
-        -u1 * inv_s,
-        -w0 * inv_s,
-        -w1 * inv_s,
-        inv_s * det,  # (not inv_s / rdet: a diverging state overflows det, and rdet = 0)
+        fma(d4, d8, -(d5 * d7)),
+        fma(d2, d7, -(d1 * d8)),
+        fma(d1, d5, -(d2 * d4)),
+        fma(d5, d6, -(d3 * d8)),
+        fma(d0, d8, -(d2 * d6)),
+        fma(d2, d3, -(d0 * d5)),
+        fma(d3, d7, -(d4 * d6)),
+        fma(d1, d6, -(d0 * d7)),
+        fma(d0, d4, -(d1 * d3)),
     )
+    rdet = 1.0 / fma(d0, adj[0], fma(d1, adj[3], d2 * adj[6]))
     inv = (
         adj[0] * rdet,
         adj[1] * rdet,
@@ -595,36 +588,6 @@ def _inverse3_unused(d):  # other block sizes never take the 3 x 3 branch
     return d, 1.0, d
 
 
-def _adj_times3(adj, bm):  # pragma: no cover - compiled only (the overload below)
-    """``adj B`` of 3 x 3 blocks with the XY rows fused as the planar closed form (the
-    diagonal term last), so that blocks without Z coupling give the planar numbers."""
-    raise NotImplementedError("compiled only (numba)")
-
-
-def _adj_times3_impl(adj, bm):
-    return (
-        fma(adj[0], bm[0], fma(adj[1], bm[3], adj[2] * bm[6])),
-        fma(adj[0], bm[1], fma(adj[1], bm[4], adj[2] * bm[7])),
-        fma(adj[0], bm[2], fma(adj[1], bm[5], adj[2] * bm[8])),
-        fma(adj[4], bm[3], fma(adj[3], bm[0], adj[5] * bm[6])),
-        fma(adj[4], bm[4], fma(adj[3], bm[1], adj[5] * bm[7])),
-        fma(adj[4], bm[5], fma(adj[3], bm[2], adj[5] * bm[8])),
-        fma(adj[6], bm[0], fma(adj[7], bm[3], adj[8] * bm[6])),
-        fma(adj[6], bm[1], fma(adj[7], bm[4], adj[8] * bm[7])),
-        fma(adj[6], bm[2], fma(adj[7], bm[5], adj[8] * bm[8])),
-    )
-
-
-def _adj_times3_unused(adj, bm):
-    return bm
-
-
-@overload(_adj_times3, inline="always")
-def _adj_times3_overload(adj, bm):
-    count = adj.count if isinstance(adj, types.UniTuple) else len(adj.types)
-    return _adj_times3_impl if count == 9 else _adj_times3_unused
-
-
 @overload(_inverse3, inline="always")
 def _inverse3_overload(d):
     count = d.count if isinstance(d, types.UniTuple) else len(d.types)
@@ -635,8 +598,7 @@ def _inverse3_overload(d):
 def _block_inverse(d, proto_mat, n, work):
     """``(adj, rdet, inv)`` of the n x n block ``d`` (flat tuple): for n = 2 the adjugate, the
     reciprocal determinant (``fma(d00, d11, -d01 d10)``) and the inverse ``adj * rdet``; for
-    n = 3 the XY corner by the same formulas and Z by its Schur complement (so that a block
-    without Z coupling gives the planar numbers); for other n Gauss-Jordan elimination with
+    n = 3 the same from the nine cofactors (:func:`_inverse3`); for other n Gauss-Jordan elimination with
     partial pivoting in ``work`` (n, 2n), returning ``(inv, 1.0, inv)``."""
     if n == 3:
         return _inverse3(d)
@@ -693,43 +655,76 @@ def _adj_times(adj, d, bm, proto_mat, n):
         a = tuple_setitem(a, 2, fma(d[0], bm[2], -(d[2] * bm[0])))
         a = tuple_setitem(a, 3, fma(d[0], bm[3], -(d[2] * bm[1])))
         return a
-    if n == 3:
-        return _adj_times3(adj, bm)
     return matmul_fma(adj, bm, proto_mat, n)
+
+
+@njit(cache=True, inline="always")
+def _scaled9(q4, arr, j):
+    """``q4 * arr[j]`` of a row of nine (a flat 3 x 3 block) as a tuple."""
+    return (
+        q4 * arr[j, 0],
+        q4 * arr[j, 1],
+        q4 * arr[j, 2],
+        q4 * arr[j, 3],
+        q4 * arr[j, 4],
+        q4 * arr[j, 5],
+        q4 * arr[j, 6],
+        q4 * arr[j, 7],
+        q4 * arr[j, 8],
+    )
+
+
+@njit(cache=True, inline="always")
+def _row9(arr, j):
+    """Row j of an (n, 9) array (a flat 3 x 3 block) as a tuple."""
+    return (
+        arr[j, 0],
+        arr[j, 1],
+        arr[j, 2],
+        arr[j, 3],
+        arr[j, 4],
+        arr[j, 5],
+        arr[j, 6],
+        arr[j, 7],
+        arr[j, 8],
+    )
 
 
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
-    """:func:`block_factorize` for 3 x 3 blocks, written out (the same arithmetic, every
-    carried block a tuple of nine named entries, so that they stay in registers), with the
-    two-node products ``gp``, ``hp`` of the substitutions formed off the chain."""
-    z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    p_s = z
-    c_p = z
-    g_p = z
-    h_p = z
+    """:func:`block_factorize` for 3 x 3 blocks, written out, in three passes.
+
+    First the diagonal blocks without their Schur terms, ``lb[j] + (kq[j] + kq[j-1])``
+    (``kq = q4 kc = -B``; independent per entry, vectorized), held in ``hp`` until the last
+    pass overwrites it.  Then the elimination, the chain through the Schur term
+    ``P_j = kq_j adj(D_j) kq_j / det_j``, which carries only ``P``: each block ``D_j`` is
+    inverted by its adjugate and one division (:func:`_inverse3`), ``adj(D) kq`` and
+    ``kq adj(D) kq`` are formed while the division runs, and the pass stores ``dinv`` and
+    ``bw = adj(D) kq / det``.  Last, off the chain, ``fw = kq dinv`` and the two-node
+    products the substitutions read: ``gp[j]`` for even j, ``hp[j]`` for j of the parity
+    of m (:func:`block_solve` links nodes j, j + 2 from node 0 forward and from node m
+    back)."""
+    nn = 9
+    kf = flat(kc)
+    lf = flat(lb)
+    ef = flat(hp)
+    for i in range(nn):
+        ef[i] = lf[i] + (q4 * kf[i] + 0.0)
+    for i in range(nn * m):  # (indices from the loop counter up: no wraparound test)
+        ef[i + nn] = lf[i + nn] + (q4 * kf[i + nn] + q4 * kf[i])
+    p_s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for j in range(m + 1):
-        kq = (
-            q4 * kc[j, 0],
-            q4 * kc[j, 1],
-            q4 * kc[j, 2],
-            q4 * kc[j, 3],
-            q4 * kc[j, 4],
-            q4 * kc[j, 5],
-            q4 * kc[j, 6],
-            q4 * kc[j, 7],
-            q4 * kc[j, 8],
-        )
+        e = _row9(hp, j)
         d = (
-            (lb[j, 0] + (kq[0] + c_p[0])) - p_s[0],
-            (lb[j, 1] + (kq[1] + c_p[1])) - p_s[1],
-            (lb[j, 2] + (kq[2] + c_p[2])) - p_s[2],
-            (lb[j, 3] + (kq[3] + c_p[3])) - p_s[3],
-            (lb[j, 4] + (kq[4] + c_p[4])) - p_s[4],
-            (lb[j, 5] + (kq[5] + c_p[5])) - p_s[5],
-            (lb[j, 6] + (kq[6] + c_p[6])) - p_s[6],
-            (lb[j, 7] + (kq[7] + c_p[7])) - p_s[7],
-            (lb[j, 8] + (kq[8] + c_p[8])) - p_s[8],
+            e[0] - p_s[0],
+            e[1] - p_s[1],
+            e[2] - p_s[2],
+            e[3] - p_s[3],
+            e[4] - p_s[4],
+            e[5] - p_s[5],
+            e[6] - p_s[6],
+            e[7] - p_s[7],
+            e[8] - p_s[8],
         )
         if j == m:
             for i in range(9):
@@ -739,11 +734,10 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             dinv[j, i] = inv[i]
         if j < m:
             # with B = -kq: a = adj(D) kq = -adj(D) B, P = B a' / det = kq a / det,
-            # bw = -a' / det = a / det, fw = -B dinv = kq dinv (negations are exact: the
-            # numbers of the products with B itself)
-            a = _adj_times3(adj, kq)
+            # bw = -a' / det = a / det (negations are exact)
+            kq = _scaled9(q4, kc, j)
+            a = _matmul3(adj, kq)
             bma = _matmul3(kq, a)
-            f_j = _matmul3(kq, inv)
             p_s = (
                 bma[0] * rdet,
                 bma[1] * rdet,
@@ -755,29 +749,23 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 bma[7] * rdet,
                 bma[8] * rdet,
             )
-            w_j = (
-                a[0] * rdet,
-                a[1] * rdet,
-                a[2] * rdet,
-                a[3] * rdet,
-                a[4] * rdet,
-                a[5] * rdet,
-                a[6] * rdet,
-                a[7] * rdet,
-                a[8] * rdet,
-            )
             for i in range(9):
-                bw[j, i] = w_j[i]
-                fw[j, i] = f_j[i]
-            if j > 0:  # the two-node products with the previous segment (off the chain)
-                gpj = _matmul3(f_j, g_p)
-                hpj = _matmul3(h_p, w_j)
-                for i in range(9):
-                    gp[j - 1, i] = gpj[i]
-                    hp[j - 1, i] = hpj[i]
-            g_p = f_j
-            h_p = w_j
-            c_p = kq
+                bw[j, i] = a[i] * rdet
+    # off the chain: fw = -B dinv = kq dinv, gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]
+    f_p = p_s
+    for j in range(m):
+        f_j = _matmul3(_scaled9(q4, kc, j), _row9(dinv, j))
+        for i in range(9):
+            fw[j, i] = f_j[i]
+        if j % 2 == 1:
+            gpj = _matmul3(f_j, f_p)
+            for i in range(9):
+                gp[j - 1, i] = gpj[i]
+        if j > 0 and (j - m) % 2 == 1:
+            hpj = _matmul3(_row9(bw, j - 1), _row9(bw, j))
+            for i in range(9):
+                hp[j - 1, i] = hpj[i]
+        f_p = f_j
 
 
 @njit(cache=True)
