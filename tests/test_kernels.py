@@ -128,9 +128,11 @@ def test_block_solver_matches_dense_solve(n, m, active):
     scale = np.max(np.abs(want_dr))
     np.testing.assert_allclose(dr[: m + 1].ravel(), want_dr, rtol=0, atol=1e-12 * scale)
     assert d_len == pytest.approx(want_dl, rel=1e-12, abs=1e-14)
-    # the stored Schur term of node m: its eliminated block is A_mm - plast
+    # the stored Schur term of node m: its eliminated block is A_mm - plast (the 3 x 3
+    # factorization stores its blocks column-major)
     blk_m = a[size - n :, size - n :] - plast.reshape(n, n)
-    np.testing.assert_allclose(jac[0][m].reshape(n, n) @ blk_m, np.eye(n), atol=1e-12)
+    dinv_m = jac[0][m].reshape(n, n).T if n == 3 else jac[0][m].reshape(n, n)
+    np.testing.assert_allclose(dinv_m @ blk_m, np.eye(n), atol=1e-12)
 
 
 def _factorization(pb, st, work, length):

@@ -75,6 +75,12 @@ from ..physics.vector import (
     row_as,
     store,
     tuple_setitem,
+    v4_lane,
+    v4_load3,
+    v4_matvec,
+    v4_matvec_acc,
+    v4_of,
+    v4_store3,
     zero_mat,
 )
 from .boundary import (
@@ -690,6 +696,30 @@ def _row9(arr, j):
     )
 
 
+@njit(cache=True, inline="always")
+def _store_t9(arr, j, x):
+    """Store the row-major 3 x 3 tuple ``x`` column-major into row j of an (n, 9) array."""
+    for a in range(3):
+        for c in range(3):
+            arr[j, 3 * c + a] = x[3 * a + c]
+
+
+@njit(cache=True, inline="always")
+def _row9_t(arr, j):
+    """The row-major 3 x 3 tuple of the block stored column-major in row j (:func:`_store_t9`)."""
+    return (
+        arr[j, 0],
+        arr[j, 3],
+        arr[j, 6],
+        arr[j, 1],
+        arr[j, 4],
+        arr[j, 7],
+        arr[j, 2],
+        arr[j, 5],
+        arr[j, 8],
+    )
+
+
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out, in three passes.
@@ -703,7 +733,8 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     ``bw = adj(D) kq / det``.  Last, off the chain, ``fw = kq dinv`` and the two-node
     products the substitutions read: ``gp[j]`` for even j, ``hp[j]`` for j of the parity
     of m (:func:`block_solve` links nodes j, j + 2 from node 0 forward and from node m
-    back)."""
+    back).  The stored blocks are column-major (:func:`_store_t9`), so that the
+    substitutions (:func:`_solve3`) read their columns as vectors."""
     nn = 9
     kf = flat(kc)
     lf = flat(lb)
@@ -730,8 +761,7 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             for i in range(9):
                 plast[i] = p_s[i]
         adj, rdet, inv = _inverse3(d)
-        for i in range(9):
-            dinv[j, i] = inv[i]
+        _store_t9(dinv, j, inv)
         if j < m:
             # with B = -kq: a = adj(D) kq = -adj(D) B, P = B a' / det = kq a / det,
             # bw = -a' / det = a / det (negations are exact)
@@ -749,22 +779,30 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 bma[7] * rdet,
                 bma[8] * rdet,
             )
-            for i in range(9):
-                bw[j, i] = a[i] * rdet
+            _store_t9(
+                bw,
+                j,
+                (
+                    a[0] * rdet,
+                    a[1] * rdet,
+                    a[2] * rdet,
+                    a[3] * rdet,
+                    a[4] * rdet,
+                    a[5] * rdet,
+                    a[6] * rdet,
+                    a[7] * rdet,
+                    a[8] * rdet,
+                ),
+            )
     # off the chain: fw = -B dinv = kq dinv, gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]
     f_p = p_s
     for j in range(m):
-        f_j = _matmul3(_scaled9(q4, kc, j), _row9(dinv, j))
-        for i in range(9):
-            fw[j, i] = f_j[i]
+        f_j = _matmul3(_scaled9(q4, kc, j), _row9_t(dinv, j))
+        _store_t9(fw, j, f_j)
         if j % 2 == 1:
-            gpj = _matmul3(f_j, f_p)
-            for i in range(9):
-                gp[j - 1, i] = gpj[i]
+            _store_t9(gp, j - 1, _matmul3(f_j, f_p))
         if j > 0 and (j - m) % 2 == 1:
-            hpj = _matmul3(_row9(bw, j - 1), _row9(bw, j))
-            for i in range(9):
-                hp[j - 1, i] = hpj[i]
+            _store_t9(hp, j - 1, _matmul3(_row9_t(bw, j - 1), _row9_t(bw, j)))
         f_p = f_j
 
 
@@ -863,8 +901,13 @@ def _refresh_last(
         c_p = q4 * kc[m - 1, i] if m > 0 else 0.0
         d = tuple_setitem(d, i, (lb_m[i] + (q4 * km[i] + c_p)) - plast[i])
     _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, work)
-    for i in range(nn):
-        dinv[m, i] = inv[i]
+    if NDIM == 3:  # the 3 x 3 factorization stores its blocks column-major
+        for a in range(NDIM):
+            for c in range(NDIM):
+                dinv[m, NDIM * c + a] = inv[NDIM * a + c]
+    else:
+        for i in range(nn):
+            dinv[m, i] = inv[i]
 
 
 @njit(cache=True, inline="always")
@@ -892,6 +935,99 @@ def _border_step(m, q4, di, ym, fh, border, proto):
 
 
 @njit(cache=True)
+def _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    """:func:`block_solve` for 3 x 3 blocks stored column-major (:func:`_factorize3`): the
+    same two-node links and the same roundings, each block-vector product three vector
+    FMAs on the block's columns (:func:`tetherdyn.physics.vector.v4_matvec_acc`), the
+    carried 3-vector in the lanes 0-2 of one vector register."""
+    r = flat(rhs)
+    y = flat(bp)
+    x = flat(dr)
+    f = flat(fw)
+    w = flat(bw)
+    g = flat(gp)
+    hh = flat(hp)
+    di = flat(dinv)
+    b = v4_load3(r, 0)
+    j = 0
+    while j + 2 <= m:
+        i = 9 * j
+        j1 = j + 1
+        j2 = j + 2
+        ra = v4_load3(r, 3 * j1)
+        rb = v4_load3(r, 3 * j2)
+        c = v4_matvec_acc(f, i, b, ra)  # node j + 1, off the chain
+        v4_store3(y, 3 * j, v4_matvec(di, i, b))
+        v4_store3(y, 3 * j1, v4_matvec(di, 9 * j1, c))
+        s = v4_matvec_acc(f, 9 * j1, ra, rb)  # node j + 2: the chain
+        b = v4_matvec_acc(g, i, b, s)
+        j = j2
+    if j + 1 <= m:
+        i = 9 * j
+        v4_store3(y, 3 * j, v4_matvec(di, i, b))
+        b = v4_matvec_acc(f, i, b, v4_load3(r, 3 * j + 3))
+    # node m: its block is the last of the array, read without the lane beyond it; the
+    # reel border as in :func:`_border_step` (dinv_m fh with separate roundings)
+    i = 9 * m
+    b0 = v4_lane(b, 0)
+    b1 = v4_lane(b, 1)
+    b2 = v4_lane(b, 2)
+    ym = (
+        fma(di[i], b0, fma(di[i + 3], b1, di[i + 6] * b2)),
+        fma(di[i + 1], b0, fma(di[i + 4], b1, di[i + 7] * b2)),
+        fma(di[i + 2], b0, fma(di[i + 5], b1, di[i + 8] * b2)),
+    )
+    zm = (
+        q4 * (di[i] * fh[0] + di[i + 3] * fh[1] + di[i + 6] * fh[2]),
+        q4 * (di[i + 1] * fh[0] + di[i + 4] * fh[1] + di[i + 7] * fh[2]),
+        q4 * (di[i + 2] * fh[0] + di[i + 5] * fh[1] + di[i + 8] * fh[2]),
+    )
+    active, qr, alpha, reel_rhs, f_q = border
+    if active:
+        sy = qr[0] * ym[0] + qr[1] * ym[1] + qr[2] * ym[2]
+        sz = qr[0] * zm[0] + qr[1] * zm[1] + qr[2] * zm[2]
+        d_len = (reel_rhs + q4 * f_q * sy) / (alpha - q4 * f_q * sz)
+    else:
+        d_len = reel_rhs
+    for a in range(3):
+        y[3 * m + a] = ym[a]
+    xv = v4_of(ym[0] + zm[0] * d_len, ym[1] + zm[1] * d_len, ym[2] + zm[2] * d_len)
+    v4_store3(x, 3 * m, xv)
+    k = m
+    while k >= 2:
+        j = k - 2
+        j1 = k - 1
+        ya = v4_load3(y, 3 * j1)
+        v4_store3(x, 3 * j1, v4_matvec_acc(w, 9 * j1, xv, ya))  # node k - 1, off the chain
+        s = v4_matvec_acc(w, 9 * j, ya, v4_load3(y, 3 * j))  # node k - 2: the chain
+        xv = v4_matvec_acc(hh, 9 * j, xv, s)
+        v4_store3(x, 3 * j, xv)
+        k = j
+    if k == 1:
+        v4_store3(x, 0, v4_matvec_acc(w, 0, xv, v4_load3(y, 0)))
+    return d_len
+
+
+def _solve_3d(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):  # pragma: no cover
+    """:func:`_solve3` for a 3-D border (``fh`` a 3-tuple); other sizes never call it."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+def _solve_3d_unused(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    return 0.0
+
+
+def _solve_3d_impl(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    return _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border)
+
+
+@overload(_solve_3d, inline="always")
+def _solve_3d_overload(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    count = fh.count if isinstance(fh, types.UniTuple) else len(fh.types)
+    return _solve_3d_impl if count == 3 else _solve_3d_unused
+
+
+@njit(cache=True)
 def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     """Solve A dr = rhs with the stored factorization (:func:`block_factorize`, blocks of
     n = len(proto)); the reel bordered at node m.
@@ -907,6 +1043,8 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     latency-bound chain.  The carried vectors are tuples (in registers).
     """
     n = len(proto)
+    if n == 3:
+        return _solve_3d(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border)
     nn = n * n
     r = flat(rhs)
     y = flat(bp)

@@ -31,9 +31,10 @@ from __future__ import annotations
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
+from numba.core.datamodel import models
 from numba.core.imputils import impl_ret_borrowed
 from numba.cpython.unsafe.tuple import tuple_setitem
-from numba.extending import intrinsic, overload
+from numba.extending import intrinsic, overload, register_model
 from numba.np.arrayobj import make_array, populate_array
 
 #: Number of space dimensions of a planar run (the default of the planar-only functions).
@@ -49,6 +50,7 @@ ZERO_T = (0.0,) * (NDIM - 1)
 
 __all__ = [
     "NDIM",
+    "VEC4",
     "ZERO",
     "ZERO2",
     "ZERO3",
@@ -67,6 +69,16 @@ __all__ = [
     "row_as",
     "store",
     "tuple_setitem",
+    "v4_fma",
+    "v4_lane",
+    "v4_load",
+    "v4_load3",
+    "v4_matvec",
+    "v4_matvec_acc",
+    "v4_mul",
+    "v4_of",
+    "v4_splat",
+    "v4_store3",
     "zero_mat",
     "zero_of_transverse",
 ]
@@ -318,3 +330,157 @@ def dot_fma(x, y):
         k = n - 1 - kk
         t = fma(x[k], y[k], t)
     return t
+
+
+# ---------------------------------------------------------------- four-lane vectors (3-D)
+class Vec4Type(types.Type):
+    """A vector of four float64 lanes, LLVM's ``<4 x double>`` (one AVX register): the 3-D
+    substitutions carry a 3-vector in lanes 0-2 (lane 3 unused)."""
+
+    def __init__(self) -> None:
+        super().__init__(name="Vec4")
+
+
+VEC4 = Vec4Type()
+_VEC4 = ir.VectorType(ir.DoubleType(), 4)
+_I32 = ir.IntType(32)
+
+
+@register_model(Vec4Type)
+class _Vec4Model(models.PrimitiveModel):
+    def __init__(self, dmm, fe_type):
+        super().__init__(dmm, fe_type, _VEC4)
+
+
+@intrinsic
+def v4_fma(typingctx, a, b, c):
+    """Lane by lane fused ``a * b + c`` (one vector FMA; each lane rounded as :func:`fma`)."""
+    if not all(isinstance(t, Vec4Type) for t in (a, b, c)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(_VEC4, [_VEC4, _VEC4, _VEC4])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.v4f64")
+        return builder.call(fn, list(args))
+
+    return VEC4(VEC4, VEC4, VEC4), codegen
+
+
+@intrinsic
+def v4_mul(typingctx, a, b):
+    """Lane by lane ``a * b``."""
+    if not all(isinstance(t, Vec4Type) for t in (a, b)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.fmul(args[0], args[1])
+
+    return VEC4(VEC4, VEC4), codegen
+
+
+@intrinsic
+def v4_splat(typingctx, v, lane):
+    """Every lane set to lane ``lane`` (an integer literal) of ``v``."""
+    if not (isinstance(v, Vec4Type) and isinstance(lane, types.IntegerLiteral)):
+        return None
+    k = int(lane.literal_value)
+
+    def codegen(context, builder, signature, args):
+        mask = ir.Constant(ir.VectorType(_I32, 4), [k, k, k, k])
+        return builder.shuffle_vector(args[0], ir.Constant(_VEC4, ir.Undefined), mask)
+
+    return VEC4(v, lane), codegen
+
+
+@intrinsic
+def v4_lane(typingctx, v, lane):
+    """Lane ``lane`` of ``v`` (a float)."""
+    if not (isinstance(v, Vec4Type) and isinstance(lane, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        idx = context.cast(builder, args[1], signature.args[1], types.int32)
+        return builder.extract_element(args[0], idx)
+
+    return types.float64(v, lane), codegen
+
+
+@intrinsic
+def v4_of(typingctx, x0, x1, x2):
+    """The vector ``(x0, x1, x2, 0)``."""
+    if not all(isinstance(t, types.Float) for t in (x0, x1, x2)):
+        return None
+    sig = VEC4(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        vec = ir.Constant(_VEC4, [0.0, 0.0, 0.0, 0.0])
+        for k in range(3):
+            vec = builder.insert_element(vec, args[k], ir.Constant(_I32, k))
+        return vec
+
+    return sig, codegen
+
+
+def _flat_f8(arr) -> bool:
+    return (
+        isinstance(arr, types.Array)
+        and arr.ndim == 1
+        and arr.layout == "C"
+        and arr.dtype == types.float64
+    )
+
+
+@intrinsic
+def v4_load(typingctx, arr, i):
+    """``(arr[i], arr[i + 1], arr[i + 2], arr[i + 3])`` of a flat C-contiguous float64 array,
+    one vector load (no bounds check: the caller keeps ``i + 3`` inside the array)."""
+    if not (_flat_f8(arr) and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        aryty, ity = signature.args
+        ary = make_array(aryty)(context, builder, args[0])
+        idx = context.cast(builder, args[1], ity, types.intp)
+        ptr = builder.bitcast(builder.gep(ary.data, [idx]), _VEC4.as_pointer())
+        return builder.load(ptr, align=8, typ=_VEC4)
+
+    return VEC4(arr, i), codegen
+
+
+@njit(cache=True, inline="always")
+def v4_load3(arr, i):
+    """``(arr[i], arr[i + 1], arr[i + 2], 0)`` (reads only the three)."""
+    return v4_of(arr[i], arr[i + 1], arr[i + 2])
+
+
+@njit(cache=True, inline="always")
+def v4_store3(arr, i, v):
+    """``arr[i + a] = v[a]`` for lanes a = 0, 1, 2."""
+    arr[i] = v4_lane(v, 0)
+    arr[i + 1] = v4_lane(v, 1)
+    arr[i + 2] = v4_lane(v, 2)
+
+
+@njit(cache=True, inline="always")
+def v4_matvec_acc(mat, i, x, acc):
+    """``acc + M x`` for the 3 x 3 block M stored column-major at ``mat[i:i + 9]`` (lane a:
+    ``fma(M[a,0], x0, fma(M[a,1], x1, fma(M[a,2], x2, acc_a)))``, the rounding of
+    :func:`matvec_acc`); reads ``mat[i + 9]`` as well (lane 3), so it must exist."""
+    c0 = v4_load(mat, i)
+    c1 = v4_load(mat, i + 3)
+    c2 = v4_load(mat, i + 6)
+    t = v4_fma(c2, v4_splat(x, 2), acc)
+    t = v4_fma(c1, v4_splat(x, 1), t)
+    return v4_fma(c0, v4_splat(x, 0), t)
+
+
+@njit(cache=True, inline="always")
+def v4_matvec(mat, i, x):
+    """``M x`` (M as in :func:`v4_matvec_acc`): lane a ``fma(M[a,0], x0, fma(M[a,1], x1,
+    M[a,2] x2))``, the rounding of :func:`matvec`."""
+    c0 = v4_load(mat, i)
+    c1 = v4_load(mat, i + 3)
+    c2 = v4_load(mat, i + 6)
+    t = v4_mul(c2, v4_splat(x, 2))
+    t = v4_fma(c1, v4_splat(x, 1), t)
+    return v4_fma(c0, v4_splat(x, 0), t)
