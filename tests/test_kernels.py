@@ -75,7 +75,7 @@ def _dense(m, n, q4, lb, kc):
 
 
 @pytest.mark.parametrize("n", [2, 3])
-@pytest.mark.parametrize("m", [1, 2, 7, 8])
+@pytest.mark.parametrize("m", [1, 2, 3, 7, 8, 9])
 @pytest.mark.parametrize("active", [True, False])
 def test_block_solver_matches_dense_solve(n, m, active):
     rng = np.random.default_rng(100 * n + 10 * m + active)

@@ -796,13 +796,16 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             )
     # off the chain: fw = -B dinv = kq dinv, gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]
     f_p = p_s
+    f_pp = p_s
     for j in range(m):
         f_j = _matmul3(_scaled9(q4, kc, j), _row9_t(dinv, j))
         _store_t9(fw, j, f_j)
-        if j % 2 == 1:
-            _store_t9(gp, j - 1, _matmul3(f_j, f_p))
-        if j > 0 and (j - m) % 2 == 1:
-            _store_t9(hp, j - 1, _matmul3(_row9_t(bw, j - 1), _row9_t(bw, j)))
+        if j % 3 == 2:  # gp[i] = fw[i+2] fw[i+1] fw[i], i = j - 2 a multiple of 3
+            _store_t9(gp, j - 2, _matmul3(f_j, _matmul3(f_p, f_pp)))
+        if j >= 2 and (j - 2 - m) % 3 == 0:  # hp[i] = bw[i] bw[i+1] bw[i+2], i = m mod 3
+            b_1 = _row9_t(bw, j - 1)
+            _store_t9(hp, j - 2, _matmul3(_row9_t(bw, j - 2), _matmul3(b_1, _row9_t(bw, j))))
+        f_pp = f_p
         f_p = f_j
 
 
@@ -950,22 +953,26 @@ def _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
     di = flat(dinv)
     b = v4_load3(r, 0)
     j = 0
-    while j + 2 <= m:
+    while j + 3 <= m:  # three nodes per link: b_j+3 = gp_j b_j + (the rest, off the chain)
         i = 9 * j
         j1 = j + 1
         j2 = j + 2
-        ra = v4_load3(r, 3 * j1)
-        rb = v4_load3(r, 3 * j2)
-        c = v4_matvec_acc(f, i, b, ra)  # node j + 1, off the chain
+        r1 = v4_load3(r, 3 * j1)
+        r2 = v4_load3(r, 3 * j2)
+        r3 = v4_load3(r, 3 * j + 9)
+        c1 = v4_matvec_acc(f, i, b, r1)  # nodes j + 1, j + 2 off the chain
+        c2 = v4_matvec_acc(f, 9 * j1, c1, r2)
         v4_store3(y, 3 * j, v4_matvec(di, i, b))
-        v4_store3(y, 3 * j1, v4_matvec(di, 9 * j1, c))
-        s = v4_matvec_acc(f, 9 * j1, ra, rb)  # node j + 2: the chain
-        b = v4_matvec_acc(g, i, b, s)
-        j = j2
-    if j + 1 <= m:
+        v4_store3(y, 3 * j1, v4_matvec(di, 9 * j1, c1))
+        v4_store3(y, 3 * j2, v4_matvec(di, 9 * j2, c2))
+        s = v4_matvec_acc(f, 9 * j2, v4_matvec_acc(f, 9 * j1, r1, r2), r3)
+        b = v4_matvec_acc(g, i, b, s)  # node j + 3: the chain
+        j += 3
+    while j + 1 <= m:
         i = 9 * j
         v4_store3(y, 3 * j, v4_matvec(di, i, b))
         b = v4_matvec_acc(f, i, b, v4_load3(r, 3 * j + 3))
+        j += 1
     # node m: its block is the last of the array, read without the lane beyond it; the
     # reel border as in :func:`_border_step` (dinv_m fh with separate roundings)
     i = 9 * m
@@ -994,17 +1001,21 @@ def _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
     xv = v4_of(ym[0] + zm[0] * d_len, ym[1] + zm[1] * d_len, ym[2] + zm[2] * d_len)
     v4_store3(x, 3 * m, xv)
     k = m
-    while k >= 2:
-        j = k - 2
-        j1 = k - 1
-        ya = v4_load3(y, 3 * j1)
-        v4_store3(x, 3 * j1, v4_matvec_acc(w, 9 * j1, xv, ya))  # node k - 1, off the chain
-        s = v4_matvec_acc(w, 9 * j, ya, v4_load3(y, 3 * j))  # node k - 2: the chain
-        xv = v4_matvec_acc(hh, 9 * j, xv, s)
+    while k >= 3:  # x_k-3 = hp_k-3 x_k + (the rest, off the chain)
+        j = k - 3
+        y1 = v4_load3(y, 3 * k - 3)
+        y2 = v4_load3(y, 3 * k - 6)
+        x1 = v4_matvec_acc(w, 9 * (k - 1), xv, y1)  # nodes k - 1, k - 2 off the chain
+        v4_store3(x, 3 * k - 3, x1)
+        v4_store3(x, 3 * k - 6, v4_matvec_acc(w, 9 * (k - 2), x1, y2))
+        s = v4_matvec_acc(w, 9 * j, v4_matvec_acc(w, 9 * (k - 2), y1, y2), v4_load3(y, 3 * j))
+        xv = v4_matvec_acc(hh, 9 * j, xv, s)  # node k - 3: the chain
         v4_store3(x, 3 * j, xv)
         k = j
-    if k == 1:
-        v4_store3(x, 0, v4_matvec_acc(w, 0, xv, v4_load3(y, 0)))
+    while k >= 1:
+        xv = v4_matvec_acc(w, 9 * (k - 1), xv, v4_load3(y, 3 * (k - 1)))
+        v4_store3(x, 3 * (k - 1), xv)
+        k -= 1
     return d_len
 
 
