@@ -76,11 +76,14 @@ from ..physics.vector import (
     store,
     tuple_setitem,
     v4_lane,
+    v4_load,
     v4_load3,
+    v4_matmul_cm,
     v4_matvec,
     v4_matvec_acc,
     v4_of,
     v4_store3,
+    v4_store_cm,
     zero_mat,
 )
 from .boundary import (
@@ -743,6 +746,8 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
         ef[i] = lf[i] + (q4 * kf[i] + 0.0)
     for i in range(nn * m):  # (indices from the loop counter up: no wraparound test)
         ef[i + nn] = lf[i + nn] + (q4 * kf[i + nn] + q4 * kf[i])
+    for j in range(m):  # kq column-major in gp (read by the last pass before it writes gp)
+        _store_t9(gp, j, _scaled9(q4, kc, j))
     p_s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for j in range(m + 1):
         e = _row9(hp, j)
@@ -795,18 +800,26 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 ),
             )
     # off the chain: fw = -B dinv = kq dinv, gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]
-    f_p = p_s
-    f_pp = p_s
+    # the products on vectors: a block's columns in a vector each, the other factor's entries
+    # broadcast from memory (both column-major); the same roundings as _matmul3
+    g = flat(gp)
+    di = flat(dinv)
+    f = flat(fw)
+    w = flat(bw)
+    h = flat(hp)
     for j in range(m):
-        f_j = _matmul3(_scaled9(q4, kc, j), _row9_t(dinv, j))
-        _store_t9(fw, j, f_j)
-        if j % 3 == 2:  # gp[i] = fw[i+2] fw[i+1] fw[i], i = j - 2 a multiple of 3
-            _store_t9(gp, j - 2, _matmul3(f_j, _matmul3(f_p, f_pp)))
-        if j >= 2 and (j - 2 - m) % 3 == 0:  # hp[i] = bw[i] bw[i+1] bw[i+2], i = m mod 3
-            b_1 = _row9_t(bw, j - 1)
-            _store_t9(hp, j - 2, _matmul3(_row9_t(bw, j - 2), _matmul3(b_1, _row9_t(bw, j))))
-        f_pp = f_p
-        f_p = f_j
+        i = 9 * j
+        f0, f1, f2 = v4_matmul_cm(v4_load(g, i), v4_load(g, i + 3), v4_load(g, i + 6), di, i)
+        v4_store_cm(f, i, f0, f1, f2)
+        if j % 3 == 2:  # gp[j-2] = fw[j] fw[j-1] fw[j-2], j - 2 a multiple of 3
+            u0, u1, u2 = v4_matmul_cm(f0, f1, f2, f, i - 9)
+            q0, q1, q2 = v4_matmul_cm(u0, u1, u2, f, i - 18)
+            v4_store_cm(g, i - 18, q0, q1, q2)
+        if j >= 2 and (j - 2 - m) % 3 == 0:  # hp[j-2] = bw[j-2] bw[j-1] bw[j], of m's parity
+            k = i - 18
+            u0, u1, u2 = v4_matmul_cm(v4_load(w, k), v4_load(w, k + 3), v4_load(w, k + 6), w, i - 9)
+            q0, q1, q2 = v4_matmul_cm(u0, u1, u2, w, i)
+            v4_store_cm(h, k, q0, q1, q2)
 
 
 @njit(cache=True)

@@ -69,16 +69,20 @@ __all__ = [
     "row_as",
     "store",
     "tuple_setitem",
+    "v4_fill",
     "v4_fma",
     "v4_lane",
     "v4_load",
     "v4_load3",
+    "v4_matmul_cm",
     "v4_matvec",
     "v4_matvec_acc",
     "v4_mul",
     "v4_of",
     "v4_splat",
+    "v4_store",
     "v4_store3",
+    "v4_store_cm",
     "zero_mat",
     "zero_of_transverse",
 ]
@@ -447,6 +451,40 @@ def v4_load(typingctx, arr, i):
     return VEC4(arr, i), codegen
 
 
+@intrinsic
+def v4_store(typingctx, arr, i, v):
+    """``arr[i:i + 4] = v`` (all four lanes) in one vector store (no bounds check: the
+    caller keeps ``i + 3`` inside the array and writes ``arr[i + 3]`` again after)."""
+    if not (_flat_f8(arr) and isinstance(i, types.Integer) and isinstance(v, Vec4Type)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        aryty, ity, _ = signature.args
+        ary = make_array(aryty)(context, builder, args[0])
+        idx = context.cast(builder, args[1], ity, types.intp)
+        ptr = builder.bitcast(builder.gep(ary.data, [idx]), _VEC4.as_pointer())
+        builder.store(args[2], ptr, align=8)
+        return context.get_dummy_value()
+
+    return types.none(arr, i, v), codegen
+
+
+@intrinsic
+def v4_fill(typingctx, x):
+    """The vector with every lane ``x``."""
+    if not isinstance(x, types.Float):
+        return None
+
+    def codegen(context, builder, signature, args):
+        vec = builder.insert_element(
+            ir.Constant(_VEC4, ir.Undefined), args[0], ir.Constant(_I32, 0)
+        )
+        mask = ir.Constant(ir.VectorType(_I32, 4), [0, 0, 0, 0])
+        return builder.shuffle_vector(vec, ir.Constant(_VEC4, ir.Undefined), mask)
+
+    return VEC4(types.float64), codegen
+
+
 @njit(cache=True, inline="always")
 def v4_load3(arr, i):
     """``(arr[i], arr[i + 1], arr[i + 2], 0)`` (reads only the three)."""
@@ -484,3 +522,26 @@ def v4_matvec(mat, i, x):
     t = v4_mul(c2, v4_splat(x, 2))
     t = v4_fma(c1, v4_splat(x, 1), t)
     return v4_fma(c0, v4_splat(x, 0), t)
+
+
+@njit(cache=True, inline="always")
+def v4_matmul_cm(a0, a1, a2, bm, i):
+    """The columns of ``A B`` for A given by its three column vectors and B stored
+    column-major at ``bm[i:i + 9]`` (its entries broadcast from memory): column c is
+    ``fma(a0, B[0,c], fma(a1, B[1,c], a2 B[2,c]))``, the rounding of :func:`matmul_fma`."""
+    c0 = v4_fma(a0, v4_fill(bm[i]), v4_fma(a1, v4_fill(bm[i + 1]), v4_mul(a2, v4_fill(bm[i + 2]))))
+    c1 = v4_fma(
+        a0, v4_fill(bm[i + 3]), v4_fma(a1, v4_fill(bm[i + 4]), v4_mul(a2, v4_fill(bm[i + 5])))
+    )
+    c2 = v4_fma(
+        a0, v4_fill(bm[i + 6]), v4_fma(a1, v4_fill(bm[i + 7]), v4_mul(a2, v4_fill(bm[i + 8])))
+    )
+    return c0, c1, c2
+
+
+@njit(cache=True, inline="always")
+def v4_store_cm(arr, i, c0, c1, c2):
+    """Store three column vectors column-major at ``arr[i:i + 9]`` (writes only those nine)."""
+    v4_store(arr, i, c0)
+    v4_store(arr, i + 3, c1)
+    v4_store3(arr, i + 6, c2)
