@@ -106,12 +106,12 @@ def test_planar_state_through_the_3d_imex_kernels_is_the_planar_run_to_round_off
     deployment through its node events) and, after 30 steps, give the planar state to
     round-off: positions within 1e-12 of the largest, velocities within 1e-12 of the largest
     position over the step (the trapezoidal velocity is 2 dr / dt - v), the state series
-    within 1e-12 of their largest value (measured: positions 6e-16, velocities 2.9e-14 and
-    4.5e-15, the series at most 2.1e-13, v_probe of the stationkeeping run).  Not bit for
-    bit: the 3 x 3 blocks are eliminated and multiplied in another order than the 2 x 2
-    ones, and over the hour the strains and tensions, differences of nearly equal
-    positions, drift apart by up to 7.2e-10 (tension) and 5.2e-9 (torque) of their largest
-    value (docs/model_3d.md).  A planar scenario runs the planar kernels."""
+    within 1e-12 of their largest value (measured: positions 7.3e-16, velocities 4.8e-15,
+    the series at most 2.2e-13, the deployment's length rate).  Not bit for bit: the 3 x 3
+    blocks are inverted by their cofactors and eliminated and multiplied in another order
+    than the 2 x 2 ones, and over the hour the strains and tensions, differences of nearly
+    equal positions, drift apart by up to 1.1e-9 (tension) and 6.3e-9 (torque) of their
+    largest value (docs/model_3d.md).  A planar scenario runs the planar kernels."""
     overrides = {**overrides, "numerics.scheme": "imex"}
     planar_run = Run(scenario(overrides, source))
     run = Run(scenario({**overrides, "numerics.dimensions": 3}, source))

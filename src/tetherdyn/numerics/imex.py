@@ -21,7 +21,7 @@ is limited by accuracy (transverse waves, libration), not by the acoustic limit.
 Speed (docs/performance.md): the force passes are fused with what the step does with the
 forces and run over flat views of the node arrays, so that they vectorize; the
 substitutions, latency-bound recurrences, use explicit fused multiply-adds and advance two
-nodes per link.  The fused passes (:func:`_fused_forces`, the tangents of
+nodes per link (3-D: three, on four-lane vectors, :func:`_solve3`).  The fused passes (:func:`_fused_forces`, the tangents of
 :func:`_tangents`) are variants of the reference :func:`tetherdyn.physics.tether.elastic_forces_into`
 and :func:`tetherdyn.physics.strain.segment_tangent`; ``tests/test_kernels.py`` checks that
 they agree to round-off.  The block-tridiagonal elimination and substitutions
@@ -728,16 +728,18 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out, in three passes.
 
     First the diagonal blocks without their Schur terms, ``lb[j] + (kq[j] + kq[j-1])``
-    (``kq = q4 kc = -B``; independent per entry, vectorized), held in ``hp`` until the last
-    pass overwrites it.  Then the elimination, the chain through the Schur term
-    ``P_j = kq_j adj(D_j) kq_j / det_j``, which carries only ``P``: each block ``D_j`` is
-    inverted by its adjugate and one division (:func:`_inverse3`), ``adj(D) kq`` and
-    ``kq adj(D) kq`` are formed while the division runs, and the pass stores ``dinv`` and
-    ``bw = adj(D) kq / det``.  Last, off the chain, ``fw = kq dinv`` and the two-node
-    products the substitutions read: ``gp[j]`` for even j, ``hp[j]`` for j of the parity
-    of m (:func:`block_solve` links nodes j, j + 2 from node 0 forward and from node m
-    back).  The stored blocks are column-major (:func:`_store_t9`), so that the
-    substitutions (:func:`_solve3`) read their columns as vectors."""
+    (``kq = q4 kc = -B``; independent per entry, vectorized), held in ``hp``, and ``kq``
+    column-major in ``gp``, until the last pass overwrites them.  Then the elimination, the
+    chain through the Schur term ``P_j = kq_j adj(D_j) kq_j / det_j``, which carries only
+    ``P``: each block ``D_j`` is inverted by its adjugate and one division
+    (:func:`_inverse3`), ``adj(D) kq`` and ``kq adj(D) kq`` are formed while the division
+    runs, and the pass stores ``dinv`` and ``bw = adj(D) kq / det``.  Last, off the chain
+    and on four-lane vectors (:func:`tetherdyn.physics.vector.v4_matmul_cm`),
+    ``fw = kq dinv`` and the three-node products the substitutions read:
+    ``gp[j] = fw[j+2] fw[j+1] fw[j]`` for j a multiple of 3 and
+    ``hp[j] = bw[j] bw[j+1] bw[j+2]`` for j of m's remainder (:func:`_solve3` links nodes
+    j, j + 3 from node 0 forward and from node m back).  The stored blocks are column-major
+    (:func:`_store_t9`), so that the substitutions read their columns as vectors."""
     nn = 9
     kf = flat(kc)
     lf = flat(lb)
@@ -832,7 +834,8 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]``, and in
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (n = 3:
+    over three nodes, the blocks column-major, :func:`_factorize3`), and in
     ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
     of the block inverse for n != 2.
 
@@ -952,10 +955,14 @@ def _border_step(m, q4, di, ym, fh, border, proto):
 
 @njit(cache=True)
 def _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
-    """:func:`block_solve` for 3 x 3 blocks stored column-major (:func:`_factorize3`): the
-    same two-node links and the same roundings, each block-vector product three vector
-    FMAs on the block's columns (:func:`tetherdyn.physics.vector.v4_matvec_acc`), the
-    carried 3-vector in the lanes 0-2 of one vector register."""
+    """:func:`block_solve` for 3 x 3 blocks stored column-major (:func:`_factorize3`), each
+    block-vector product three vector FMAs on the block's columns
+    (:func:`tetherdyn.physics.vector.v4_matvec_acc`, the roundings of the scalar
+    products), the carried 3-vector in the lanes 0-2 of one vector register.  The links
+    span three nodes (``b_j+3 = gp_j b_j + fw_j+2 (fw_j+1 r_j+1 + r_j+2) + r_j+3``, and
+    ``x_k-3 = hp_k-3 x_k + ...`` back), the nodes in between off the chain: a vector link is
+    a lane splat and three FMAs deep, and with the products on vectors the third node costs
+    less than the chain it shortens (docs/performance.md)."""
     r = flat(rhs)
     y = flat(bp)
     x = flat(dr)
@@ -1064,7 +1071,8 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     Both substitutions are recurrences through one block product per node; they advance
     two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
     ``hp`` going back), computing the node in between off the chain, which halves the
-    latency-bound chain.  The carried vectors are tuples (in registers).
+    latency-bound chain.  The carried vectors are tuples (in registers).  For n = 3 the
+    blocks are stored column-major and the links span three nodes (:func:`_solve3`).
     """
     n = len(proto)
     if n == 3:
