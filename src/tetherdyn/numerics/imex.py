@@ -21,7 +21,7 @@ is limited by accuracy (transverse waves, libration), not by the acoustic limit.
 Speed (docs/performance.md): the force passes are fused with what the step does with the
 forces and run over flat views of the node arrays, so that they vectorize; the
 substitutions, latency-bound recurrences, use explicit fused multiply-adds and advance two
-nodes per link.  The fused passes (:func:`_fused_forces`, the tangents of
+nodes per link (3-D: three, on four-lane vectors, :func:`_solve3`).  The fused passes (:func:`_fused_forces`, the tangents of
 :func:`_tangents`) are variants of the reference :func:`tetherdyn.physics.tether.elastic_forces_into`
 and :func:`tetherdyn.physics.strain.segment_tangent`; ``tests/test_kernels.py`` checks that
 they agree to round-off.  The block-tridiagonal elimination and substitutions
@@ -75,6 +75,15 @@ from ..physics.vector import (
     row_as,
     store,
     tuple_setitem,
+    v4_lane,
+    v4_load,
+    v4_load3,
+    v4_matmul_cm,
+    v4_matvec,
+    v4_matvec_acc,
+    v4_of,
+    v4_store3,
+    v4_store_cm,
     zero_mat,
 )
 from .boundary import (
@@ -547,36 +556,29 @@ def _tangents(proto, pos, vel, m, h, dx, eps, model, compression, masses, env, q
 
 
 def _inverse3(d):  # pragma: no cover - compiled only (the overload below)
-    """``(adj, rdet, inv)`` of a 3 x 3 block (flat tuple of 9), ``inv = adj * rdet``."""
+    """``(adj, rdet, inv)`` of a 3 x 3 block (flat tuple of 9): its adjugate, the reciprocal
+    of its determinant and ``inv = adj * rdet``."""
     raise NotImplementedError("compiled only (numba)")
 
 
 def _inverse3_impl(d):
-    # The XY corner A by the 2 x 2 formulas of the planar blocks, Z by its Schur complement
-    # s = d_ZZ - c^T A^-1 b.  ``rdet`` is A's reciprocal determinant and ``adj`` the inverse
-    # over it.  Without Z coupling (b = c = 0: a planar state) u, w are exact zeros, and the
-    # XY entries are the planar adjugate and inverse to the last bit.
-    det = fma(d[0], d[4], -(d[1] * d[3]))
-    rdet = 1.0 / det
-    a00, a01, a10, a11 = d[4], -d[1], -d[3], d[0]  # adj(A)
-    u0 = a00 * d[2] + a01 * d[5]  # adj(A) b
-    u1 = a10 * d[2] + a11 * d[5]
-    w0 = d[6] * a00 + d[7] * a10  # c^T adj(A)
-    w1 = d[6] * a01 + d[7] * a11
-    s = d[8] - (d[6] * u0 + d[7] * u1) * rdet
-    inv_s = 1.0 / s
-    f = rdet * inv_s
+    # The nine cofactors (each a fused 2 x 2 determinant), the determinant by the first
+    # row's expansion and a single division: on the elimination's chain d -> 1/det is
+    # two products deep before the division.  Without Z coupling (d02 = d12 = d20 = d21 = 0:
+    # a planar state) the XZ, YZ, ZX, ZY entries are exact zeros.
+    d0, d1, d2, d3, d4, d5, d6, d7, d8 = d
     adj = (
-        a00 + u0 * w0 * f,
-        a01 + u0 * w1 * f,
-        -u0 * inv_s,
-        a10 + u1 * w0 * f,
-        a11 + u1 * w1 * f,
-        -u1 * inv_s,
-        -w0 * inv_s,
-        -w1 * inv_s,
-        inv_s * det,  # (not inv_s / rdet: a diverging state overflows det, and rdet = 0)
+        fma(d4, d8, -(d5 * d7)),
+        fma(d2, d7, -(d1 * d8)),
+        fma(d1, d5, -(d2 * d4)),
+        fma(d5, d6, -(d3 * d8)),
+        fma(d0, d8, -(d2 * d6)),
+        fma(d2, d3, -(d0 * d5)),
+        fma(d3, d7, -(d4 * d6)),
+        fma(d1, d6, -(d0 * d7)),
+        fma(d0, d4, -(d1 * d3)),
     )
+    rdet = 1.0 / fma(d0, adj[0], fma(d1, adj[3], d2 * adj[6]))
     inv = (
         adj[0] * rdet,
         adj[1] * rdet,
@@ -595,36 +597,6 @@ def _inverse3_unused(d):  # other block sizes never take the 3 x 3 branch
     return d, 1.0, d
 
 
-def _adj_times3(adj, bm):  # pragma: no cover - compiled only (the overload below)
-    """``adj B`` of 3 x 3 blocks with the XY rows fused as the planar closed form (the
-    diagonal term last), so that blocks without Z coupling give the planar numbers."""
-    raise NotImplementedError("compiled only (numba)")
-
-
-def _adj_times3_impl(adj, bm):
-    return (
-        fma(adj[0], bm[0], fma(adj[1], bm[3], adj[2] * bm[6])),
-        fma(adj[0], bm[1], fma(adj[1], bm[4], adj[2] * bm[7])),
-        fma(adj[0], bm[2], fma(adj[1], bm[5], adj[2] * bm[8])),
-        fma(adj[4], bm[3], fma(adj[3], bm[0], adj[5] * bm[6])),
-        fma(adj[4], bm[4], fma(adj[3], bm[1], adj[5] * bm[7])),
-        fma(adj[4], bm[5], fma(adj[3], bm[2], adj[5] * bm[8])),
-        fma(adj[6], bm[0], fma(adj[7], bm[3], adj[8] * bm[6])),
-        fma(adj[6], bm[1], fma(adj[7], bm[4], adj[8] * bm[7])),
-        fma(adj[6], bm[2], fma(adj[7], bm[5], adj[8] * bm[8])),
-    )
-
-
-def _adj_times3_unused(adj, bm):
-    return bm
-
-
-@overload(_adj_times3, inline="always")
-def _adj_times3_overload(adj, bm):
-    count = adj.count if isinstance(adj, types.UniTuple) else len(adj.types)
-    return _adj_times3_impl if count == 9 else _adj_times3_unused
-
-
 @overload(_inverse3, inline="always")
 def _inverse3_overload(d):
     count = d.count if isinstance(d, types.UniTuple) else len(d.types)
@@ -635,8 +607,7 @@ def _inverse3_overload(d):
 def _block_inverse(d, proto_mat, n, work):
     """``(adj, rdet, inv)`` of the n x n block ``d`` (flat tuple): for n = 2 the adjugate, the
     reciprocal determinant (``fma(d00, d11, -d01 d10)``) and the inverse ``adj * rdet``; for
-    n = 3 the XY corner by the same formulas and Z by its Schur complement (so that a block
-    without Z coupling gives the planar numbers); for other n Gauss-Jordan elimination with
+    n = 3 the same from the nine cofactors (:func:`_inverse3`); for other n Gauss-Jordan elimination with
     partial pivoting in ``work`` (n, 2n), returning ``(inv, 1.0, inv)``."""
     if n == 3:
         return _inverse3(d)
@@ -693,56 +664,117 @@ def _adj_times(adj, d, bm, proto_mat, n):
         a = tuple_setitem(a, 2, fma(d[0], bm[2], -(d[2] * bm[0])))
         a = tuple_setitem(a, 3, fma(d[0], bm[3], -(d[2] * bm[1])))
         return a
-    if n == 3:
-        return _adj_times3(adj, bm)
     return matmul_fma(adj, bm, proto_mat, n)
+
+
+@njit(cache=True, inline="always")
+def _scaled9(q4, arr, j):
+    """``q4 * arr[j]`` of a row of nine (a flat 3 x 3 block) as a tuple."""
+    return (
+        q4 * arr[j, 0],
+        q4 * arr[j, 1],
+        q4 * arr[j, 2],
+        q4 * arr[j, 3],
+        q4 * arr[j, 4],
+        q4 * arr[j, 5],
+        q4 * arr[j, 6],
+        q4 * arr[j, 7],
+        q4 * arr[j, 8],
+    )
+
+
+@njit(cache=True, inline="always")
+def _row9(arr, j):
+    """Row j of an (n, 9) array (a flat 3 x 3 block) as a tuple."""
+    return (
+        arr[j, 0],
+        arr[j, 1],
+        arr[j, 2],
+        arr[j, 3],
+        arr[j, 4],
+        arr[j, 5],
+        arr[j, 6],
+        arr[j, 7],
+        arr[j, 8],
+    )
+
+
+@njit(cache=True, inline="always")
+def _store_t9(arr, j, x):
+    """Store the row-major 3 x 3 tuple ``x`` column-major into row j of an (n, 9) array."""
+    for a in range(3):
+        for c in range(3):
+            arr[j, 3 * c + a] = x[3 * a + c]
+
+
+@njit(cache=True, inline="always")
+def _row9_t(arr, j):
+    """The row-major 3 x 3 tuple of the block stored column-major in row j (:func:`_store_t9`)."""
+    return (
+        arr[j, 0],
+        arr[j, 3],
+        arr[j, 6],
+        arr[j, 1],
+        arr[j, 4],
+        arr[j, 7],
+        arr[j, 2],
+        arr[j, 5],
+        arr[j, 8],
+    )
 
 
 @njit(cache=True)
 def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
-    """:func:`block_factorize` for 3 x 3 blocks, written out (the same arithmetic, every
-    carried block a tuple of nine named entries, so that they stay in registers), without
-    the two-node products ``gp``, ``hp``: the 3 x 3 substitutions (:func:`_solve3`) advance
-    one node per link."""
-    z = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    p_s = z
-    c_p = z
+    """:func:`block_factorize` for 3 x 3 blocks, written out, in three passes.
+
+    First the diagonal blocks without their Schur terms, ``lb[j] + (kq[j] + kq[j-1])``
+    (``kq = q4 kc = -B``; independent per entry, vectorized), held in ``hp``, and ``kq``
+    column-major in ``gp``, until the last pass overwrites them.  Then the elimination, the
+    chain through the Schur term ``P_j = kq_j adj(D_j) kq_j / det_j``, which carries only
+    ``P``: each block ``D_j`` is inverted by its adjugate and one division
+    (:func:`_inverse3`), ``adj(D) kq`` and ``kq adj(D) kq`` are formed while the division
+    runs, and the pass stores ``dinv`` and ``bw = adj(D) kq / det``.  Last, off the chain
+    and on four-lane vectors (:func:`tetherdyn.physics.vector.v4_matmul_cm`),
+    ``fw = kq dinv`` and the three-node products the substitutions read:
+    ``gp[j] = fw[j+2] fw[j+1] fw[j]`` for j a multiple of 3 and
+    ``hp[j] = bw[j] bw[j+1] bw[j+2]`` for j of m's remainder (:func:`_solve3` links nodes
+    j, j + 3 from node 0 forward and from node m back).  The stored blocks are column-major
+    (:func:`_store_t9`), so that the substitutions read their columns as vectors."""
+    nn = 9
+    kf = flat(kc)
+    lf = flat(lb)
+    ef = flat(hp)
+    for i in range(nn):
+        ef[i] = lf[i] + (q4 * kf[i] + 0.0)
+    for i in range(nn * m):  # (indices from the loop counter up: no wraparound test)
+        ef[i + nn] = lf[i + nn] + (q4 * kf[i + nn] + q4 * kf[i])
+    for j in range(m):  # kq column-major in gp (read by the last pass before it writes gp)
+        _store_t9(gp, j, _scaled9(q4, kc, j))
+    p_s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for j in range(m + 1):
-        kq = (
-            q4 * kc[j, 0],
-            q4 * kc[j, 1],
-            q4 * kc[j, 2],
-            q4 * kc[j, 3],
-            q4 * kc[j, 4],
-            q4 * kc[j, 5],
-            q4 * kc[j, 6],
-            q4 * kc[j, 7],
-            q4 * kc[j, 8],
-        )
+        e = _row9(hp, j)
         d = (
-            (lb[j, 0] + (kq[0] + c_p[0])) - p_s[0],
-            (lb[j, 1] + (kq[1] + c_p[1])) - p_s[1],
-            (lb[j, 2] + (kq[2] + c_p[2])) - p_s[2],
-            (lb[j, 3] + (kq[3] + c_p[3])) - p_s[3],
-            (lb[j, 4] + (kq[4] + c_p[4])) - p_s[4],
-            (lb[j, 5] + (kq[5] + c_p[5])) - p_s[5],
-            (lb[j, 6] + (kq[6] + c_p[6])) - p_s[6],
-            (lb[j, 7] + (kq[7] + c_p[7])) - p_s[7],
-            (lb[j, 8] + (kq[8] + c_p[8])) - p_s[8],
+            e[0] - p_s[0],
+            e[1] - p_s[1],
+            e[2] - p_s[2],
+            e[3] - p_s[3],
+            e[4] - p_s[4],
+            e[5] - p_s[5],
+            e[6] - p_s[6],
+            e[7] - p_s[7],
+            e[8] - p_s[8],
         )
         if j == m:
             for i in range(9):
                 plast[i] = p_s[i]
         adj, rdet, inv = _inverse3(d)
-        for i in range(9):
-            dinv[j, i] = inv[i]
+        _store_t9(dinv, j, inv)
         if j < m:
             # with B = -kq: a = adj(D) kq = -adj(D) B, P = B a' / det = kq a / det,
-            # bw = -a' / det = a / det, fw = -B dinv = kq dinv (negations are exact: the
-            # numbers of the products with B itself)
-            a = _adj_times3(adj, kq)
+            # bw = -a' / det = a / det (negations are exact)
+            kq = _scaled9(q4, kc, j)
+            a = _matmul3(adj, kq)
             bma = _matmul3(kq, a)
-            f_j = _matmul3(kq, inv)
             p_s = (
                 bma[0] * rdet,
                 bma[1] * rdet,
@@ -754,21 +786,42 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 bma[7] * rdet,
                 bma[8] * rdet,
             )
-            w_j = (
-                a[0] * rdet,
-                a[1] * rdet,
-                a[2] * rdet,
-                a[3] * rdet,
-                a[4] * rdet,
-                a[5] * rdet,
-                a[6] * rdet,
-                a[7] * rdet,
-                a[8] * rdet,
+            _store_t9(
+                bw,
+                j,
+                (
+                    a[0] * rdet,
+                    a[1] * rdet,
+                    a[2] * rdet,
+                    a[3] * rdet,
+                    a[4] * rdet,
+                    a[5] * rdet,
+                    a[6] * rdet,
+                    a[7] * rdet,
+                    a[8] * rdet,
+                ),
             )
-            for i in range(9):
-                bw[j, i] = w_j[i]
-                fw[j, i] = f_j[i]
-            c_p = kq
+    # off the chain: fw = -B dinv = kq dinv, gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]
+    # the products on vectors: a block's columns in a vector each, the other factor's entries
+    # broadcast from memory (both column-major); the same roundings as _matmul3
+    g = flat(gp)
+    di = flat(dinv)
+    f = flat(fw)
+    w = flat(bw)
+    h = flat(hp)
+    for j in range(m):
+        i = 9 * j
+        f0, f1, f2 = v4_matmul_cm(v4_load(g, i), v4_load(g, i + 3), v4_load(g, i + 6), di, i)
+        v4_store_cm(f, i, f0, f1, f2)
+        if j % 3 == 2:  # gp[j-2] = fw[j] fw[j-1] fw[j-2], j - 2 a multiple of 3
+            u0, u1, u2 = v4_matmul_cm(f0, f1, f2, f, i - 9)
+            q0, q1, q2 = v4_matmul_cm(u0, u1, u2, f, i - 18)
+            v4_store_cm(g, i - 18, q0, q1, q2)
+        if j >= 2 and (j - 2 - m) % 3 == 0:  # hp[j-2] = bw[j-2] bw[j-1] bw[j], of m's parity
+            k = i - 18
+            u0, u1, u2 = v4_matmul_cm(v4_load(w, k), v4_load(w, k + 3), v4_load(w, k + 6), w, i - 9)
+            q0, q1, q2 = v4_matmul_cm(u0, u1, u2, w, i)
+            v4_store_cm(h, k, q0, q1, q2)
 
 
 @njit(cache=True)
@@ -781,8 +834,8 @@ def block_factorize(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast, proto, proto_mat
     segment, on node m's block only), ``A[j, j+1] = A[j+1, j] = B_j = -q4 kc[j]``.  Stores
     the inverse ``dinv[j]`` of the eliminated diagonal block, the negated products
     ``fw[j] = -B_j dinv[j]`` and ``bw[j] = -dinv[j] B_j`` that the substitutions need, their
-    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (not for
-    n = 3, whose substitutions do not use them: :func:`_factorize3`), and in
+    products over two nodes ``gp[j] = fw[j+1] fw[j]``, ``hp[j] = bw[j] bw[j+1]`` (n = 3:
+    over three nodes, the blocks column-major, :func:`_factorize3`), and in
     ``plast`` the Schur term of node m (for :func:`_refresh_last`); ``work`` (n, 2n) scratch
     of the block inverse for n != 2.
 
@@ -867,8 +920,13 @@ def _refresh_last(
         c_p = q4 * kc[m - 1, i] if m > 0 else 0.0
         d = tuple_setitem(d, i, (lb_m[i] + (q4 * km[i] + c_p)) - plast[i])
     _, _, inv = _block_inverse(d, ZERO_MAT, NDIM, work)
-    for i in range(nn):
-        dinv[m, i] = inv[i]
+    if NDIM == 3:  # the 3 x 3 factorization stores its blocks column-major
+        for a in range(NDIM):
+            for c in range(NDIM):
+                dinv[m, NDIM * c + a] = inv[NDIM * a + c]
+    else:
+        for i in range(nn):
+            dinv[m, i] = inv[i]
 
 
 @njit(cache=True, inline="always")
@@ -896,34 +954,108 @@ def _border_step(m, q4, di, ym, fh, border, proto):
 
 
 @njit(cache=True)
-def _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto):
-    """:func:`block_solve` for 3 x 3 blocks: one node per link (``b_j+1 = r_j+1 + fw_j b_j``,
-    ``x_j = dinv_j b_j + bw_j x_j+1``).  A 3 x 3 link is three fused multiply-adds deep, as
-    long as the twelve of the two-node link's extra product take to issue, so the two-node
-    form would add a quarter to the work without shortening the pass."""
-    n = len(proto)
-    nn = n * n
+def _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    """:func:`block_solve` for 3 x 3 blocks stored column-major (:func:`_factorize3`), each
+    block-vector product three vector FMAs on the block's columns
+    (:func:`tetherdyn.physics.vector.v4_matvec_acc`, the roundings of the scalar
+    products), the carried 3-vector in the lanes 0-2 of one vector register.  The links
+    span three nodes (``b_j+3 = gp_j b_j + fw_j+2 (fw_j+1 r_j+1 + r_j+2) + r_j+3``, and
+    ``x_k-3 = hp_k-3 x_k + ...`` back), the nodes in between off the chain: a vector link is
+    a lane splat and three FMAs deep, and with the products on vectors the third node costs
+    less than the chain it shortens (docs/performance.md)."""
     r = flat(rhs)
     y = flat(bp)
     x = flat(dr)
     f = flat(fw)
     w = flat(bw)
+    g = flat(gp)
+    hh = flat(hp)
     di = flat(dinv)
-    b = load(r, 0, proto)
-    for j in range(m):
-        i = nn * j
-        store(y, n * j, matvec(di, i, b))
-        b = matvec_acc(f, i, b, load(r, n * j + n, proto))
-    ym = matvec(di, nn * m, b)
-    zm, d_len = _border_step(m, q4, di, ym, fh, border, proto)
-    xv = proto
-    for a in range(n):
-        xv = tuple_setitem(xv, a, ym[a] + zm[a] * d_len)
-    store(x, n * m, xv)
-    for k in range(m - 1, -1, -1):
-        xv = matvec_acc(w, nn * k, xv, load(y, n * k, proto))
-        store(x, n * k, xv)
+    b = v4_load3(r, 0)
+    j = 0
+    while j + 3 <= m:  # three nodes per link: b_j+3 = gp_j b_j + (the rest, off the chain)
+        i = 9 * j
+        j1 = j + 1
+        j2 = j + 2
+        r1 = v4_load3(r, 3 * j1)
+        r2 = v4_load3(r, 3 * j2)
+        r3 = v4_load3(r, 3 * j + 9)
+        c1 = v4_matvec_acc(f, i, b, r1)  # nodes j + 1, j + 2 off the chain
+        c2 = v4_matvec_acc(f, 9 * j1, c1, r2)
+        v4_store3(y, 3 * j, v4_matvec(di, i, b))
+        v4_store3(y, 3 * j1, v4_matvec(di, 9 * j1, c1))
+        v4_store3(y, 3 * j2, v4_matvec(di, 9 * j2, c2))
+        s = v4_matvec_acc(f, 9 * j2, v4_matvec_acc(f, 9 * j1, r1, r2), r3)
+        b = v4_matvec_acc(g, i, b, s)  # node j + 3: the chain
+        j += 3
+    while j + 1 <= m:
+        i = 9 * j
+        v4_store3(y, 3 * j, v4_matvec(di, i, b))
+        b = v4_matvec_acc(f, i, b, v4_load3(r, 3 * j + 3))
+        j += 1
+    # node m: its block is the last of the array, read without the lane beyond it; the
+    # reel border as in :func:`_border_step` (dinv_m fh with separate roundings)
+    i = 9 * m
+    b0 = v4_lane(b, 0)
+    b1 = v4_lane(b, 1)
+    b2 = v4_lane(b, 2)
+    ym = (
+        fma(di[i], b0, fma(di[i + 3], b1, di[i + 6] * b2)),
+        fma(di[i + 1], b0, fma(di[i + 4], b1, di[i + 7] * b2)),
+        fma(di[i + 2], b0, fma(di[i + 5], b1, di[i + 8] * b2)),
+    )
+    zm = (
+        q4 * (di[i] * fh[0] + di[i + 3] * fh[1] + di[i + 6] * fh[2]),
+        q4 * (di[i + 1] * fh[0] + di[i + 4] * fh[1] + di[i + 7] * fh[2]),
+        q4 * (di[i + 2] * fh[0] + di[i + 5] * fh[1] + di[i + 8] * fh[2]),
+    )
+    active, qr, alpha, reel_rhs, f_q = border
+    if active:
+        sy = qr[0] * ym[0] + qr[1] * ym[1] + qr[2] * ym[2]
+        sz = qr[0] * zm[0] + qr[1] * zm[1] + qr[2] * zm[2]
+        d_len = (reel_rhs + q4 * f_q * sy) / (alpha - q4 * f_q * sz)
+    else:
+        d_len = reel_rhs
+    for a in range(3):
+        y[3 * m + a] = ym[a]
+    xv = v4_of(ym[0] + zm[0] * d_len, ym[1] + zm[1] * d_len, ym[2] + zm[2] * d_len)
+    v4_store3(x, 3 * m, xv)
+    k = m
+    while k >= 3:  # x_k-3 = hp_k-3 x_k + (the rest, off the chain)
+        j = k - 3
+        y1 = v4_load3(y, 3 * k - 3)
+        y2 = v4_load3(y, 3 * k - 6)
+        x1 = v4_matvec_acc(w, 9 * (k - 1), xv, y1)  # nodes k - 1, k - 2 off the chain
+        v4_store3(x, 3 * k - 3, x1)
+        v4_store3(x, 3 * k - 6, v4_matvec_acc(w, 9 * (k - 2), x1, y2))
+        s = v4_matvec_acc(w, 9 * j, v4_matvec_acc(w, 9 * (k - 2), y1, y2), v4_load3(y, 3 * j))
+        xv = v4_matvec_acc(hh, 9 * j, xv, s)  # node k - 3: the chain
+        v4_store3(x, 3 * j, xv)
+        k = j
+    while k >= 1:
+        xv = v4_matvec_acc(w, 9 * (k - 1), xv, v4_load3(y, 3 * (k - 1)))
+        v4_store3(x, 3 * (k - 1), xv)
+        k -= 1
     return d_len
+
+
+def _solve_3d(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):  # pragma: no cover
+    """:func:`_solve3` for a 3-D border (``fh`` a 3-tuple); other sizes never call it."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+def _solve_3d_unused(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    return 0.0
+
+
+def _solve_3d_impl(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    return _solve3(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border)
+
+
+@overload(_solve_3d, inline="always")
+def _solve_3d_overload(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border):
+    count = fh.count if isinstance(fh, types.UniTuple) else len(fh.types)
+    return _solve_3d_impl if count == 3 else _solve_3d_unused
 
 
 @njit(cache=True)
@@ -939,12 +1071,12 @@ def block_solve(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border, proto):
     Both substitutions are recurrences through one block product per node; they advance
     two nodes per link (``b_j+2 = r_j+2 + fw_j+1 r_j+1 + gp_j b_j``, and the same with
     ``hp`` going back), computing the node in between off the chain, which halves the
-    latency-bound chain (for n = 3, :func:`_solve3`: one node per link).  The carried
-    vectors are tuples (in registers).
+    latency-bound chain.  The carried vectors are tuples (in registers).  For n = 3 the
+    blocks are stored column-major and the links span three nodes (:func:`_solve3`).
     """
     n = len(proto)
     if n == 3:
-        return _solve3(m, q4, dinv, fw, bw, rhs, bp, dr, fh, border, proto)
+        return _solve_3d(m, q4, dinv, fw, bw, gp, hp, rhs, bp, dr, fh, border)
     nn = n * n
     r = flat(rhs)
     y = flat(bp)
