@@ -565,8 +565,10 @@ CHECKPOINT_FORMAT = "tetherdyn-checkpoint"
 # 2: the IMEX factorization (jac) holds six arrays; 3: series dimensionless; 4: the force
 # terms' work in the state's scalars; 5: the eccentric frame's work in the scalars; 6: the
 # motor's energy in the scalars, the motor_power and motor_energy series; 7: the
-# true_anomaly series; 8: the non-conservative terms' work per term in the scalars
-CHECKPOINT_VERSION = 8
+# true_anomaly series; 8: the non-conservative terms' work per term in the scalars; 9: the
+# 3-D IMEX factorization stored column-major with three-node products (a version-8 3-D
+# factorization would be misread for up to REFACTOR_EVERY - 1 steps)
+CHECKPOINT_VERSION = 9
 
 
 class Run:
