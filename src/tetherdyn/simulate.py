@@ -371,6 +371,9 @@ class _Recorder:
 
     def __init__(self, pb: Problem) -> None:
         self.pb = pb
+        # c dt / dx, for the scheme's check at every output (the scenario derives dt from the
+        # equilibrium tension each time it is asked: 25 us, once per output otherwise)
+        self.courant = pb.scenario.courant
         n_out = pb.n_outputs + 1
         # row 0 the output times, then one row per series (views into one table)
         self.table = np.full((len(R.ROW), n_out), np.nan)
@@ -464,7 +467,7 @@ class _Recorder:
         memo = self.memo
         if not num.unsafe:  # the scheme's own check (explicit: the effective Courant number)
             fault = self.pb.scheme.check_state(
-                self.pb.scenario.courant,
+                self.courant,
                 eps_max,
                 float(memo[R.MEMO.slope_max]),  # interior segments only
                 num.strain == "large_deflection",
