@@ -23,7 +23,8 @@ with ``a_Z = F_Z / m - Omega^2 Z`` (:mod:`tetherdyn.physics.environment`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from ..physics import environment, force_terms, reel
 from ..physics.force_terms import WORK_SLOTS
@@ -76,42 +77,49 @@ def _node_accelerations(proto, pos, vel, m, env, force, inv_mass, acc):
             acc[j, c] = a[c]
 
 
+def _power_of_node(f_nc, j, c, v):  # pragma: no cover - compiled only (the overload below)
+    """``f_nc[j, c] * v``, or 0.0 when ``f_nc`` is None (a pass without the power: the
+    unused sum is dead code and compiled away)."""
+    raise NotImplementedError("compiled only (numba)")
+
+
+@overload(_power_of_node, inline="always")
+def _power_of_node_overload(f_nc, j, c, v):
+    if isinstance(f_nc, types.NoneType):
+        return lambda f_nc, j, c, v: 0.0
+    return lambda f_nc, j, c, v: f_nc[j, c] * v
+
+
 @njit(cache=True, inline="always")
-def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half):
+def _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half, f_nc):
     """:func:`_node_accelerations` fused with the step's second half kick: node j's
     acceleration into ``acc[j]``, then ``vel[j]`` kicked by ``half`` of it with the Coriolis
     term taken implicitly (:func:`tetherdyn.physics.environment.coriolis_solve`).  The
-    arithmetic of the two passes one after the other, in one pass over the nodes."""
+    arithmetic of the two passes one after the other, in one pass over the nodes.  Returns
+    ``(f_nc . v, f_nc . v')`` before and after the kick, each summed in the order of
+    :func:`tetherdyn.physics.force_terms.power_of` (the same numbers as two passes; (0, 0)
+    for ``f_nc`` None)."""
+    pa = 0.0
+    pb = 0.0
     for j in range(m + 1):
         a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
         b = proto
         for c in range(len(proto)):
             acc[j, c] = a[c]
+            pa += _power_of_node(f_nc, j, c, vel[j, c])
             b = tuple_setitem(b, c, vel[j, c] + half * a[c])
         v_new = environment.coriolis_solve(env, half, b)
         for c in range(len(proto)):
             vel[j, c] = v_new[c]
+            pb += _power_of_node(f_nc, j, c, v_new[c])
+    return pa, pb
 
 
 @njit(cache=True, inline="always")
-def _kick_drift(proto, pos, vel, m, env, acc, half, dt):
+def _kick_drift(proto, pos, vel, m, env, acc, half, dt, f_nc):
     """The step's first half kick (the Coriolis term at the current velocity) and the drift
-    of nodes 0..m."""
-    for j in range(m + 1):
-        v = row_as(vel, j, proto)
-        cor = environment.coriolis(env, v)
-        v_h = proto
-        for c in range(len(proto)):
-            v_h = tuple_setitem(v_h, c, v[c] + half * (acc[j, c] + cor[c]))
-        for c in range(len(proto)):
-            vel[j, c] = v_h[c]
-            pos[j, c] += dt * v_h[c]
-
-
-@njit(cache=True, inline="always")
-def _kick_drift_power(proto, pos, vel, m, env, acc, half, dt, f_nc):
-    """:func:`_kick_drift` that also returns ``f_nc . v`` at the kicked velocities, summed
-    in the order of :func:`tetherdyn.physics.force_terms.power_of` (the same number)."""
+    of nodes 0..m; returns ``f_nc . v`` at the kicked velocities, summed in the order of
+    :func:`tetherdyn.physics.force_terms.power_of` (0 for ``f_nc`` None)."""
     p = 0.0
     for j in range(m + 1):
         v = row_as(vel, j, proto)
@@ -122,29 +130,8 @@ def _kick_drift_power(proto, pos, vel, m, env, acc, half, dt, f_nc):
         for c in range(len(proto)):
             vel[j, c] = v_h[c]
             pos[j, c] += dt * v_h[c]
-            p += f_nc[j, c] * v_h[c]
+            p += _power_of_node(f_nc, j, c, v_h[c])
     return p
-
-
-@njit(cache=True, inline="always")
-def _accelerations_kick_power(proto, pos, vel, m, env, force, inv_mass, acc, half, f_nc):
-    """:func:`_accelerations_and_kick` that also returns ``(f_nc . v, f_nc . v')`` before
-    and after the kick, each summed in the order of
-    :func:`tetherdyn.physics.force_terms.power_of` (the same numbers as two passes)."""
-    pa = 0.0
-    pb = 0.0
-    for j in range(m + 1):
-        a = _node_acceleration(proto, pos, vel, j, env, force, inv_mass)
-        b = proto
-        for c in range(len(proto)):
-            acc[j, c] = a[c]
-            pa += f_nc[j, c] * vel[j, c]
-            b = tuple_setitem(b, c, vel[j, c] + half * a[c])
-        v_new = environment.coriolis_solve(env, half, b)
-        for c in range(len(proto)):
-            vel[j, c] = v_new[c]
-            pb += f_nc[j, c] * v_new[c]
-    return pa, pb
 
 
 @njit(cache=True)
@@ -610,18 +597,18 @@ def advance_nd(
         h_start = length - m * dx
         # kick (half) with the Coriolis term at the current velocity, and drift
         if findex is None:
-            _kick_drift(proto, pos, vel, m, env, acc, half, dt)
+            _kick_drift(proto, pos, vel, m, env, acc, half, dt, None)
         elif force_work and kicked:
             # work of the non-conservative terms per half kick: f . (v + v')/2, where they act
             # (ps: f_nc . v at the step's start, the last step's end)
             if slots == 1:  # the power at the kicked velocities taken in the same pass
-                pb[0] = _kick_drift_power(proto, pos, vel, m, env, acc, half, dt, f_nc)
+                pb[0] = _kick_drift(proto, pos, vel, m, env, acc, half, dt, f_nc)
             else:
-                _kick_drift(proto, pos, vel, m, env, acc, half, dt)
+                _kick_drift(proto, pos, vel, m, env, acc, half, dt, None)
                 _slot_powers(f_nc, f_slot, vel, m, pb)
             add_term_work(scalars, 0.25 * dt, ps, pb, slots)
         else:
-            _kick_drift(proto, pos, vel, m, env, acc, half, dt)
+            _kick_drift(proto, pos, vel, m, env, acc, half, dt, None)
         rate0 = rate
         q_l0 = q_l
         torque0 = scalars[SCALARS.torque]
@@ -673,18 +660,18 @@ def advance_nd(
         # one work slot, f_nc . v before and after the kick in the same pass)
         fused = False
         if findex is None:
-            _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+            _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half, None)
         elif force_work and kicked:
             if slots == 1:
-                pa[0], pb[0] = _accelerations_kick_power(
+                pa[0], pb[0] = _accelerations_and_kick(
                     proto, pos, vel, m, env, force, inv_mass, acc, half, f_nc
                 )
                 fused = True
             else:
                 _slot_powers(f_nc, f_slot, vel, m, pa)
-                _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+                _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half, None)
         else:
-            _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half)
+            _accelerations_and_kick(proto, pos, vel, m, env, force, inv_mass, acc, half, None)
         reel.observe(ctrl, pos, vel)
         if kinematic:
             rate = rate_half
