@@ -75,15 +75,19 @@ from ..physics.vector import (
     row_as,
     store,
     tuple_setitem,
+    v4_add,
+    v4_fill,
     v4_lane,
     v4_load,
     v4_load3,
     v4_matmul_cm,
     v4_matvec,
     v4_matvec_acc,
+    v4_mul,
     v4_of,
     v4_store3,
     v4_store_cm,
+    v4_sub,
     zero_mat,
 )
 from .boundary import (
@@ -394,9 +398,11 @@ def _fused_forces(
 def _moment_sums(sc, m, proto_t):
     """dE/dTheta (and dE/dphi) at fixed node positions from the rows of ``sc`` that
     :func:`_fused_forces` fills (q, the transverse coordinates, N and N t): the moment terms
-    ``(N_j - N_j-1) v_j - (N_j t_j - N_j-1 t_j-1) q_j`` of nodes 1..m, each summed in four
-    interleaved partial sums (independent add chains), computed here rather than stored by
-    the node pass, so that the node pass writes only its node arrays."""
+    ``(N_j - N_j-1) v_j - (N_j t_j - N_j-1 t_j-1) q_j`` of nodes 1..m, summed in four
+    interleaved partial sums (independent add chains: lane i of a four-lane vector sums the
+    nodes j = 1 + i mod 4, the remainder goes to lane 0), computed here rather than stored
+    by the node pass, so that the node pass writes only its node arrays.  The same roundings
+    as four scalar sums, four nodes per vector instruction."""
     NT = len(proto_t)
     nd = NT + 1
     q = sc[0]
@@ -405,17 +411,20 @@ def _moment_sums(sc, m, proto_t):
     for k in range(1, nd):
         v = sc[k]
         nt = sc[nd + k]
-        t0 = t1 = t2 = t3 = 0.0
+        acc = v4_fill(0.0)
         j = 1
         while j + 3 <= m:
-            t0 += (n_seg[j] - n_seg[j - 1]) * v[j] - (nt[j] - nt[j - 1]) * q[j]
-            t1 += (n_seg[j + 1] - n_seg[j]) * v[j + 1] - (nt[j + 1] - nt[j]) * q[j + 1]
-            t2 += (n_seg[j + 2] - n_seg[j + 1]) * v[j + 2] - (nt[j + 2] - nt[j + 1]) * q[j + 2]
-            t3 += (n_seg[j + 3] - n_seg[j + 2]) * v[j + 3] - (nt[j + 3] - nt[j + 2]) * q[j + 3]
+            dn = v4_sub(v4_load(n_seg, j), v4_load(n_seg, j - 1))
+            dnt = v4_sub(v4_load(nt, j), v4_load(nt, j - 1))
+            acc = v4_add(acc, v4_sub(v4_mul(dn, v4_load(v, j)), v4_mul(dnt, v4_load(q, j))))
             j += 4
+        t0 = v4_lane(acc, 0)
         while j <= m:
             t0 += (n_seg[j] - n_seg[j - 1]) * v[j] - (nt[j] - nt[j - 1]) * q[j]
             j += 1
+        t1 = v4_lane(acc, 1)
+        t2 = v4_lane(acc, 2)
+        t3 = v4_lane(acc, 3)
         torque = tuple_setitem(torque, k - 1, (t0 + t1) + (t2 + t3))
     return torque
 

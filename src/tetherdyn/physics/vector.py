@@ -69,6 +69,7 @@ __all__ = [
     "row_as",
     "store",
     "tuple_setitem",
+    "v4_add",
     "v4_fill",
     "v4_fma",
     "v4_lane",
@@ -83,6 +84,7 @@ __all__ = [
     "v4_store",
     "v4_store3",
     "v4_store_cm",
+    "v4_sub",
     "zero_mat",
     "zero_of_transverse",
 ]
@@ -378,6 +380,30 @@ def v4_mul(typingctx, a, b):
 
     def codegen(context, builder, signature, args):
         return builder.fmul(args[0], args[1])
+
+    return VEC4(VEC4, VEC4), codegen
+
+
+@intrinsic
+def v4_add(typingctx, a, b):
+    """Lane by lane ``a + b``."""
+    if not all(isinstance(t, Vec4Type) for t in (a, b)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.fadd(args[0], args[1])
+
+    return VEC4(VEC4, VEC4), codegen
+
+
+@intrinsic
+def v4_sub(typingctx, a, b):
+    """Lane by lane ``a - b``."""
+    if not all(isinstance(t, Vec4Type) for t in (a, b)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.fsub(args[0], args[1])
 
     return VEC4(VEC4, VEC4), codegen
 
