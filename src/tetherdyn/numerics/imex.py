@@ -737,13 +737,15 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     """:func:`block_factorize` for 3 x 3 blocks, written out, in three passes.
 
     First the diagonal blocks without their Schur terms, ``lb[j] + (kq[j] + kq[j-1])``
-    (``kq = q4 kc = -B``; independent per entry, vectorized), held in ``hp``, and ``kq``
-    column-major in ``gp``, until the last pass overwrites them.  Then the elimination, the
-    chain through the Schur term ``P_j = kq_j adj(D_j) kq_j / det_j``, which carries only
-    ``P``: each block ``D_j`` is inverted by its adjugate and one division
-    (:func:`_inverse3`), ``adj(D) kq`` and ``kq adj(D) kq`` are formed while the division
-    runs, and the pass stores ``dinv`` and ``bw = adj(D) kq / det``.  Last, off the chain
-    and on four-lane vectors (:func:`tetherdyn.physics.vector.v4_matmul_cm`),
+    (``kq = q4 kc = -B``; independent per entry, vectorized), held in ``hp`` until the last
+    pass overwrites them.  Then the elimination, the chain through the Schur term
+    ``P_j = kq_j adj(D_j) kq_j / det_j``, which carries only ``P``: each block ``D_j`` is
+    inverted by its adjugate and one division (:func:`_inverse3`), ``adj(D) kq`` and
+    ``kq adj(D) kq`` are formed while the division runs, and the pass stores ``adj(D_j)`` in
+    ``dinv``, ``a = adj(D) kq`` in ``bw``, ``1/det_j`` in ``hp[j, 0]`` (read: its row is
+    consumed) and ``kq`` in ``gp``: on the chain only what the next node needs.  Last, off
+    the chain and on four-lane vectors (:func:`tetherdyn.physics.vector.v4_matmul_cm`), the
+    scalings ``dinv = adj / det``, ``bw = a / det`` (the roundings of scalar products),
     ``fw = kq dinv`` and the three-node products the substitutions read:
     ``gp[j] = fw[j+2] fw[j+1] fw[j]`` for j a multiple of 3 and
     ``hp[j] = bw[j] bw[j+1] bw[j+2]`` for j of m's remainder (:func:`_solve3` links nodes
@@ -757,8 +759,6 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
         ef[i] = lf[i] + (q4 * kf[i] + 0.0)
     for i in range(nn * m):  # (indices from the loop counter up: no wraparound test)
         ef[i + nn] = lf[i + nn] + (q4 * kf[i + nn] + q4 * kf[i])
-    for j in range(m):  # kq column-major in gp (read by the last pass before it writes gp)
-        _store_t9(gp, j, _scaled9(q4, kc, j))
     p_s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for j in range(m + 1):
         e = _row9(hp, j)
@@ -777,7 +777,6 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             for i in range(9):
                 plast[i] = p_s[i]
         adj, rdet, inv = _inverse3(d)
-        _store_t9(dinv, j, inv)
         if j < m:
             # with B = -kq: a = adj(D) kq = -adj(D) B, P = B a' / det = kq a / det,
             # bw = -a' / det = a / det (negations are exact)
@@ -795,24 +794,16 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
                 bma[7] * rdet,
                 bma[8] * rdet,
             )
-            _store_t9(
-                bw,
-                j,
-                (
-                    a[0] * rdet,
-                    a[1] * rdet,
-                    a[2] * rdet,
-                    a[3] * rdet,
-                    a[4] * rdet,
-                    a[5] * rdet,
-                    a[6] * rdet,
-                    a[7] * rdet,
-                    a[8] * rdet,
-                ),
-            )
-    # off the chain: fw = -B dinv = kq dinv, gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]
-    # the products on vectors: a block's columns in a vector each, the other factor's entries
-    # broadcast from memory (both column-major); the same roundings as _matmul3
+            _store_t9(dinv, j, adj)  # scaled by rdet in the last pass
+            _store_t9(bw, j, a)
+            _store_t9(gp, j, kq)
+            hp[j, 0] = rdet
+        else:
+            _store_t9(dinv, j, inv)
+    # off the chain: dinv = adj rdet, bw = a rdet, fw = -B dinv = kq dinv,
+    # gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]; the products on vectors: a block's
+    # columns in a vector each, the other factor's entries broadcast from memory (both
+    # column-major); the same roundings as _matmul3
     g = flat(gp)
     di = flat(dinv)
     f = flat(fw)
@@ -820,6 +811,21 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
     h = flat(hp)
     for j in range(m):
         i = 9 * j
+        rd = v4_fill(h[i])
+        v4_store_cm(
+            di,
+            i,
+            v4_mul(v4_load(di, i), rd),
+            v4_mul(v4_load(di, i + 3), rd),
+            v4_mul(v4_load(di, i + 6), rd),
+        )
+        v4_store_cm(
+            w,
+            i,
+            v4_mul(v4_load(w, i), rd),
+            v4_mul(v4_load(w, i + 3), rd),
+            v4_mul(v4_load(w, i + 6), rd),
+        )
         f0, f1, f2 = v4_matmul_cm(v4_load(g, i), v4_load(g, i + 3), v4_load(g, i + 6), di, i)
         v4_store_cm(f, i, f0, f1, f2)
         if j % 3 == 2:  # gp[j-2] = fw[j] fw[j-1] fw[j-2], j - 2 a multiple of 3
