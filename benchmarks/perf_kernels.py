@@ -4,7 +4,8 @@
     python benchmarks/perf_kernels.py report k3.data --ndim 3 [--function advance_imex_nd]
 
 ``record`` compiles the kernels afresh (a private, empty numba cache: code loaded from the
-cache cannot be inspected), writes ``/tmp/perf-<pid>.map`` so that ``perf report`` names the
+cache cannot be inspected), writes perf's symbol map ``perf-<pid>.map`` (in the temporary
+directory, where perf reads it) so that ``perf report`` names the
 compiled functions, dumps their machine code to ``perf_code<ndim>.pkl`` (read from memory),
 and then advances the warmed stationkeeping state of ``benchmarks/kernel_3d.py`` (100 km,
 planar or with out-of-plane motion) ``--calls`` times 200 steps.  The compile takes most of
@@ -58,7 +59,7 @@ def _write_map_and_code(ndim: int) -> int:
                     entries.add((addr, name))
     ordered = sorted(entries)
     code = {}
-    with open(f"/tmp/perf-{os.getpid()}.map", "w") as fh:
+    with open(os.path.join(tempfile.gettempdir(), f"perf-{os.getpid()}.map"), "w") as fh:
         for k, (addr, name) in enumerate(ordered):
             size = ordered[k + 1][0] - addr if k + 1 < len(ordered) else 0x10000
             size = min(size, 0x100000)
