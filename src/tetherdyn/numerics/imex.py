@@ -800,10 +800,10 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
             hp[j, 0] = rdet
         else:
             _store_t9(dinv, j, inv)
-    # off the chain: dinv = adj rdet, bw = a rdet, fw = -B dinv = kq dinv,
-    # gp[j-1] = fw[j] fw[j-1], hp[j-1] = bw[j-1] bw[j]; the products on vectors: a block's
-    # columns in a vector each, the other factor's entries broadcast from memory (both
-    # column-major); the same roundings as _matmul3
+    # off the chain: dinv = adj rdet, bw = a rdet, fw = -B dinv = kq dinv and the
+    # three-node products gp, hp; the products on vectors: a block's columns in a vector
+    # each, the other factor's entries broadcast from memory (both column-major); the same
+    # roundings as _matmul3
     g = flat(gp)
     di = flat(dinv)
     f = flat(fw)
