@@ -693,43 +693,11 @@ def _scaled9(q4, arr, j):
 
 
 @njit(cache=True, inline="always")
-def _row9(arr, j):
-    """Row j of an (n, 9) array (a flat 3 x 3 block) as a tuple."""
-    return (
-        arr[j, 0],
-        arr[j, 1],
-        arr[j, 2],
-        arr[j, 3],
-        arr[j, 4],
-        arr[j, 5],
-        arr[j, 6],
-        arr[j, 7],
-        arr[j, 8],
-    )
-
-
-@njit(cache=True, inline="always")
 def _store_t9(arr, j, x):
     """Store the row-major 3 x 3 tuple ``x`` column-major into row j of an (n, 9) array."""
     for a in range(3):
         for c in range(3):
             arr[j, 3 * c + a] = x[3 * a + c]
-
-
-@njit(cache=True, inline="always")
-def _row9_t(arr, j):
-    """The row-major 3 x 3 tuple of the block stored column-major in row j (:func:`_store_t9`)."""
-    return (
-        arr[j, 0],
-        arr[j, 3],
-        arr[j, 6],
-        arr[j, 1],
-        arr[j, 4],
-        arr[j, 7],
-        arr[j, 2],
-        arr[j, 5],
-        arr[j, 8],
-    )
 
 
 @njit(cache=True)
@@ -761,7 +729,7 @@ def _factorize3(m, q4, lb, kc, dinv, fw, bw, gp, hp, plast):
         ef[i + nn] = lf[i + nn] + (q4 * kf[i + nn] + q4 * kf[i])
     p_s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for j in range(m + 1):
-        e = _row9(hp, j)
+        e = row_as(hp, j, p_s)
         d = (
             e[0] - p_s[0],
             e[1] - p_s[1],

@@ -372,40 +372,27 @@ def v4_fma(typingctx, a, b, c):
     return VEC4(VEC4, VEC4, VEC4), codegen
 
 
-@intrinsic
-def v4_mul(typingctx, a, b):
-    """Lane by lane ``a * b``."""
-    if not all(isinstance(t, Vec4Type) for t in (a, b)):
-        return None
+def _v4_lanewise(name: str, op: str, symbol: str):
+    """The intrinsic ``name(a, b)``: lane by lane ``a <symbol> b``, one vector instruction
+    (LLVM's ``op``: ``fmul``, ``fadd``, ``fsub``)."""
 
-    def codegen(context, builder, signature, args):
-        return builder.fmul(args[0], args[1])
+    def typer(typingctx, a, b):
+        if not all(isinstance(t, Vec4Type) for t in (a, b)):
+            return None
 
-    return VEC4(VEC4, VEC4), codegen
+        def codegen(context, builder, signature, args):
+            return getattr(builder, op)(args[0], args[1])
 
+        return VEC4(VEC4, VEC4), codegen
 
-@intrinsic
-def v4_add(typingctx, a, b):
-    """Lane by lane ``a + b``."""
-    if not all(isinstance(t, Vec4Type) for t in (a, b)):
-        return None
-
-    def codegen(context, builder, signature, args):
-        return builder.fadd(args[0], args[1])
-
-    return VEC4(VEC4, VEC4), codegen
+    typer.__name__ = typer.__qualname__ = name
+    typer.__doc__ = f"Lane by lane ``a {symbol} b``."
+    return intrinsic(typer)
 
 
-@intrinsic
-def v4_sub(typingctx, a, b):
-    """Lane by lane ``a - b``."""
-    if not all(isinstance(t, Vec4Type) for t in (a, b)):
-        return None
-
-    def codegen(context, builder, signature, args):
-        return builder.fsub(args[0], args[1])
-
-    return VEC4(VEC4, VEC4), codegen
+v4_mul = _v4_lanewise("v4_mul", "fmul", "*")
+v4_add = _v4_lanewise("v4_add", "fadd", "+")
+v4_sub = _v4_lanewise("v4_sub", "fsub", "-")
 
 
 @intrinsic
